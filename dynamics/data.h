@@ -1,0 +1,84 @@
+// Mutable workspace of the rigid-body algorithms, created from a Model and reused across calls.
+// Nothing in it is allocated after construction: every algorithm writes into these buffers.
+//
+// Spatial vectors are 6-vectors in the root frame, in Featherstone's convention: a motion
+// [omega; v_O] (angular velocity; linear velocity of the body point at the root origin) and a
+// force [n_O; f] (moment about the root origin; force). Spatial inertias are 6x6 about the origin.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "dynamics/model.h"
+
+namespace ecotraj::dynamics {
+
+template <typename T>
+struct DataTpl {
+  using Scalar = T;
+  using Vector3 = Eigen::Matrix<T, 3, 1>;
+  using Matrix3 = Eigen::Matrix<T, 3, 3>;
+  using Vector6 = Eigen::Matrix<T, 6, 1>;
+  using Matrix6 = Eigen::Matrix<T, 6, 6>;
+  using VectorX = Eigen::Matrix<T, Eigen::Dynamic, 1>;
+  using MatrixX = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>;
+
+  explicit DataTpl(const Model& model);
+
+  int nv = 0;
+
+  // Kinematics (ForwardKinematics), per joint i, in the root frame.
+  std::vector<Matrix3> rotation;     ///< orientation of joint frame i
+  std::vector<Vector3> translation;  ///< origin of joint frame i, m
+  std::vector<Vector6> S;            ///< joint motion axis (unit twist)
+
+  // Inverse dynamics (Rnea).
+  std::vector<Vector6> v;        ///< spatial velocity of body i
+  std::vector<Vector6> a;        ///< spatial acceleration of body i, gravity included as -g
+  std::vector<Vector6> S_dot;    ///< time derivative of S_i = v_i x S_i
+  std::vector<Matrix6> inertia;  ///< spatial inertia of body i
+  std::vector<Vector6> f;        ///< after the backward pass: total force on the subtree of i
+  VectorX tau_rigid_body;        ///< RNEA without friction (reflected rotor inertia included)
+  VectorX tau_friction;          ///< f_v v + f_c tanh(v / eps)
+  VectorX tau;                   ///< their sum
+
+  // Derivatives (ComputeRneaDerivatives) and mass matrix (ComputeMassMatrix).
+  std::vector<Matrix6> composite_inertia;  ///< IC_i = sum of inertia over the subtree of i
+  std::vector<Matrix6> composite_b;        ///< BC_i, see rnea_derivatives.h
+  MatrixX dtau_dq;                         ///< d tau / d q
+  MatrixX dtau_dv;                         ///< d tau / d v (friction included)
+  MatrixX M;                               ///< d tau / d a = mass matrix (rotor inertia included)
+
+  // Forward dynamics (ForwardDynamics).
+  VectorX ddq;  ///< joint accelerations
+  Eigen::LLT<MatrixX> mass_llt;
+};
+
+using Data = DataTpl<double>;
+
+template <typename T>
+DataTpl<T>::DataTpl(const Model& model) : nv(model.nv()) {
+  const size_t n = static_cast<size_t>(nv);
+  rotation.assign(n, Matrix3::Identity());
+  translation.assign(n, Vector3::Zero());
+  S.assign(n, Vector6::Zero());
+  v.assign(n, Vector6::Zero());
+  a.assign(n, Vector6::Zero());
+  S_dot.assign(n, Vector6::Zero());
+  inertia.assign(n, Matrix6::Zero());
+  f.assign(n, Vector6::Zero());
+  tau_rigid_body = VectorX::Zero(nv);
+  tau_friction = VectorX::Zero(nv);
+  tau = VectorX::Zero(nv);
+  composite_inertia.assign(n, Matrix6::Zero());
+  composite_b.assign(n, Matrix6::Zero());
+  dtau_dq = MatrixX::Zero(nv, nv);
+  dtau_dv = MatrixX::Zero(nv, nv);
+  M = MatrixX::Zero(nv, nv);
+  ddq = VectorX::Zero(nv);
+  mass_llt = Eigen::LLT<MatrixX>(nv);
+}
+
+}  // namespace ecotraj::dynamics

@@ -1,0 +1,279 @@
+// Template definitions of dynamics/rnea.h and dynamics/rnea_derivatives.h. Include this file only
+// to instantiate the algorithms for a scalar other than double (e.g. ceres::Jet in tests).
+#pragma once
+
+#include <cassert>
+#include <cmath>
+
+#include "dynamics/rnea.h"
+#include "dynamics/rnea_derivatives.h"
+
+namespace ecotraj::dynamics {
+namespace internal {
+
+template <typename T>
+using Vec3 = Eigen::Matrix<T, 3, 1>;
+template <typename T>
+using Mat3 = Eigen::Matrix<T, 3, 3>;
+template <typename T>
+using Vec6 = Eigen::Matrix<T, 6, 1>;
+template <typename T>
+using Mat6 = Eigen::Matrix<T, 6, 6>;
+
+template <typename T>
+Mat3<T> Skew(const Vec3<T>& w) {
+  Mat3<T> k;
+  k << T(0), -w(2), w(1), w(2), T(0), -w(0), -w(1), w(0), T(0);
+  return k;
+}
+
+/// Motion cross product m1 x m2.
+template <typename T>
+Vec6<T> CrossMotion(const Vec6<T>& m1, const Vec6<T>& m2) {
+  Vec6<T> out;
+  out.template head<3>() = m1.template head<3>().cross(m2.template head<3>());
+  out.template tail<3>() = m1.template head<3>().cross(m2.template tail<3>()) +
+                           m1.template tail<3>().cross(m2.template head<3>());
+  return out;
+}
+
+/// Force cross product m x* f.
+template <typename T>
+Vec6<T> CrossForce(const Vec6<T>& m, const Vec6<T>& f) {
+  Vec6<T> out;
+  out.template head<3>() = m.template head<3>().cross(f.template head<3>()) +
+                           m.template tail<3>().cross(f.template tail<3>());
+  out.template tail<3>() = m.template head<3>().cross(f.template tail<3>());
+  return out;
+}
+
+/// Matrix of m x (.) for a motion m.
+template <typename T>
+Mat6<T> CrossMotionMatrix(const Vec6<T>& m) {
+  Mat6<T> out = Mat6<T>::Zero();
+  const Mat3<T> w = Skew<T>(m.template head<3>());
+  out.template topLeftCorner<3, 3>() = w;
+  out.template bottomRightCorner<3, 3>() = w;
+  out.template bottomLeftCorner<3, 3>() = Skew<T>(m.template tail<3>());
+  return out;
+}
+
+/// Matrix X(h) with X(h) m = m x* h for a force h.
+template <typename T>
+Mat6<T> ForceCrossBarMatrix(const Vec6<T>& h) {
+  Mat6<T> out = Mat6<T>::Zero();
+  const Mat3<T> fl = Skew<T>(h.template tail<3>());
+  out.template topLeftCorner<3, 3>() = -Skew<T>(h.template head<3>());
+  out.template topRightCorner<3, 3>() = -fl;
+  out.template bottomLeftCorner<3, 3>() = -fl;
+  return out;
+}
+
+/// Rotation by angle q about the unit axis (Rodrigues).
+template <typename T>
+Mat3<T> AxisRotation(const Eigen::Vector3d& axis, const T& q) {
+  using std::cos;
+  using std::sin;
+  const T c = cos(q);
+  const T s = sin(q);
+  const Mat3<T> k = Skew<T>(axis.cast<T>());
+  const Mat3<T> aat = (axis * axis.transpose()).cast<T>();
+  return c * Mat3<T>::Identity() + s * k + (T(1) - c) * aat;
+}
+
+/// Spatial inertia about the root origin of a body at (rotation, translation).
+template <typename T>
+Mat6<T> SpatialInertia(const BodyInertia& body, const Mat3<T>& rotation, const Vec3<T>& translation) {
+  const T m(body.mass);
+  const Vec3<T> c = translation + rotation * body.com.cast<T>();
+  const Mat3<T> ic = rotation * body.inertia.cast<T>() * rotation.transpose();
+  const Mat3<T> ch = Skew<T>(Vec3<T>(m * c));
+  Mat6<T> out;
+  out.template topLeftCorner<3, 3>() = ic + m * (c.squaredNorm() * Mat3<T>::Identity() - c * c.transpose());
+  out.template topRightCorner<3, 3>() = ch;
+  out.template bottomLeftCorner<3, 3>() = -ch;
+  out.template bottomRightCorner<3, 3>() = m * Mat3<T>::Identity();
+  return out;
+}
+
+/// Forward and backward RNEA passes; a == nullptr means zero joint accelerations.
+template <typename T>
+void RneaPass(const Model& model, DataTpl<T>& data, ConstRefVector<T> q, ConstRefVector<T> v,
+              const Eigen::Ref<const typename DataTpl<T>::VectorX>* a) {
+  const int n = model.nv();
+  assert(q.size() == n && v.size() == n && (a == nullptr || a->size() == n));
+  ForwardKinematics<T>(model, data, q);
+  Vec6<T> v_parent = Vec6<T>::Zero();
+  Vec6<T> a_parent;
+  a_parent << T(0), T(0), T(0), -model.gravity.cast<T>();
+  for (int i = 0; i < n; ++i) {
+    const T qdd = a ? (*a)(i) : T(0);
+    data.v[i] = v_parent + data.S[i] * v(i);
+    data.S_dot[i] = CrossMotion<T>(data.v[i], data.S[i]);
+    data.a[i] = a_parent + data.S_dot[i] * v(i) + data.S[i] * qdd;
+    data.inertia[i] = SpatialInertia<T>(model.bodies[i], data.rotation[i], data.translation[i]);
+    data.f[i] = data.inertia[i] * data.a[i] + CrossForce<T>(data.v[i], data.inertia[i] * data.v[i]);
+    v_parent = data.v[i];
+    a_parent = data.a[i];
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    if (i + 1 < n) data.f[i] += data.f[i + 1];
+    const Actuator& act = model.actuators[i];
+    const T qdd = a ? (*a)(i) : T(0);
+    data.tau_rigid_body(i) = data.S[i].dot(data.f[i]) + T(act.reflected_inertia) * qdd;
+    data.tau_friction(i) = act.FrictionTorque(v(i));
+    data.tau(i) = data.tau_rigid_body(i) + data.tau_friction(i);
+  }
+}
+
+/// data.composite_inertia from data.inertia, then data.M.
+template <typename T>
+void MassMatrixFromInertias(const Model& model, DataTpl<T>& data) {
+  const int n = model.nv();
+  for (int i = n - 1; i >= 0; --i) {
+    data.composite_inertia[i] = data.inertia[i];
+    if (i + 1 < n) data.composite_inertia[i] += data.composite_inertia[i + 1];
+  }
+  for (int j = 0; j < n; ++j) {
+    const Vec6<T> gamma = data.composite_inertia[j] * data.S[j];
+    for (int k = 0; k <= j; ++k) {
+      data.M(k, j) = data.S[k].dot(gamma);
+      data.M(j, k) = data.M(k, j);
+    }
+    data.M(j, j) += T(model.actuators[j].reflected_inertia);
+  }
+}
+
+}  // namespace internal
+
+template <typename T>
+void ForwardKinematics(const Model& model, DataTpl<T>& data, ConstRefVector<T> q) {
+  using internal::Mat3;
+  using internal::Vec3;
+  const int n = model.nv();
+  assert(q.size() == n);
+  Mat3<T> r_parent = Mat3<T>::Identity();
+  Vec3<T> p_parent = Vec3<T>::Zero();
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Isometry3d& x = model.joint_placement[i];
+    const Mat3<T> r0 = r_parent * x.linear().cast<T>();
+    const Vec3<T> p = p_parent + r_parent * x.translation().cast<T>();
+    const Vec3<T> z = r0 * model.joint_axis[i].cast<T>();
+    data.rotation[i] = r0 * internal::AxisRotation<T>(model.joint_axis[i], q(i));
+    data.translation[i] = p;
+    data.S[i].template head<3>() = z;
+    data.S[i].template tail<3>() = p.cross(z);
+    r_parent = data.rotation[i];
+    p_parent = p;
+  }
+}
+
+template <typename T>
+Eigen::Transform<T, 3, Eigen::Isometry> ToolPose(const Model& model, const DataTpl<T>& data) {
+  Eigen::Transform<T, 3, Eigen::Isometry> out;
+  out.setIdentity();
+  const int last = model.nv() - 1;
+  out.linear() = data.rotation[last] * model.tool_placement.linear().cast<T>();
+  out.translation() =
+      data.translation[last] + data.rotation[last] * model.tool_placement.translation().cast<T>();
+  return out;
+}
+
+template <typename T>
+const VectorXT<T>& Rnea(const Model& model, DataTpl<T>& data, ConstRefVector<T> q,
+                        ConstRefVector<T> v, ConstRefVector<T> a) {
+  internal::RneaPass<T>(model, data, q, v, &a);
+  return data.tau;
+}
+
+template <typename T>
+const typename DataTpl<T>::MatrixX& ComputeMassMatrix(const Model& model, DataTpl<T>& data,
+                                                      ConstRefVector<T> q) {
+  ForwardKinematics<T>(model, data, q);
+  for (int i = 0; i < model.nv(); ++i) {
+    data.inertia[i] =
+        internal::SpatialInertia<T>(model.bodies[i], data.rotation[i], data.translation[i]);
+  }
+  internal::MassMatrixFromInertias(model, data);
+  return data.M;
+}
+
+template <typename T>
+const VectorXT<T>& ForwardDynamics(const Model& model, DataTpl<T>& data, ConstRefVector<T> q,
+                                   ConstRefVector<T> v, ConstRefVector<T> u) {
+  internal::RneaPass<T>(model, data, q, v, nullptr);  // data.tau = bias torques
+  internal::MassMatrixFromInertias(model, data);
+  data.mass_llt.compute(data.M);
+  data.ddq = u - data.tau;
+  data.mass_llt.solveInPlace(data.ddq);
+  return data.ddq;
+}
+
+template <typename T>
+void ComputeRneaDerivatives(const Model& model, DataTpl<T>& data, ConstRefVector<T> q,
+                            ConstRefVector<T> v, ConstRefVector<T> a) {
+  using internal::CrossForce;
+  using internal::CrossMotion;
+  using internal::Mat6;
+  using internal::Vec6;
+  const int n = model.nv();
+  internal::RneaPass<T>(model, data, q, v, &a);
+
+  // Subtree sums IC_k and BC_k; B_i = -(A + A^T) + X(I_i v_i) with A = I_i (v_i x).
+  for (int i = n - 1; i >= 0; --i) {
+    const Mat6<T>& inertia = data.inertia[i];
+    const Mat6<T> a_mat = inertia * internal::CrossMotionMatrix<T>(data.v[i]);
+    Mat6<T>& bc = data.composite_b[i];
+    bc = internal::ForceCrossBarMatrix<T>(Vec6<T>(inertia * data.v[i]));
+    bc -= a_mat;
+    bc -= a_mat.transpose();
+    data.composite_inertia[i] = inertia;
+    if (i + 1 < n) {
+      bc += data.composite_b[i + 1];
+      data.composite_inertia[i] += data.composite_inertia[i + 1];
+    }
+  }
+
+  Vec6<T> v_parent = Vec6<T>::Zero();
+  Vec6<T> a_parent;
+  a_parent << T(0), T(0), T(0), -model.gravity.cast<T>();
+  for (int j = 0; j < n; ++j) {
+    const Vec6<T>& s_j = data.S[j];
+    const Vec6<T>& sd_j = data.S_dot[j];
+    const Vec6<T> u_j = CrossMotion<T>(v_parent, sd_j) + CrossMotion<T>(a_parent, s_j);
+    for (int k = j; k < n; ++k) {
+      const Vec6<T> gamma = data.composite_inertia[k] * data.S[k];
+      const Vec6<T> beta = data.composite_b[k].transpose() * data.S[k];
+      data.dtau_dq(k, j) = beta.dot(sd_j) + gamma.dot(u_j);
+      data.dtau_dv(k, j) = beta.dot(s_j) + T(2) * gamma.dot(sd_j);
+      data.M(k, j) = gamma.dot(s_j);
+    }
+    if (j > 0) {
+      const Mat6<T>& ic = data.composite_inertia[j];
+      const Mat6<T>& bc = data.composite_b[j];
+      const Vec6<T> g = bc * sd_j + ic * u_j + CrossForce<T>(s_j, data.f[j]);
+      const Vec6<T> h = bc * s_j + T(2) * (ic * sd_j);
+      const Vec6<T> gamma = ic * s_j;
+      for (int k = 0; k < j; ++k) {
+        data.dtau_dq(k, j) = data.S[k].dot(g);
+        data.dtau_dv(k, j) = data.S[k].dot(h);
+        data.M(k, j) = data.S[k].dot(gamma);
+      }
+    }
+    v_parent = data.v[j];
+    a_parent = data.a[j];
+  }
+  for (int k = 0; k < n; ++k) {
+    using std::tanh;
+    const Actuator& act = model.actuators[k];
+    T dfric(act.viscous_friction);
+    if (act.coulomb_friction != 0.0) {
+      const T th = tanh(v(k) / T(act.coulomb_smoothing));
+      dfric += T(act.coulomb_friction / act.coulomb_smoothing) * (T(1) - th * th);
+    }
+    data.dtau_dv(k, k) += dfric;
+    data.M(k, k) += T(act.reflected_inertia);
+  }
+}
+
+}  // namespace ecotraj::dynamics

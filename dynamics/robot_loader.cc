@@ -1,0 +1,238 @@
+#include "dynamics/robot_loader.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "dynamics/kdl_chain.h"
+
+namespace ecotraj::dynamics {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+std::string ReadFile(const std::string& path, const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw RobotDescriptionError(std::string("cannot open ") + what + " '" + path + "'");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+bool LooksLikePath(const std::string& s) {
+  return s.find('/') != std::string::npos ||
+         (s.size() > 5 && s.compare(s.size() - 5, 5, ".urdf") == 0);
+}
+
+double NumberField(const Json& obj, const std::string& key, const std::string& where) {
+  const Json& value = obj.at(key);
+  if (!value.is_number()) {
+    throw RobotDescriptionError(where + ": '" + key + "' must be a number");
+  }
+  const double x = value.get<double>();
+  if (!std::isfinite(x)) throw RobotDescriptionError(where + ": '" + key + "' is not finite");
+  if (x < 0.0) {
+    throw RobotDescriptionError(where + ": '" + key + "' = " + value.dump() + " is negative");
+  }
+  return x;
+}
+
+}  // namespace
+
+Model BuildModel(const UrdfChain& chain) {
+  Model model;
+  model.name = chain.robot_name;
+  // Pose of the current link in the frame of the last movable joint (or of the root).
+  Eigen::Isometry3d pending = Eigen::Isometry3d::Identity();
+  int body = -1;
+  for (const UrdfChainElement& e : chain.elements) {
+    if (e.type == UrdfChainElement::Type::kFixed) {
+      pending = pending * e.origin;
+      if (body >= 0) model.bodies[body].Merge(e.child_inertia, pending);
+      continue;
+    }
+    model.joint_names.push_back(e.joint_name);
+    model.joint_placement.push_back(pending * e.origin);
+    model.joint_axis.push_back(e.axis);
+    model.bodies.push_back(e.child_inertia);
+    model.limits.push_back(e.limits);
+    model.actuators.emplace_back();
+    pending = Eigen::Isometry3d::Identity();
+    ++body;
+  }
+  if (model.joint_names.empty()) {
+    throw RobotDescriptionError("robot '" + chain.robot_name + "' has no revolute or continuous joint");
+  }
+  model.tool_placement = pending;
+  model.tool_frame = chain.elements.back().child_link;
+  return model;
+}
+
+void ApplyActuatorJson(const std::string& json_text, const std::string& source, Model* model) {
+  Json doc;
+  try {
+    doc = Json::parse(json_text);
+  } catch (const Json::parse_error& e) {
+    throw RobotDescriptionError("actuator file '" + source + "' is not valid JSON: " + e.what());
+  }
+  const std::string where = "actuator file '" + source + "'";
+  if (!doc.is_object()) throw RobotDescriptionError(where + ": top level must be an object");
+  static const std::set<std::string> kTopKeys = {"format", "version", "gravity_m_s2", "joints",
+                                                 "comment", "sources"};
+  for (auto it = doc.begin(); it != doc.end(); ++it) {
+    if (!kTopKeys.count(it.key())) {
+      throw RobotDescriptionError(where + ": unknown key '" + it.key() + "'");
+    }
+  }
+  if (!doc.contains("format") || doc["format"] != "ecotraj-actuators") {
+    throw RobotDescriptionError(where + ": \"format\" must be \"ecotraj-actuators\"");
+  }
+  if (!doc.contains("version") || doc["version"] != 1) {
+    throw RobotDescriptionError(where + ": unsupported \"version\" (this build reads version 1)");
+  }
+  if (doc.contains("gravity_m_s2")) {
+    const Json& g = doc["gravity_m_s2"];
+    if (!g.is_array() || g.size() != 3 || !std::all_of(g.begin(), g.end(), [](const Json& x) {
+          return x.is_number() && std::isfinite(x.get<double>());
+        })) {
+      throw RobotDescriptionError(where + ": 'gravity_m_s2' must be 3 finite numbers");
+    }
+    model->gravity = Eigen::Vector3d(g[0].get<double>(), g[1].get<double>(), g[2].get<double>());
+  }
+  if (!doc.contains("joints") || !doc["joints"].is_object()) {
+    throw RobotDescriptionError(where + ": 'joints' must be an object keyed by joint name");
+  }
+  const Json& joints = doc["joints"];
+  for (auto it = joints.begin(); it != joints.end(); ++it) {
+    if (model->JointIndex(it.key()) < 0) {
+      std::string known;
+      for (const auto& n : model->joint_names) known += (known.empty() ? "" : ", ") + n;
+      throw RobotDescriptionError(where + ": unknown joint '" + it.key() + "' (the URDF's movable joints: " +
+                                  known + ")");
+    }
+  }
+  static const std::set<std::string> kJointKeys = {
+      "r", "armature_resistance_ohm", "torque_constant_nm_per_a", "gear_ratio",
+      "viscous_friction_nms", "coulomb_friction_nm", "coulomb_smoothing_rad_s",
+      "rotor_inertia_kgm2", "comment"};
+  for (int i = 0; i < model->nv(); ++i) {
+    const std::string& name = model->joint_names[i];
+    if (!joints.contains(name)) {
+      throw RobotDescriptionError(where + ": joint '" + name + "' is missing");
+    }
+    const Json& j = joints[name];
+    const std::string jw = where + ", joint '" + name + "'";
+    if (!j.is_object()) throw RobotDescriptionError(jw + ": must be an object");
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      if (!kJointKeys.count(it.key())) {
+        throw RobotDescriptionError(jw + ": unknown key '" + it.key() + "'");
+      }
+    }
+    Actuator act;
+    const bool has_motor = j.contains("armature_resistance_ohm") ||
+                           j.contains("torque_constant_nm_per_a");
+    double gear = 1.0;
+    if (j.contains("gear_ratio")) {
+      gear = NumberField(j, "gear_ratio", jw);
+      if (gear <= 0.0) throw RobotDescriptionError(jw + ": 'gear_ratio' must be > 0");
+    }
+    if (j.contains("r") && has_motor) {
+      throw RobotDescriptionError(jw + ": give either 'r' or the motor values, not both");
+    }
+    if (j.contains("r")) {
+      act.r = NumberField(j, "r", jw);
+    } else if (has_motor) {
+      if (!j.contains("armature_resistance_ohm") || !j.contains("torque_constant_nm_per_a") ||
+          !j.contains("gear_ratio")) {
+        throw RobotDescriptionError(jw + ": motor values need armature_resistance_ohm, "
+                                    "torque_constant_nm_per_a and gear_ratio");
+      }
+      const double kt = NumberField(j, "torque_constant_nm_per_a", jw);
+      if (kt <= 0.0) throw RobotDescriptionError(jw + ": 'torque_constant_nm_per_a' must be > 0");
+      act.r = JouleCoefficient(NumberField(j, "armature_resistance_ohm", jw), kt, gear);
+    } else {
+      throw RobotDescriptionError(jw + ": needs 'r' or the motor values");
+    }
+    if (j.contains("viscous_friction_nms")) act.viscous_friction = NumberField(j, "viscous_friction_nms", jw);
+    if (j.contains("coulomb_friction_nm")) act.coulomb_friction = NumberField(j, "coulomb_friction_nm", jw);
+    if (j.contains("coulomb_smoothing_rad_s")) {
+      act.coulomb_smoothing = NumberField(j, "coulomb_smoothing_rad_s", jw);
+    }
+    if (j.contains("rotor_inertia_kgm2")) {
+      act.reflected_inertia = NumberField(j, "rotor_inertia_kgm2", jw) * gear * gear;
+    }
+    std::string why;
+    if (!act.IsValid(&why)) throw RobotDescriptionError(jw + ": " + why);
+    model->actuators[i] = act;
+  }
+}
+
+Robot LoadRobotFromStrings(const std::string& urdf_xml, const std::string& actuator_json) {
+  Robot robot;
+  const UrdfChain chain = ParseUrdfChain(urdf_xml, "<string>");
+  robot.name = chain.robot_name;
+  robot.model = BuildModel(chain);
+  ApplyActuatorJson(actuator_json, "<string>", &robot.model);
+  robot.kdl_chain = ToKdlChain(chain);
+  std::string why;
+  if (!robot.model.IsValid(&why)) throw RobotDescriptionError("robot '" + robot.name + "': " + why);
+  return robot;
+}
+
+std::string ModelsDirectory() {
+  if (const char* env = std::getenv("ECOTRAJ_MODELS_DIR"); env && *env) return env;
+  return ECOTRAJ_MODELS_DIR;
+}
+
+std::vector<std::string> ShippedRobotNames() {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(ModelsDirectory(), ec)) {
+    if (entry.path().extension() == ".urdf") names.push_back(entry.path().stem().string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+Robot LoadRobot(const std::string& name_or_path, const std::string& actuator_path) {
+  if (name_or_path.empty()) throw RobotDescriptionError("no robot given (a name or a URDF path)");
+  fs::path urdf;
+  if (LooksLikePath(name_or_path)) {
+    urdf = name_or_path;
+  } else {
+    urdf = fs::path(ModelsDirectory()) / (name_or_path + ".urdf");
+    if (!fs::exists(urdf)) {
+      std::string known;
+      for (const auto& n : ShippedRobotNames()) known += (known.empty() ? "" : ", ") + n;
+      throw RobotDescriptionError("unknown robot '" + name_or_path + "' (known: " + known +
+                                  "; or give a path to a .urdf file)");
+    }
+  }
+  if (!fs::exists(urdf)) throw RobotDescriptionError("URDF file '" + urdf.string() + "' does not exist");
+  fs::path actuators = actuator_path;
+  if (actuators.empty()) {
+    actuators = urdf.parent_path() / (urdf.stem().string() + ".actuators.json");
+  }
+  Robot robot;
+  robot.urdf_path = urdf.string();
+  robot.actuator_path = actuators.string();
+  const UrdfChain chain = ReadUrdfChain(robot.urdf_path);
+  robot.name = chain.robot_name;
+  robot.model = BuildModel(chain);
+  ApplyActuatorJson(ReadFile(robot.actuator_path, "actuator file"), robot.actuator_path, &robot.model);
+  robot.kdl_chain = ToKdlChain(chain);
+  std::string why;
+  if (!robot.model.IsValid(&why)) {
+    throw RobotDescriptionError("robot '" + robot.name + "' (" + robot.urdf_path + "): " + why);
+  }
+  return robot;
+}
+
+}  // namespace ecotraj::dynamics

@@ -1,0 +1,64 @@
+// Loading a robot: URDF (kinematics, inertias, limits) + actuator file (motors and friction).
+//
+// A robot is resolved by name or by path:
+//   - a name such as "ur5e" (no '/', no ".urdf") is looked up in the models directory as
+//     NAME.urdf + NAME.actuators.json. The directory is $ECOTRAJ_MODELS_DIR if set, else the
+//     shipped dynamics/models/ of the source tree.
+//   - a path to a URDF file; the actuator file is the `actuator_path` argument if given, else
+//     STEM.actuators.json beside the URDF.
+//
+// Actuator file (JSON, documented in dynamics/models/README.md):
+//   {
+//     "format": "ecotraj-actuators", "version": 1,
+//     "gravity_m_s2": [0, 0, -9.81],            // optional, root frame
+//     "joints": {
+//       "<movable joint name>": {
+//         "r": 1.0e-3,                           // W/(N m)^2, or the three motor values below
+//         "armature_resistance_ohm": 0.3, "torque_constant_nm_per_a": 0.1, "gear_ratio": 100,
+//         "viscous_friction_nms": 0.1,           // optional, default 0
+//         "coulomb_friction_nm": 0.0,            // optional, default 0
+//         "coulomb_smoothing_rad_s": 0.01,       // required when coulomb_friction_nm > 0
+//         "rotor_inertia_kgm2": 0.0              // optional, motor side (reflected by gear_ratio^2)
+//       }, ...
+//     }
+//   }
+// Every movable joint must appear exactly once; unknown joints, unknown keys, negative or
+// non-finite values are refused. All errors are RobotDescriptionError with a message naming the
+// file and the problem.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <kdl/chain.hpp>
+
+#include "dynamics/model.h"
+#include "dynamics/urdf_chain.h"
+
+namespace ecotraj::dynamics {
+
+struct Robot {
+  std::string name;           ///< the URDF's robot name
+  std::string urdf_path;      ///< "" when loaded from strings
+  std::string actuator_path;  ///< "" when loaded from strings
+  Model model;                ///< fixed joints merged; what our algorithms use
+  KDL::Chain kdl_chain;       ///< the same URDF as KDL segments (fixed joints kept)
+};
+
+/// Loads a robot by name or path (see the file comment). Throws RobotDescriptionError.
+Robot LoadRobot(const std::string& name_or_path, const std::string& actuator_path = "");
+
+/// Builds a robot from URDF text and actuator JSON text (for tests and embedding).
+Robot LoadRobotFromStrings(const std::string& urdf_xml, const std::string& actuator_json);
+
+/// The models directory (see the file comment) and the names of the robots in it.
+std::string ModelsDirectory();
+std::vector<std::string> ShippedRobotNames();
+
+/// Builds the Model of a parsed chain (merging fixed joints) with default actuators.
+Model BuildModel(const UrdfChain& chain);
+
+/// Applies an actuator file's contents to `model`. `source` names it in error messages.
+void ApplyActuatorJson(const std::string& json_text, const std::string& source, Model* model);
+
+}  // namespace ecotraj::dynamics

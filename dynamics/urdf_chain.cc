@@ -1,0 +1,152 @@
+#include "dynamics/urdf_chain.h"
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <mutex>
+#include <sstream>
+
+#include <console_bridge/console.h>
+#include <urdf_parser/urdf_parser.h>
+
+namespace ecotraj::dynamics {
+namespace {
+
+// Collects urdfdom's error messages so they can be reported in our exception.
+class CaptureOutput : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN) {
+      if (!messages.empty()) messages += "; ";
+      messages += text;
+    }
+  }
+  std::string messages;
+};
+
+Eigen::Isometry3d ToIsometry(const urdf::Pose& pose) {
+  double x, y, z, w;
+  pose.rotation.getQuaternion(x, y, z, w);
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.linear() = Eigen::Quaterniond(w, x, y, z).normalized().toRotationMatrix();
+  out.translation() = Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z);
+  return out;
+}
+
+BodyInertia ToBodyInertia(const urdf::InertialSharedPtr& inertial) {
+  BodyInertia body;
+  if (!inertial) return body;
+  const Eigen::Isometry3d origin = ToIsometry(inertial->origin);
+  Eigen::Matrix3d i;
+  i << inertial->ixx, inertial->ixy, inertial->ixz, inertial->ixy, inertial->iyy, inertial->iyz,
+      inertial->ixz, inertial->iyz, inertial->izz;
+  body.mass = inertial->mass;
+  body.com = origin.translation();
+  body.inertia = origin.linear() * i * origin.linear().transpose();
+  return body;
+}
+
+std::string TypeName(int type) {
+  switch (type) {
+    case urdf::Joint::REVOLUTE: return "revolute";
+    case urdf::Joint::CONTINUOUS: return "continuous";
+    case urdf::Joint::PRISMATIC: return "prismatic";
+    case urdf::Joint::FLOATING: return "floating";
+    case urdf::Joint::PLANAR: return "planar";
+    case urdf::Joint::FIXED: return "fixed";
+    default: return "unknown";
+  }
+}
+
+}  // namespace
+
+UrdfChain ParseUrdfChain(const std::string& xml, const std::string& source) {
+  // console_bridge's handler is process-global.
+  static std::mutex mutex;
+  urdf::ModelInterfaceSharedPtr model;
+  CaptureOutput capture;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    console_bridge::useOutputHandler(&capture);
+    model = urdf::parseURDF(xml);
+    console_bridge::restorePreviousOutputHandler();
+  }
+  if (!model) {
+    throw RobotDescriptionError("URDF '" + source + "' is not valid URDF" +
+                                (capture.messages.empty() ? "" : ": " + capture.messages));
+  }
+  UrdfChain chain;
+  chain.robot_name = model->getName();
+  urdf::LinkConstSharedPtr link = model->getRoot();
+  if (!link) throw RobotDescriptionError("URDF '" + source + "' has no root link");
+  chain.root_link = link->name;
+  chain.root_inertia = ToBodyInertia(link->inertial);
+  while (!link->child_joints.empty()) {
+    if (link->child_joints.size() > 1) {
+      std::string names;
+      for (const auto& j : link->child_joints) names += (names.empty() ? "'" : ", '") + j->name + "'";
+      throw RobotDescriptionError("URDF '" + source + "': link '" + link->name + "' has " +
+                                  std::to_string(link->child_joints.size()) + " child joints (" +
+                                  names + "); only serial chains are supported");
+    }
+    const urdf::JointSharedPtr& joint = link->child_joints.front();
+    UrdfChainElement e;
+    e.joint_name = joint->name;
+    e.child_link = joint->child_link_name;
+    e.origin = ToIsometry(joint->parent_to_joint_origin_transform);
+    switch (joint->type) {
+      case urdf::Joint::REVOLUTE: e.type = UrdfChainElement::Type::kRevolute; break;
+      case urdf::Joint::CONTINUOUS: e.type = UrdfChainElement::Type::kContinuous; break;
+      case urdf::Joint::FIXED: e.type = UrdfChainElement::Type::kFixed; break;
+      default:
+        throw RobotDescriptionError("URDF '" + source + "': joint '" + joint->name + "' is " +
+                                    TypeName(joint->type) +
+                                    "; only revolute, continuous and fixed joints are supported");
+    }
+    if (e.type != UrdfChainElement::Type::kFixed) {
+      e.axis = Eigen::Vector3d(joint->axis.x, joint->axis.y, joint->axis.z);
+      const double norm = e.axis.norm();
+      if (!std::isfinite(norm) || norm < 1e-12) {
+        throw RobotDescriptionError("URDF '" + source + "': joint '" + joint->name +
+                                    "' has a zero axis");
+      }
+      e.axis /= norm;
+      constexpr double kInf = std::numeric_limits<double>::infinity();
+      e.limits.lower = -kInf;
+      e.limits.upper = kInf;
+      if (joint->limits) {
+        if (e.type == UrdfChainElement::Type::kRevolute) {
+          e.limits.lower = joint->limits->lower;
+          e.limits.upper = joint->limits->upper;
+          if (!(e.limits.lower <= e.limits.upper)) {
+            throw RobotDescriptionError("URDF '" + source + "': joint '" + joint->name +
+                                        "' has lower limit above upper limit");
+          }
+        }
+        e.limits.velocity = joint->limits->velocity;
+        e.limits.effort = joint->limits->effort;
+      } else if (e.type == UrdfChainElement::Type::kRevolute) {
+        throw RobotDescriptionError("URDF '" + source + "': revolute joint '" + joint->name +
+                                    "' has no <limit>");
+      }
+    }
+    link = model->getLink(joint->child_link_name);
+    if (!link) {
+      throw RobotDescriptionError("URDF '" + source + "': joint '" + joint->name +
+                                  "' names a missing child link");
+    }
+    e.child_inertia = ToBodyInertia(link->inertial);
+    chain.elements.push_back(e);
+  }
+  return chain;
+}
+
+UrdfChain ReadUrdfChain(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw RobotDescriptionError("cannot open URDF file '" + path + "'");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  return ParseUrdfChain(buffer.str(), path);
+}
+
+}  // namespace ecotraj::dynamics

@@ -1,0 +1,51 @@
+// Reading a URDF (with urdfdom) into the list of joints from the root link to the single tip link.
+//
+// Accepted: a serial chain, i.e. every link has at most one child joint, of `revolute`,
+// `continuous` (no position limits) and `fixed` joints. Refused, with a message naming the
+// offending link or joint: a file that is missing or not valid URDF, a branched tree, and
+// prismatic, floating or planar joints. Fixed joints are kept here; Model building merges them.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "dynamics/model.h"
+
+namespace ecotraj::dynamics {
+
+/// Error raised for any unusable robot description (URDF or actuator file).
+class RobotDescriptionError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// One joint of the chain and the link it carries.
+struct UrdfChainElement {
+  enum class Type { kRevolute, kContinuous, kFixed };
+  std::string joint_name;
+  Type type = Type::kFixed;
+  Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  ///< child frame in parent frame at q = 0
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();           ///< unit, in the child frame
+  JointLimits limits;
+  std::string child_link;
+  BodyInertia child_inertia;  ///< of the child link, in the child link frame
+};
+
+struct UrdfChain {
+  std::string robot_name;
+  std::string root_link;
+  BodyInertia root_inertia;
+  std::vector<UrdfChainElement> elements;  ///< root to tip
+};
+
+/// Parses URDF text. `source` names it in error messages (a path or "<string>").
+UrdfChain ParseUrdfChain(const std::string& xml, const std::string& source);
+
+/// Reads and parses a URDF file.
+UrdfChain ReadUrdfChain(const std::string& path);
+
+}  // namespace ecotraj::dynamics

@@ -1,0 +1,125 @@
+// Loading robots: shipped models, user paths, and refusal of bad descriptions.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "dynamics/robot_loader.h"
+
+namespace ecotraj::dynamics {
+namespace {
+
+const char* kOneJointActuators = R"({"format": "ecotraj-actuators", "version": 1,
+  "joints": {"j1": {"r": 1.0}}})";
+
+std::string Urdf(const std::string& body) {
+  return "<?xml version=\"1.0\"?><robot name=\"t\">" + body + "</robot>";
+}
+
+const char* kLink = R"(<link name="%s"><inertial><origin xyz="0 0 0"/><mass value="1"/>
+  <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>)";
+
+std::string Link(const std::string& name) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf, kLink, name.c_str());
+  return buf;
+}
+
+std::string Joint(const std::string& name, const std::string& type, const std::string& parent,
+                  const std::string& child, const std::string& extra = "") {
+  return "<joint name=\"" + name + "\" type=\"" + type + "\"><parent link=\"" + parent +
+         "\"/><child link=\"" + child + "\"/><origin xyz=\"0 0 0.1\" rpy=\"0 0 0\"/>"
+         "<axis xyz=\"0 0 1\"/>" + extra + "</joint>";
+}
+
+const std::string kLimit = "<limit lower=\"-1\" upper=\"1\" effort=\"10\" velocity=\"1\"/>";
+
+void ExpectError(const std::string& urdf, const std::string& actuators, const std::string& needle) {
+  try {
+    LoadRobotFromStrings(urdf, actuators);
+    FAIL() << "no error; expected one mentioning '" << needle << "'";
+  } catch (const RobotDescriptionError& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
+TEST(RobotLoader, ShippedRobotsLoad) {
+  EXPECT_EQ(ShippedRobotNames(), (std::vector<std::string>{"pendulum", "scara", "ur5e"}));
+  const Robot ur5e = LoadRobot("ur5e");
+  EXPECT_EQ(ur5e.model.nv(), 6);
+  EXPECT_EQ(ur5e.model.tool_frame, "tool0");
+  EXPECT_EQ(ur5e.kdl_chain.getNrOfJoints(), 6u);
+  EXPECT_EQ(ur5e.kdl_chain.getNrOfSegments(), 9u);  // 6 joints + 3 fixed
+  EXPECT_NEAR(ur5e.model.limits[2].upper, M_PI, 1e-15);
+  EXPECT_NEAR(ur5e.model.limits[3].effort, 28.0, 1e-15);
+  // r = R_a / (k_t N)^2 from the motor values.
+  EXPECT_NEAR(ur5e.model.actuators[0].r, 0.30 / std::pow(0.125 * 101, 2), 1e-15);
+  const Robot pendulum = LoadRobot("pendulum");
+  EXPECT_EQ(pendulum.model.nv(), 1);
+  EXPECT_TRUE(std::isinf(pendulum.model.limits[0].upper));  // continuous joint
+  EXPECT_DOUBLE_EQ(pendulum.model.actuators[0].r, 1.0);
+}
+
+TEST(RobotLoader, ResolvesUserPaths) {
+  const auto dir = std::filesystem::temp_directory_path() / "ecotraj_loader_test";
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream(dir / "arm.urdf") << Urdf(Link("base") + Joint("j1", "revolute", "base", "l1", kLimit) + Link("l1"));
+    std::ofstream(dir / "arm.actuators.json") << kOneJointActuators;
+  }
+  const Robot robot = LoadRobot((dir / "arm.urdf").string());
+  EXPECT_EQ(robot.model.nv(), 1);
+  EXPECT_EQ(robot.actuator_path, (dir / "arm.actuators.json").string());
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RobotLoader, FixedJointsAreMergedIntoTheirBody) {
+  // A 1 kg link and a 1 kg fixed child 0.2 m further along x: one body of 2 kg, CoM at x = 0.1.
+  const std::string fixed = "<joint name=\"f\" type=\"fixed\"><parent link=\"l1\"/><child link=\"l2\"/>"
+                            "<origin xyz=\"0.2 0 0\"/></joint>";
+  const Robot robot = LoadRobotFromStrings(
+      Urdf(Link("base") + Joint("j1", "revolute", "base", "l1", kLimit) + Link("l1") + fixed + Link("l2")),
+      kOneJointActuators);
+  ASSERT_EQ(robot.model.nv(), 1);
+  EXPECT_DOUBLE_EQ(robot.model.bodies[0].mass, 2.0);
+  EXPECT_NEAR(robot.model.bodies[0].com.x(), 0.1, 1e-15);
+  EXPECT_NEAR(robot.model.bodies[0].inertia(2, 2), 0.2 + 2 * 0.01, 1e-15);
+  EXPECT_NEAR(robot.model.tool_placement.translation().x(), 0.2, 1e-15);
+}
+
+TEST(RobotLoader, RefusesBadUrdf) {
+  EXPECT_THROW(LoadRobot("/nonexistent/robot.urdf"), RobotDescriptionError);
+  EXPECT_THROW(LoadRobot("no_such_robot"), RobotDescriptionError);
+  ExpectError("<robot name=", kOneJointActuators, "not valid URDF");
+  ExpectError(Urdf(Link("base") + Joint("j1", "prismatic", "base", "l1", kLimit) + Link("l1")),
+              kOneJointActuators, "joint 'j1' is prismatic");
+  ExpectError(Urdf(Link("base") + Joint("j1", "floating", "base", "l1") + Link("l1")),
+              kOneJointActuators, "floating");
+  ExpectError(Urdf(Link("base") + Joint("j1", "revolute", "base", "l1", kLimit) + Link("l1") +
+                   Joint("j2", "revolute", "base", "l2", kLimit) + Link("l2")),
+              kOneJointActuators, "link 'base' has 2 child joints");
+  ExpectError(Urdf(Link("base") + Joint("f", "fixed", "base", "l1") + Link("l1")), "{}",
+              "no revolute or continuous joint");
+}
+
+TEST(RobotLoader, RefusesBadActuatorFiles) {
+  const std::string urdf = Urdf(Link("base") + Joint("j1", "revolute", "base", "l1", kLimit) + Link("l1"));
+  ExpectError(urdf, "{not json", "not valid JSON");
+  ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 1, "joints": {}})",
+              "joint 'j1' is missing");
+  ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 1,
+      "joints": {"j1": {"r": 1}, "j9": {"r": 1}}})", "unknown joint 'j9'");
+  ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 1,
+      "joints": {"j1": {"r": -1}}})", "'r' = -1 is negative");
+  ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 1,
+      "joints": {"j1": {"r": 1, "viscous": 0.1}}})", "unknown key 'viscous'");
+  ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 1,
+      "joints": {"j1": {"r": 1, "coulomb_friction_nm": 1}}})", "coulomb_smoothing");
+  ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 2, "joints": {}})", "version");
+  ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 1,
+      "joints": {"j1": {"armature_resistance_ohm": 1}}})", "need");
+}
+
+}  // namespace
+}  // namespace ecotraj::dynamics
