@@ -1,1 +1,2 @@
 add_subdirectory(dynamics)
+add_subdirectory(experiments)

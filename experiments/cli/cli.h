@@ -1,0 +1,18 @@
+// The `ecotraj` command line, callable in-process.
+//
+//   ecotraj dynamics --robot NAME|PATH [--actuators FILE] --q a,b,... [--v ...] [--a ...] [--json]
+//
+// Exit status: 0 on success, 1 when the input is refused (bad robot, wrong sizes, NaN, ...) or a
+// run fails, 2 for command-line usage errors. Errors go to `err` as one line naming the problem.
+#pragma once
+
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+namespace ecotraj::cli {
+
+/// Runs the command line with `args` (without the program name).
+int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
+}  // namespace ecotraj::cli

@@ -1,0 +1,48 @@
+#include "experiments/cli/parse.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <vector>
+
+namespace ecotraj::cli {
+
+Eigen::VectorXd ParseVector(const std::string& text, const std::string& what) {
+  std::vector<double> values;
+  size_t start = 0;
+  if (text.empty()) throw InputError(what + " is empty");
+  while (true) {
+    const size_t comma = text.find(',', start);
+    const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos
+                                                                            : comma - start);
+    const int index = static_cast<int>(values.size()) + 1;
+    const char* begin = item.c_str();
+    char* end = nullptr;
+    errno = 0;
+    const double x = std::strtod(begin, &end);
+    while (end && (*end == ' ' || *end == '\t')) ++end;
+    if (item.find_first_not_of(" \t") == std::string::npos || end == begin || *end != '\0') {
+      throw InputError(what + " entry " + std::to_string(index) + " ('" + item +
+                       "') is not a number");
+    }
+    if (!std::isfinite(x) || errno == ERANGE) {
+      throw InputError(what + " entry " + std::to_string(index) + " ('" + item +
+                       "') is not finite");
+    }
+    values.push_back(x);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+void CheckSize(const Eigen::VectorXd& x, int size, const std::string& what,
+               const std::string& robot) {
+  if (x.size() != size) {
+    throw InputError(what + " has " + std::to_string(x.size()) +
+                     (x.size() == 1 ? " entry" : " entries") + ", the " + robot + " has " +
+                     std::to_string(size) + (size == 1 ? " joint" : " joints"));
+  }
+}
+
+}  // namespace ecotraj::cli

@@ -1,0 +1,23 @@
+// Parsing and checking of command-line values; errors are InputError with an exact message.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Core>
+
+namespace ecotraj::cli {
+
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Parses "a,b,c" into finite doubles. `what` names the option in messages ("--q").
+Eigen::VectorXd ParseVector(const std::string& text, const std::string& what);
+
+/// Checks that `x` has `size` entries: "--q has 5 entries, the ur5e has 6 joints".
+void CheckSize(const Eigen::VectorXd& x, int size, const std::string& what,
+               const std::string& robot);
+
+}  // namespace ecotraj::cli
