@@ -52,6 +52,7 @@ endif()
 set(ECOTRAJ_MODELS_DIR "${PROJECT_SOURCE_DIR}/dynamics/models")
 
 add_subdirectory(dynamics)
+add_subdirectory(ocp)
 
 if(BUILD_TESTING)
   enable_testing()

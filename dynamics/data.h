@@ -6,14 +6,51 @@
 // force [n_O; f] (moment about the root origin; force). Spatial inertias are 6x6 about the origin.
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <vector>
 
 #include "dynamics/model.h"
 
 namespace ecotraj::dynamics {
+
+/// Spatial inertia about the root origin in compact form: mass m, first moment h = m c, and
+/// rotational inertia I_O about the origin. As a 6x6 matrix [[I_O, h x], [-h x, m 1]].
+template <typename T>
+struct SpatialInertiaTpl {
+  using Vector3 = Eigen::Matrix<T, 3, 1>;
+  using Matrix3 = Eigen::Matrix<T, 3, 3>;
+  using Vector6 = Eigen::Matrix<T, 6, 1>;
+  T mass = T(0);
+  Vector3 h = Vector3::Zero();
+  Matrix3 rotational = Matrix3::Zero();
+
+  /// Momentum I m of a motion m = [omega; v]: [I_O omega + h x v; m v - h x omega].
+  EIGEN_ALWAYS_INLINE Vector6 Apply(const Vector6& m) const {
+    Vector6 out;
+    const auto w = m.template head<3>();
+    const auto v = m.template tail<3>();
+    out.template head<3>() = rotational * w + h.cross(v);
+    out.template tail<3>() = mass * v - h.cross(w);
+    return out;
+  }
+  SpatialInertiaTpl& operator+=(const SpatialInertiaTpl& o) {
+    mass += o.mass;
+    h += o.h;
+    rotational += o.rotational;
+    return *this;
+  }
+  Eigen::Matrix<T, 6, 6> Matrix() const {
+    Eigen::Matrix<T, 6, 6> out;
+    Matrix3 hx;
+    hx << T(0), -h(2), h(1), h(2), T(0), -h(0), -h(1), h(0), T(0);
+    out.template topLeftCorner<3, 3>() = rotational;
+    out.template topRightCorner<3, 3>() = hx;
+    out.template bottomLeftCorner<3, 3>() = -hx;
+    out.template bottomRightCorner<3, 3>() = mass * Matrix3::Identity();
+    return out;
+  }
+};
 
 template <typename T>
 struct DataTpl {
@@ -30,26 +67,28 @@ struct DataTpl {
   int nv = 0;
 
   // Kinematics (ForwardKinematics), per joint i, in the root frame.
-  std::vector<Matrix3> rotation;     ///< orientation of joint frame i
-  std::vector<Vector3> translation;  ///< origin of joint frame i, m
-  std::vector<Vector6> S;            ///< joint motion axis (unit twist)
+  std::vector<Matrix3> rotation;        ///< orientation of joint frame i
+  std::vector<Vector3> translation;     ///< origin of joint frame i, m
+  std::vector<Vector6> S;               ///< joint motion axis (unit twist)
+  std::vector<Matrix3> local_rotation;  ///< Rnea: rotation from the parent's frame into frame i
 
-  // Inverse dynamics (Rnea).
-  std::vector<Vector6> v;        ///< spatial velocity of body i
-  std::vector<Vector6> a;        ///< spatial acceleration of body i, gravity included as -g
-  std::vector<Vector6> S_dot;    ///< time derivative of S_i = v_i x S_i
-  std::vector<Matrix6> inertia;  ///< spatial inertia of body i
-  std::vector<Vector6> f;        ///< after the backward pass: total force on the subtree of i
-  VectorX tau_rigid_body;        ///< RNEA without friction (reflected rotor inertia included)
-  VectorX tau_friction;          ///< f_v v + f_c tanh(v / eps)
-  VectorX tau;                   ///< their sum
+  // Inverse dynamics. Rnea leaves v, a and f in joint frame i (local frames); the world-frame
+  // pass of ComputeRneaDerivatives and ForwardDynamics leaves them in the root frame.
+  std::vector<Vector6> v;      ///< spatial velocity of body i
+  std::vector<Vector6> a;      ///< spatial acceleration of body i, gravity included as -g
+  std::vector<Vector6> S_dot;  ///< time derivative of S_i = v_i x S_i
+  std::vector<SpatialInertiaTpl<T>> inertia;  ///< spatial inertia of body i
+  std::vector<Vector6> f;  ///< after the backward pass: total force on the subtree of i
+  VectorX tau_rigid_body;  ///< RNEA without friction (reflected rotor inertia included)
+  VectorX tau_friction;    ///< f_v v + f_c tanh(v / eps)
+  VectorX tau;             ///< their sum
 
   // Derivatives (ComputeRneaDerivatives) and mass matrix (ComputeMassMatrix).
-  std::vector<Matrix6> composite_inertia;  ///< IC_i = sum of inertia over the subtree of i
-  std::vector<Matrix6> composite_b;        ///< BC_i, see rnea_derivatives.h
-  MatrixX dtau_dq;                         ///< d tau / d q
-  MatrixX dtau_dv;                         ///< d tau / d v (friction included)
-  MatrixX M;                               ///< d tau / d a = mass matrix (rotor inertia included)
+  std::vector<SpatialInertiaTpl<T>> composite_inertia;  ///< IC_i: sum over the subtree of i
+  std::vector<Matrix6> composite_b;                     ///< BC_i, see rnea_derivatives.h
+  MatrixX dtau_dq;                                      ///< d tau / d q
+  MatrixX dtau_dv;                                      ///< d tau / d v (friction included)
+  MatrixX M;  ///< d tau / d a = mass matrix (rotor inertia included)
 
   // Forward dynamics (ForwardDynamics).
   VectorX ddq;  ///< joint accelerations
@@ -64,15 +103,16 @@ DataTpl<T>::DataTpl(const Model& model) : nv(model.nv()) {
   rotation.assign(n, Matrix3::Identity());
   translation.assign(n, Vector3::Zero());
   S.assign(n, Vector6::Zero());
+  local_rotation.assign(n, Matrix3::Identity());
   v.assign(n, Vector6::Zero());
   a.assign(n, Vector6::Zero());
   S_dot.assign(n, Vector6::Zero());
-  inertia.assign(n, Matrix6::Zero());
+  inertia.assign(n, SpatialInertiaTpl<T>());
   f.assign(n, Vector6::Zero());
   tau_rigid_body = VectorX::Zero(nv);
   tau_friction = VectorX::Zero(nv);
   tau = VectorX::Zero(nv);
-  composite_inertia.assign(n, Matrix6::Zero());
+  composite_inertia.assign(n, SpatialInertiaTpl<T>());
   composite_b.assign(n, Matrix6::Zero());
   dtau_dq = MatrixX::Zero(nv, nv);
   dtau_dv = MatrixX::Zero(nv, nv);

@@ -1,9 +1,8 @@
 #include "dynamics/model.h"
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <sstream>
-
-#include <Eigen/Eigenvalues>
 
 namespace ecotraj::dynamics {
 
@@ -36,18 +35,22 @@ bool Model::IsValid(std::string* error) const {
   if (!gravity.allFinite()) return fail("gravity is not finite");
   for (size_t i = 0; i < n; ++i) {
     const std::string& j = joint_names[i];
-    if (!joint_placement[i].matrix().allFinite()) return fail("joint '" + j + "': placement not finite");
+    if (!joint_placement[i].matrix().allFinite())
+      return fail("joint '" + j + "': placement not finite");
     if (!joint_axis[i].allFinite() || std::abs(joint_axis[i].norm() - 1.0) > 1e-9) {
       return fail("joint '" + j + "': axis is not a unit vector");
     }
     const BodyInertia& b = bodies[i];
     if (!std::isfinite(b.mass) || b.mass < 0.0) return fail("joint '" + j + "': negative mass");
-    if (!b.com.allFinite() || !b.inertia.allFinite()) return fail("joint '" + j + "': inertia not finite");
+    if (!b.com.allFinite() || !b.inertia.allFinite())
+      return fail("joint '" + j + "': inertia not finite");
     if ((b.inertia - b.inertia.transpose()).cwiseAbs().maxCoeff() > 1e-12) {
       return fail("joint '" + j + "': inertia tensor is not symmetric");
     }
-    const double min_eig = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(b.inertia).eigenvalues()(0);
-    if (min_eig < -1e-12) return fail("joint '" + j + "': inertia tensor is not positive semidefinite");
+    const double min_eig =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(b.inertia).eigenvalues()(0);
+    if (min_eig < -1e-12)
+      return fail("joint '" + j + "': inertia tensor is not positive semidefinite");
     const JointLimits& l = limits[i];
     if (std::isnan(l.lower) || std::isnan(l.upper) || l.lower > l.upper) {
       return fail("joint '" + j + "': lower limit is above upper limit");

@@ -4,17 +4,16 @@
 //
 // Frames. Frame "root" is the URDF's root link. Joint frame i (0-based) is the URDF child-link
 // frame of the i-th movable joint: at q_i = 0 it sits at `joint_placement[i]` in joint frame i-1
-// (in the root frame for i = 0), and it rotates by q_i about `joint_axis[i]` (a unit vector in joint
-// frame i). Body i is everything rigidly attached to joint frame i (the child link and every link
-// hanging from it by fixed joints, merged). The tool frame is the chain's last link, at
+// (in the root frame for i = 0), and it rotates by q_i about `joint_axis[i]` (a unit vector in
+// joint frame i). Body i is everything rigidly attached to joint frame i (the child link and every
+// link hanging from it by fixed joints, merged). The tool frame is the chain's last link, at
 // `tool_placement` in joint frame n-1. Units: SI (m, kg, rad, s, N m).
 #pragma once
 
-#include <string>
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <string>
+#include <vector>
 
 #include "dynamics/actuator.h"
 
@@ -22,9 +21,9 @@ namespace ecotraj::dynamics {
 
 /// Mass properties of a rigid body in the body's frame.
 struct BodyInertia {
-  double mass = 0.0;                                        ///< kg
-  Eigen::Vector3d com = Eigen::Vector3d::Zero();            ///< centre of mass, m
-  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();        ///< about the CoM, kg m^2
+  double mass = 0.0;                                  ///< kg
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();      ///< centre of mass, m
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  ///< about the CoM, kg m^2
 
   /// Adds `other`, given in a frame placed at `pose` in this body's frame (parallel-axis theorem).
   void Merge(const BodyInertia& other, const Eigen::Isometry3d& pose);
@@ -40,12 +39,12 @@ struct JointLimits {
 
 struct Model {
   std::string name;
-  std::vector<std::string> joint_names;          ///< n
+  std::vector<std::string> joint_names;            ///< n
   std::vector<Eigen::Isometry3d> joint_placement;  ///< n, see the file comment
-  std::vector<Eigen::Vector3d> joint_axis;       ///< n, unit vectors
-  std::vector<BodyInertia> bodies;               ///< n
-  std::vector<JointLimits> limits;               ///< n
-  std::vector<Actuator> actuators;               ///< n
+  std::vector<Eigen::Vector3d> joint_axis;         ///< n, unit vectors
+  std::vector<BodyInertia> bodies;                 ///< n
+  std::vector<JointLimits> limits;                 ///< n
+  std::vector<Actuator> actuators;                 ///< n
   Eigen::Isometry3d tool_placement = Eigen::Isometry3d::Identity();
   std::string tool_frame = "tool";
   Eigen::Vector3d gravity{0.0, 0.0, -9.81};  ///< in the root frame, m / s^2

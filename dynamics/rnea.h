@@ -55,12 +55,12 @@ const VectorXT<T>& ForwardDynamics(const Model& model, DataTpl<T>& data, ConstRe
 extern template void ForwardKinematics<double>(const Model&, Data&, ConstRefVector<double>);
 extern template Eigen::Isometry3d ToolPose<double>(const Model&, const Data&);
 extern template const Eigen::VectorXd& Rnea<double>(const Model&, Data&, ConstRefVector<double>,
-                                                     ConstRefVector<double>, ConstRefVector<double>);
+                                                    ConstRefVector<double>, ConstRefVector<double>);
 extern template const Eigen::MatrixXd& ComputeMassMatrix<double>(const Model&, Data&,
-                                                                  ConstRefVector<double>);
+                                                                 ConstRefVector<double>);
 extern template const Eigen::VectorXd& ForwardDynamics<double>(const Model&, Data&,
-                                                                ConstRefVector<double>,
-                                                                ConstRefVector<double>,
-                                                                ConstRefVector<double>);
+                                                               ConstRefVector<double>,
+                                                               ConstRefVector<double>,
+                                                               ConstRefVector<double>);
 
 }  // namespace ecotraj::dynamics

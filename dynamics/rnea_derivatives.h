@@ -24,7 +24,6 @@ void ComputeRneaDerivatives(const Model& model, DataTpl<T>& data, ConstRefVector
                             ConstRefVector<T> v, ConstRefVector<T> a);
 
 extern template void ComputeRneaDerivatives<double>(const Model&, Data&, ConstRefVector<double>,
-                                                    ConstRefVector<double>,
-                                                    ConstRefVector<double>);
+                                                    ConstRefVector<double>, ConstRefVector<double>);
 
 }  // namespace ecotraj::dynamics

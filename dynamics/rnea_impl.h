@@ -21,7 +21,7 @@ template <typename T>
 using Mat6 = Eigen::Matrix<T, 6, 6>;
 
 template <typename T>
-Mat3<T> Skew(const Vec3<T>& w) {
+EIGEN_ALWAYS_INLINE Mat3<T> Skew(const Vec3<T>& w) {
   Mat3<T> k;
   k << T(0), -w(2), w(1), w(2), T(0), -w(0), -w(1), w(0), T(0);
   return k;
@@ -29,7 +29,7 @@ Mat3<T> Skew(const Vec3<T>& w) {
 
 /// Motion cross product m1 x m2.
 template <typename T>
-Vec6<T> CrossMotion(const Vec6<T>& m1, const Vec6<T>& m2) {
+EIGEN_ALWAYS_INLINE Vec6<T> CrossMotion(const Vec6<T>& m1, const Vec6<T>& m2) {
   Vec6<T> out;
   out.template head<3>() = m1.template head<3>().cross(m2.template head<3>());
   out.template tail<3>() = m1.template head<3>().cross(m2.template tail<3>()) +
@@ -39,7 +39,7 @@ Vec6<T> CrossMotion(const Vec6<T>& m1, const Vec6<T>& m2) {
 
 /// Force cross product m x* f.
 template <typename T>
-Vec6<T> CrossForce(const Vec6<T>& m, const Vec6<T>& f) {
+EIGEN_ALWAYS_INLINE Vec6<T> CrossForce(const Vec6<T>& m, const Vec6<T>& f) {
   Vec6<T> out;
   out.template head<3>() = m.template head<3>().cross(f.template head<3>()) +
                            m.template tail<3>().cross(f.template tail<3>());
@@ -69,30 +69,45 @@ Mat6<T> ForceCrossBarMatrix(const Vec6<T>& h) {
   return out;
 }
 
-/// Rotation by angle q about the unit axis (Rodrigues).
+/// r0 * Rot(axis, q): cheap for coordinate axes (the usual URDF case), Rodrigues otherwise.
 template <typename T>
-Mat3<T> AxisRotation(const Eigen::Vector3d& axis, const T& q) {
+EIGEN_ALWAYS_INLINE Mat3<T> RotateAboutAxis(const Mat3<T>& r0, const Eigen::Vector3d& axis,
+                                            const T& q) {
   using std::cos;
   using std::sin;
   const T c = cos(q);
   const T s = sin(q);
-  const Mat3<T> k = Skew<T>(axis.cast<T>());
+  for (int k = 0; k < 3; ++k) {
+    const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+    if (axis(k1) == 0.0 && axis(k2) == 0.0) {
+      // Rotation about +-e_k: columns k1, k2 rotate in their plane.
+      const T sk = axis(k) > 0.0 ? s : T(-s);
+      Mat3<T> out;
+      out.col(k) = r0.col(k);
+      out.col(k1) = c * r0.col(k1) + sk * r0.col(k2);
+      out.col(k2) = c * r0.col(k2) - sk * r0.col(k1);
+      return out;
+    }
+  }
+  const Mat3<T> kx = Skew<T>(axis.cast<T>());
   const Mat3<T> aat = (axis * axis.transpose()).cast<T>();
-  return c * Mat3<T>::Identity() + s * k + (T(1) - c) * aat;
+  return r0 * (c * Mat3<T>::Identity() + s * kx + (T(1) - c) * aat);
 }
 
 /// Spatial inertia about the root origin of a body at (rotation, translation).
 template <typename T>
-Mat6<T> SpatialInertia(const BodyInertia& body, const Mat3<T>& rotation, const Vec3<T>& translation) {
-  const T m(body.mass);
+EIGEN_ALWAYS_INLINE SpatialInertiaTpl<T> WorldInertia(const BodyInertia& body,
+                                                      const Mat3<T>& rotation,
+                                                      const Vec3<T>& translation) {
+  SpatialInertiaTpl<T> out;
+  out.mass = T(body.mass);
   const Vec3<T> c = translation + rotation * body.com.cast<T>();
-  const Mat3<T> ic = rotation * body.inertia.cast<T>() * rotation.transpose();
-  const Mat3<T> ch = Skew<T>(Vec3<T>(m * c));
-  Mat6<T> out;
-  out.template topLeftCorner<3, 3>() = ic + m * (c.squaredNorm() * Mat3<T>::Identity() - c * c.transpose());
-  out.template topRightCorner<3, 3>() = ch;
-  out.template bottomLeftCorner<3, 3>() = -ch;
-  out.template bottomRightCorner<3, 3>() = m * Mat3<T>::Identity();
+  out.h = out.mass * c;
+  const Mat3<T> ri = rotation * body.inertia.cast<T>();
+  out.rotational.noalias() = ri * rotation.transpose();
+  // Parallel axis: + m (|c|^2 1 - c c^T) = m |c|^2 1 - h c^T.
+  out.rotational.noalias() -= out.h * c.transpose();
+  out.rotational.diagonal().array() += out.mass * c.squaredNorm();
   return out;
 }
 
@@ -111,8 +126,9 @@ void RneaPass(const Model& model, DataTpl<T>& data, ConstRefVector<T> q, ConstRe
     data.v[i] = v_parent + data.S[i] * v(i);
     data.S_dot[i] = CrossMotion<T>(data.v[i], data.S[i]);
     data.a[i] = a_parent + data.S_dot[i] * v(i) + data.S[i] * qdd;
-    data.inertia[i] = SpatialInertia<T>(model.bodies[i], data.rotation[i], data.translation[i]);
-    data.f[i] = data.inertia[i] * data.a[i] + CrossForce<T>(data.v[i], data.inertia[i] * data.v[i]);
+    data.inertia[i] = WorldInertia<T>(model.bodies[i], data.rotation[i], data.translation[i]);
+    data.f[i] = data.inertia[i].Apply(data.a[i]) +
+                CrossForce<T>(data.v[i], data.inertia[i].Apply(data.v[i]));
     v_parent = data.v[i];
     a_parent = data.a[i];
   }
@@ -126,6 +142,76 @@ void RneaPass(const Model& model, DataTpl<T>& data, ConstRefVector<T> q, ConstRe
   }
 }
 
+/// Inverse dynamics in joint-local frames (Featherstone's RNEA), the fast path of Rnea. Body i's
+/// velocity and acceleration are expressed in joint frame i, so the constant local inertias are
+/// used as they are and no world kinematics is needed. Writes data.tau* only; a == nullptr means
+/// zero joint accelerations.
+template <typename T>
+void RneaLocal(const Model& model, DataTpl<T>& data, ConstRefVector<T> q, ConstRefVector<T> v,
+               const Eigen::Ref<const typename DataTpl<T>::VectorX>* a) {
+  using std::cos;
+  using std::sin;
+  const int n = model.nv();
+  assert(q.size() == n && v.size() == n && (a == nullptr || a->size() == n));
+  // Motion transform parent -> i: omega' = E omega, v' = E (v - r x omega); E = Rot(q)^T R^T.
+  Vec6<T> v_parent = Vec6<T>::Zero();
+  Vec6<T> a_parent;
+  a_parent << T(0), T(0), T(0), -model.gravity.cast<T>();
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Isometry3d& x = model.joint_placement[i];
+    const Eigen::Vector3d& axis = model.joint_axis[i];
+    const Mat3<T> e = RotateAboutAxis<T>(x.linear().cast<T>(), axis, q(i)).transpose();
+    const Vec3<T> r = x.translation().cast<T>();
+    auto transform = [&](const Vec6<T>& m) {
+      Vec6<T> out;
+      out.template head<3>().noalias() = e * m.template head<3>();
+      out.template tail<3>().noalias() = e * (m.template tail<3>() - r.cross(m.template head<3>()));
+      return out;
+    };
+    const Vec3<T> axis_t = axis.cast<T>();
+    Vec6<T>& vi = data.v[i];
+    vi = transform(v_parent);
+    vi.template head<3>() += axis_t * v(i);
+    // v_i x S_i with S_i = [axis; 0].
+    Vec6<T> vxs;
+    vxs.template head<3>() = vi.template head<3>().cross(axis_t);
+    vxs.template tail<3>() = vi.template tail<3>().cross(axis_t);
+    Vec6<T>& ai = data.a[i];
+    ai = transform(a_parent) + vxs * v(i);
+    if (a) ai.template head<3>() += axis_t * (*a)(i);
+    // Local inertia about the joint origin.
+    const BodyInertia& b = model.bodies[i];
+    SpatialInertiaTpl<T> inertia;
+    inertia.mass = T(b.mass);
+    inertia.h = (b.mass * b.com).cast<T>();
+    inertia.rotational = (b.inertia + b.mass * (b.com.squaredNorm() * Eigen::Matrix3d::Identity() -
+                                                b.com * b.com.transpose()))
+                             .cast<T>();
+    data.f[i] = inertia.Apply(ai) + CrossForce<T>(vi, inertia.Apply(vi));
+    data.local_rotation[i] = e;  // reused by the backward pass
+    v_parent = vi;
+    a_parent = ai;
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    const Actuator& act = model.actuators[i];
+    const T qdd = a ? (*a)(i) : T(0);
+    const Vec6<T>& fi = data.f[i];
+    data.tau_rigid_body(i) =
+        fi.template head<3>().dot(model.joint_axis[i].cast<T>()) + T(act.reflected_inertia) * qdd;
+    data.tau_friction(i) = act.FrictionTorque(v(i));
+    data.tau(i) = data.tau_rigid_body(i) + data.tau_friction(i);
+    if (i > 0) {
+      // Force transform i -> parent: f = E^T f', n = E^T n' + r x f.
+      const Mat3<T>& e = data.local_rotation[i];
+      const Vec3<T> f = e.transpose() * fi.template tail<3>();
+      const Vec3<T> nn = e.transpose() * fi.template head<3>() +
+                         model.joint_placement[i].translation().cast<T>().cross(f);
+      data.f[i - 1].template head<3>() += nn;
+      data.f[i - 1].template tail<3>() += f;
+    }
+  }
+}
+
 /// data.composite_inertia from data.inertia, then data.M.
 template <typename T>
 void MassMatrixFromInertias(const Model& model, DataTpl<T>& data) {
@@ -135,7 +221,7 @@ void MassMatrixFromInertias(const Model& model, DataTpl<T>& data) {
     if (i + 1 < n) data.composite_inertia[i] += data.composite_inertia[i + 1];
   }
   for (int j = 0; j < n; ++j) {
-    const Vec6<T> gamma = data.composite_inertia[j] * data.S[j];
+    const Vec6<T> gamma = data.composite_inertia[j].Apply(data.S[j]);
     for (int k = 0; k <= j; ++k) {
       data.M(k, j) = data.S[k].dot(gamma);
       data.M(j, k) = data.M(k, j);
@@ -159,7 +245,7 @@ void ForwardKinematics(const Model& model, DataTpl<T>& data, ConstRefVector<T> q
     const Mat3<T> r0 = r_parent * x.linear().cast<T>();
     const Vec3<T> p = p_parent + r_parent * x.translation().cast<T>();
     const Vec3<T> z = r0 * model.joint_axis[i].cast<T>();
-    data.rotation[i] = r0 * internal::AxisRotation<T>(model.joint_axis[i], q(i));
+    data.rotation[i] = internal::RotateAboutAxis<T>(r0, model.joint_axis[i], q(i));
     data.translation[i] = p;
     data.S[i].template head<3>() = z;
     data.S[i].template tail<3>() = p.cross(z);
@@ -182,7 +268,7 @@ Eigen::Transform<T, 3, Eigen::Isometry> ToolPose(const Model& model, const DataT
 template <typename T>
 const VectorXT<T>& Rnea(const Model& model, DataTpl<T>& data, ConstRefVector<T> q,
                         ConstRefVector<T> v, ConstRefVector<T> a) {
-  internal::RneaPass<T>(model, data, q, v, &a);
+  internal::RneaLocal<T>(model, data, q, v, &a);
   return data.tau;
 }
 
@@ -192,7 +278,7 @@ const typename DataTpl<T>::MatrixX& ComputeMassMatrix(const Model& model, DataTp
   ForwardKinematics<T>(model, data, q);
   for (int i = 0; i < model.nv(); ++i) {
     data.inertia[i] =
-        internal::SpatialInertia<T>(model.bodies[i], data.rotation[i], data.translation[i]);
+        internal::WorldInertia<T>(model.bodies[i], data.rotation[i], data.translation[i]);
   }
   internal::MassMatrixFromInertias(model, data);
   return data.M;
@@ -221,13 +307,13 @@ void ComputeRneaDerivatives(const Model& model, DataTpl<T>& data, ConstRefVector
 
   // Subtree sums IC_k and BC_k; B_i = -(A + A^T) + X(I_i v_i) with A = I_i (v_i x).
   for (int i = n - 1; i >= 0; --i) {
-    const Mat6<T>& inertia = data.inertia[i];
+    const Mat6<T> inertia = data.inertia[i].Matrix();
     const Mat6<T> a_mat = inertia * internal::CrossMotionMatrix<T>(data.v[i]);
     Mat6<T>& bc = data.composite_b[i];
-    bc = internal::ForceCrossBarMatrix<T>(Vec6<T>(inertia * data.v[i]));
+    bc = internal::ForceCrossBarMatrix<T>(data.inertia[i].Apply(data.v[i]));
     bc -= a_mat;
     bc -= a_mat.transpose();
-    data.composite_inertia[i] = inertia;
+    data.composite_inertia[i] = data.inertia[i];
     if (i + 1 < n) {
       bc += data.composite_b[i + 1];
       data.composite_inertia[i] += data.composite_inertia[i + 1];
@@ -242,18 +328,18 @@ void ComputeRneaDerivatives(const Model& model, DataTpl<T>& data, ConstRefVector
     const Vec6<T>& sd_j = data.S_dot[j];
     const Vec6<T> u_j = CrossMotion<T>(v_parent, sd_j) + CrossMotion<T>(a_parent, s_j);
     for (int k = j; k < n; ++k) {
-      const Vec6<T> gamma = data.composite_inertia[k] * data.S[k];
+      const Vec6<T> gamma = data.composite_inertia[k].Apply(data.S[k]);
       const Vec6<T> beta = data.composite_b[k].transpose() * data.S[k];
       data.dtau_dq(k, j) = beta.dot(sd_j) + gamma.dot(u_j);
       data.dtau_dv(k, j) = beta.dot(s_j) + T(2) * gamma.dot(sd_j);
       data.M(k, j) = gamma.dot(s_j);
     }
     if (j > 0) {
-      const Mat6<T>& ic = data.composite_inertia[j];
+      const SpatialInertiaTpl<T>& ic = data.composite_inertia[j];
       const Mat6<T>& bc = data.composite_b[j];
-      const Vec6<T> g = bc * sd_j + ic * u_j + CrossForce<T>(s_j, data.f[j]);
-      const Vec6<T> h = bc * s_j + T(2) * (ic * sd_j);
-      const Vec6<T> gamma = ic * s_j;
+      const Vec6<T> g = bc * sd_j + ic.Apply(u_j) + CrossForce<T>(s_j, data.f[j]);
+      const Vec6<T> h = bc * s_j + T(2) * ic.Apply(sd_j);
+      const Vec6<T> gamma = ic.Apply(s_j);
       for (int k = 0; k < j; ++k) {
         data.dtau_dq(k, j) = data.S[k].dot(g);
         data.dtau_dv(k, j) = data.S[k].dot(h);

@@ -5,10 +5,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-
-#include <nlohmann/json.hpp>
 
 #include "dynamics/kdl_chain.h"
 
@@ -68,7 +67,8 @@ Model BuildModel(const UrdfChain& chain) {
     ++body;
   }
   if (model.joint_names.empty()) {
-    throw RobotDescriptionError("robot '" + chain.robot_name + "' has no revolute or continuous joint");
+    throw RobotDescriptionError("robot '" + chain.robot_name +
+                                "' has no revolute or continuous joint");
   }
   model.tool_placement = pending;
   model.tool_frame = chain.elements.back().child_link;
@@ -84,8 +84,8 @@ void ApplyActuatorJson(const std::string& json_text, const std::string& source, 
   }
   const std::string where = "actuator file '" + source + "'";
   if (!doc.is_object()) throw RobotDescriptionError(where + ": top level must be an object");
-  static const std::set<std::string> kTopKeys = {"format", "version", "gravity_m_s2", "joints",
-                                                 "comment", "sources"};
+  static const std::set<std::string> kTopKeys = {"format", "version", "gravity_m_s2",
+                                                 "joints", "comment", "sources"};
   for (auto it = doc.begin(); it != doc.end(); ++it) {
     if (!kTopKeys.count(it.key())) {
       throw RobotDescriptionError(where + ": unknown key '" + it.key() + "'");
@@ -114,14 +114,19 @@ void ApplyActuatorJson(const std::string& json_text, const std::string& source, 
     if (model->JointIndex(it.key()) < 0) {
       std::string known;
       for (const auto& n : model->joint_names) known += (known.empty() ? "" : ", ") + n;
-      throw RobotDescriptionError(where + ": unknown joint '" + it.key() + "' (the URDF's movable joints: " +
-                                  known + ")");
+      throw RobotDescriptionError(where + ": unknown joint '" + it.key() +
+                                  "' (the URDF's movable joints: " + known + ")");
     }
   }
-  static const std::set<std::string> kJointKeys = {
-      "r", "armature_resistance_ohm", "torque_constant_nm_per_a", "gear_ratio",
-      "viscous_friction_nms", "coulomb_friction_nm", "coulomb_smoothing_rad_s",
-      "rotor_inertia_kgm2", "comment"};
+  static const std::set<std::string> kJointKeys = {"r",
+                                                   "armature_resistance_ohm",
+                                                   "torque_constant_nm_per_a",
+                                                   "gear_ratio",
+                                                   "viscous_friction_nms",
+                                                   "coulomb_friction_nm",
+                                                   "coulomb_smoothing_rad_s",
+                                                   "rotor_inertia_kgm2",
+                                                   "comment"};
   for (int i = 0; i < model->nv(); ++i) {
     const std::string& name = model->joint_names[i];
     if (!joints.contains(name)) {
@@ -136,8 +141,8 @@ void ApplyActuatorJson(const std::string& json_text, const std::string& source, 
       }
     }
     Actuator act;
-    const bool has_motor = j.contains("armature_resistance_ohm") ||
-                           j.contains("torque_constant_nm_per_a");
+    const bool has_motor =
+        j.contains("armature_resistance_ohm") || j.contains("torque_constant_nm_per_a");
     double gear = 1.0;
     if (j.contains("gear_ratio")) {
       gear = NumberField(j, "gear_ratio", jw);
@@ -151,7 +156,8 @@ void ApplyActuatorJson(const std::string& json_text, const std::string& source, 
     } else if (has_motor) {
       if (!j.contains("armature_resistance_ohm") || !j.contains("torque_constant_nm_per_a") ||
           !j.contains("gear_ratio")) {
-        throw RobotDescriptionError(jw + ": motor values need armature_resistance_ohm, "
+        throw RobotDescriptionError(jw +
+                                    ": motor values need armature_resistance_ohm, "
                                     "torque_constant_nm_per_a and gear_ratio");
       }
       const double kt = NumberField(j, "torque_constant_nm_per_a", jw);
@@ -160,8 +166,10 @@ void ApplyActuatorJson(const std::string& json_text, const std::string& source, 
     } else {
       throw RobotDescriptionError(jw + ": needs 'r' or the motor values");
     }
-    if (j.contains("viscous_friction_nms")) act.viscous_friction = NumberField(j, "viscous_friction_nms", jw);
-    if (j.contains("coulomb_friction_nm")) act.coulomb_friction = NumberField(j, "coulomb_friction_nm", jw);
+    if (j.contains("viscous_friction_nms"))
+      act.viscous_friction = NumberField(j, "viscous_friction_nms", jw);
+    if (j.contains("coulomb_friction_nm"))
+      act.coulomb_friction = NumberField(j, "coulomb_friction_nm", jw);
     if (j.contains("coulomb_smoothing_rad_s")) {
       act.coulomb_smoothing = NumberField(j, "coulomb_smoothing_rad_s", jw);
     }
@@ -215,7 +223,8 @@ Robot LoadRobot(const std::string& name_or_path, const std::string& actuator_pat
                                   "; or give a path to a .urdf file)");
     }
   }
-  if (!fs::exists(urdf)) throw RobotDescriptionError("URDF file '" + urdf.string() + "' does not exist");
+  if (!fs::exists(urdf))
+    throw RobotDescriptionError("URDF file '" + urdf.string() + "' does not exist");
   fs::path actuators = actuator_path;
   if (actuators.empty()) {
     actuators = urdf.parent_path() / (urdf.stem().string() + ".actuators.json");
@@ -226,7 +235,8 @@ Robot LoadRobot(const std::string& name_or_path, const std::string& actuator_pat
   const UrdfChain chain = ReadUrdfChain(robot.urdf_path);
   robot.name = chain.robot_name;
   robot.model = BuildModel(chain);
-  ApplyActuatorJson(ReadFile(robot.actuator_path, "actuator file"), robot.actuator_path, &robot.model);
+  ApplyActuatorJson(ReadFile(robot.actuator_path, "actuator file"), robot.actuator_path,
+                    &robot.model);
   robot.kdl_chain = ToKdlChain(chain);
   std::string why;
   if (!robot.model.IsValid(&why)) {

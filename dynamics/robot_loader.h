@@ -18,7 +18,8 @@
 //         "viscous_friction_nms": 0.1,           // optional, default 0
 //         "coulomb_friction_nm": 0.0,            // optional, default 0
 //         "coulomb_smoothing_rad_s": 0.01,       // required when coulomb_friction_nm > 0
-//         "rotor_inertia_kgm2": 0.0              // optional, motor side (reflected by gear_ratio^2)
+//         "rotor_inertia_kgm2": 0.0              // optional, motor side (reflected by
+//         gear_ratio^2)
 //       }, ...
 //     }
 //   }
@@ -27,10 +28,9 @@
 // file and the problem.
 #pragma once
 
+#include <kdl/chain.hpp>
 #include <string>
 #include <vector>
-
-#include <kdl/chain.hpp>
 
 #include "dynamics/model.h"
 #include "dynamics/urdf_chain.h"

@@ -17,12 +17,11 @@
 // and in UrIkBranch.
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <optional>
 #include <string>
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 
 namespace ecotraj::dynamics {
 
@@ -41,9 +40,10 @@ struct UrGeometry {
 
 /// One of the eight inverse-kinematics branches.
 struct UrIkBranch {
-  bool shoulder_left = false;  ///< theta1 = atan2(p5y, p5x) + acos(d4 / r) + pi/2 (left) or - acos (right)
-  bool elbow_up = false;       ///< theta3 > 0 (up) or theta3 < 0 (down)
-  bool wrist_flip = false;     ///< theta5 < 0 (flip) or theta5 >= 0 (noflip)
+  bool shoulder_left =
+      false;  ///< theta1 = atan2(p5y, p5x) + acos(d4 / r) + pi/2 (left) or - acos (right)
+  bool elbow_up = false;    ///< theta3 > 0 (up) or theta3 < 0 (down)
+  bool wrist_flip = false;  ///< theta5 < 0 (flip) or theta5 >= 0 (noflip)
 
   /// Canonical name, e.g. "right-down-noflip".
   std::string Name() const;
@@ -60,7 +60,8 @@ enum class UrIkStatus {
 };
 
 /// Pose of DH frame 6 in DH frame 0 for joint angles q (radians).
-Eigen::Isometry3d UrForwardKinematics(const UrGeometry& geometry, const Eigen::Matrix<double, 6, 1>& q);
+Eigen::Isometry3d UrForwardKinematics(const UrGeometry& geometry,
+                                      const Eigen::Matrix<double, 6, 1>& q);
 
 /// Joint angles q on `branch` whose forward kinematics is `target` (frame 6 in frame 0).
 /// Angles are wrapped to (-pi, pi]. At a wrist singularity (theta5 = 0) theta6 is set to 0.

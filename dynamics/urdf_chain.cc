@@ -1,13 +1,13 @@
 #include "dynamics/urdf_chain.h"
 
+#include <console_bridge/console.h>
+#include <urdf_parser/urdf_parser.h>
+
 #include <cmath>
 #include <fstream>
 #include <limits>
 #include <mutex>
 #include <sstream>
-
-#include <console_bridge/console.h>
-#include <urdf_parser/urdf_parser.h>
 
 namespace ecotraj::dynamics {
 namespace {
@@ -48,13 +48,20 @@ BodyInertia ToBodyInertia(const urdf::InertialSharedPtr& inertial) {
 
 std::string TypeName(int type) {
   switch (type) {
-    case urdf::Joint::REVOLUTE: return "revolute";
-    case urdf::Joint::CONTINUOUS: return "continuous";
-    case urdf::Joint::PRISMATIC: return "prismatic";
-    case urdf::Joint::FLOATING: return "floating";
-    case urdf::Joint::PLANAR: return "planar";
-    case urdf::Joint::FIXED: return "fixed";
-    default: return "unknown";
+    case urdf::Joint::REVOLUTE:
+      return "revolute";
+    case urdf::Joint::CONTINUOUS:
+      return "continuous";
+    case urdf::Joint::PRISMATIC:
+      return "prismatic";
+    case urdf::Joint::FLOATING:
+      return "floating";
+    case urdf::Joint::PLANAR:
+      return "planar";
+    case urdf::Joint::FIXED:
+      return "fixed";
+    default:
+      return "unknown";
   }
 }
 
@@ -84,7 +91,8 @@ UrdfChain ParseUrdfChain(const std::string& xml, const std::string& source) {
   while (!link->child_joints.empty()) {
     if (link->child_joints.size() > 1) {
       std::string names;
-      for (const auto& j : link->child_joints) names += (names.empty() ? "'" : ", '") + j->name + "'";
+      for (const auto& j : link->child_joints)
+        names += (names.empty() ? "'" : ", '") + j->name + "'";
       throw RobotDescriptionError("URDF '" + source + "': link '" + link->name + "' has " +
                                   std::to_string(link->child_joints.size()) + " child joints (" +
                                   names + "); only serial chains are supported");
@@ -95,9 +103,15 @@ UrdfChain ParseUrdfChain(const std::string& xml, const std::string& source) {
     e.child_link = joint->child_link_name;
     e.origin = ToIsometry(joint->parent_to_joint_origin_transform);
     switch (joint->type) {
-      case urdf::Joint::REVOLUTE: e.type = UrdfChainElement::Type::kRevolute; break;
-      case urdf::Joint::CONTINUOUS: e.type = UrdfChainElement::Type::kContinuous; break;
-      case urdf::Joint::FIXED: e.type = UrdfChainElement::Type::kFixed; break;
+      case urdf::Joint::REVOLUTE:
+        e.type = UrdfChainElement::Type::kRevolute;
+        break;
+      case urdf::Joint::CONTINUOUS:
+        e.type = UrdfChainElement::Type::kContinuous;
+        break;
+      case urdf::Joint::FIXED:
+        e.type = UrdfChainElement::Type::kFixed;
+        break;
       default:
         throw RobotDescriptionError("URDF '" + source + "': joint '" + joint->name + "' is " +
                                     TypeName(joint->type) +

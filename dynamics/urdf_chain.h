@@ -6,12 +6,11 @@
 // prismatic, floating or planar joints. Fixed joints are kept here; Model building merges them.
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 
 #include "dynamics/model.h"
 
@@ -28,8 +27,9 @@ struct UrdfChainElement {
   enum class Type { kRevolute, kContinuous, kFixed };
   std::string joint_name;
   Type type = Type::kFixed;
-  Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  ///< child frame in parent frame at q = 0
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();           ///< unit, in the child frame
+  Eigen::Isometry3d origin =
+      Eigen::Isometry3d::Identity();                ///< child frame in parent frame at q = 0
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  ///< unit, in the child frame
   JointLimits limits;
   std::string child_link;
   BodyInertia child_inertia;  ///< of the child link, in the child link frame

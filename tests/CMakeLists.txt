@@ -1,2 +1,3 @@
 add_subdirectory(dynamics)
+add_subdirectory(ocp)
 add_subdirectory(experiments)

@@ -1,8 +1,7 @@
 #include "experiments/cli/cli.h"
 
-#include <ostream>
-
 #include <CLI/CLI.hpp>
+#include <ostream>
 
 #include "dynamics/urdf_chain.h"
 #include "experiments/cli/commands.h"

@@ -1,9 +1,8 @@
 // ecotraj dynamics: inverse dynamics, mass matrix and electrical power at one state.
-#include <iomanip>
-#include <ostream>
-
 #include <CLI/CLI.hpp>
+#include <iomanip>
 #include <nlohmann/json.hpp>
+#include <ostream>
 
 #include "dynamics/power.h"
 #include "dynamics/rnea.h"
@@ -19,8 +18,9 @@ std::vector<double> ToStd(const Eigen::VectorXd& x) { return {x.data(), x.data()
 class DynamicsCommand : public Command {
  public:
   explicit DynamicsCommand(CLI::App& root) {
-    app_ = root.add_subcommand("dynamics", "Inverse dynamics, mass matrix and electrical power at "
-                                           "one state (radians, seconds, N m, W)");
+    app_ = root.add_subcommand("dynamics",
+                               "Inverse dynamics, mass matrix and electrical power at "
+                               "one state (radians, seconds, N m, W)");
     app_->add_option("--robot", robot_, "shipped robot name or path to a URDF")->required();
     app_->add_option("--actuators", actuators_, "actuator file (default: beside the URDF)");
     app_->add_option("--q", q_, "joint positions, comma-separated (rad)")->required();
@@ -66,7 +66,8 @@ class DynamicsCommand : public Command {
     }
     out << "robot " << robot.name << " (" << n << " joints)\n";
     out << std::left << std::setw(24) << "joint" << std::right << std::setw(16) << "tau_rigid_body"
-        << std::setw(16) << "tau_friction" << std::setw(16) << "tau" << "   [N m]\n";
+        << std::setw(16) << "tau_friction" << std::setw(16) << "tau"
+        << "   [N m]\n";
     out << std::setprecision(9);
     for (int i = 0; i < n; ++i) {
       out << std::left << std::setw(24) << model.joint_names[i] << std::right << std::setw(16)

@@ -13,8 +13,8 @@ Eigen::VectorXd ParseVector(const std::string& text, const std::string& what) {
   if (text.empty()) throw InputError(what + " is empty");
   while (true) {
     const size_t comma = text.find(',', start);
-    const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos
-                                                                            : comma - start);
+    const std::string item =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     const int index = static_cast<int>(values.size()) + 1;
     const char* begin = item.c_str();
     char* end = nullptr;

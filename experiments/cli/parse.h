@@ -1,10 +1,9 @@
 // Parsing and checking of command-line values; errors are InputError with an exact message.
 #pragma once
 
+#include <Eigen/Core>
 #include <stdexcept>
 #include <string>
-
-#include <Eigen/Core>
 
 namespace ecotraj::cli {
 

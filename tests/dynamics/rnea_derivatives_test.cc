@@ -51,8 +51,11 @@ TEST_P(DerivativesTest, MatchCentralFiniteDifferences) {
                                RelativeError(data.M, fd_a)});
     worst = std::max(worst, e);
     ASSERT_LE(e, 1e-6) << "state " << k << " seed " << kSeed << " q=" << s.q.transpose()
-                       << "\nanalytic dq\n" << data.dtau_dq << "\nfd dq\n" << fd_q
-                       << "\nanalytic dv\n" << data.dtau_dv << "\nfd dv\n" << fd_v;
+                       << "\nanalytic dq\n"
+                       << data.dtau_dq << "\nfd dq\n"
+                       << fd_q << "\nanalytic dv\n"
+                       << data.dtau_dv << "\nfd dv\n"
+                       << fd_v;
   }
   RecordProperty("worst_relative_error", std::to_string(worst));
 }
@@ -97,7 +100,8 @@ TEST_P(DerivativesTest, TorquesEqualRnea) {
     const auto s = sampler.Next();
     ComputeRneaDerivatives(model, data, s.q, s.v, s.a);
     Rnea(model, reference, s.q, s.v, s.a);
-    ASSERT_EQ(data.tau, reference.tau);
+    // Two implementations (root-frame pass vs joint-local Rnea) agree to rounding.
+    ASSERT_LE(RelativeError(data.tau, reference.tau), 1e-12) << "state " << k;
   }
 }
 

@@ -1,14 +1,15 @@
 // Inverse dynamics, mass matrix, forward dynamics and kinematics against KDL and closed forms.
-#include <cstdlib>
-#include <new>
+#include "dynamics/rnea.h"
 
 #include <gtest/gtest.h>
+
+#include <cstdlib>
 #include <kdl/chaindynparam.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainidsolver_recursive_newton_euler.hpp>
+#include <new>
 
 #include "dynamics/power.h"
-#include "dynamics/rnea.h"
 #include "dynamics/robot_loader.h"
 #include "tests/dynamics/test_states.h"
 
@@ -181,8 +182,8 @@ TEST(Scara, MatchesClosedFormTwoLinkEquations) {
     const double m12 = i2 + m2 * (lc2 * lc2 + l1 * lc2 * c2);
     const double m22 = i2 + m2 * lc2 * lc2;
     const double h = m2 * l1 * lc2 * s2;
-    const double tau1 = m11 * s.a(0) + m12 * s.a(1) - h * (2 * s.v(0) * s.v(1) + s.v(1) * s.v(1)) +
-                        fv * s.v(0);
+    const double tau1 =
+        m11 * s.a(0) + m12 * s.a(1) - h * (2 * s.v(0) * s.v(1) + s.v(1) * s.v(1)) + fv * s.v(0);
     const double tau2 = m12 * s.a(0) + m22 * s.a(1) + h * s.v(0) * s.v(0) + fv * s.v(1);
     Rnea(robot.model, data, s.q, s.v, s.a);
     ASSERT_NEAR(data.tau(0), tau1, 1e-12) << "state " << k;
@@ -198,7 +199,8 @@ TEST(RotorInertia, AddsReflectedInertiaToDiagonal) {
   Rnea(robot.model, data, s.q, s.v, s.a);
   const Eigen::VectorXd tau0 = data.tau;
   const Eigen::MatrixXd m0 = ComputeMassMatrix(robot.model, data, s.q);
-  for (int i = 0; i < robot.model.nv(); ++i) robot.model.actuators[i].reflected_inertia = 0.1 * (i + 1);
+  for (int i = 0; i < robot.model.nv(); ++i)
+    robot.model.actuators[i].reflected_inertia = 0.1 * (i + 1);
   Rnea(robot.model, data, s.q, s.v, s.a);
   ComputeMassMatrix(robot.model, data, s.q);
   for (int i = 0; i < robot.model.nv(); ++i) {

@@ -1,11 +1,11 @@
 // Loading robots: shipped models, user paths, and refusal of bad descriptions.
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
+#include "dynamics/robot_loader.h"
 
 #include <gtest/gtest.h>
 
-#include "dynamics/robot_loader.h"
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
 
 namespace ecotraj::dynamics {
 namespace {
@@ -29,8 +29,10 @@ std::string Link(const std::string& name) {
 std::string Joint(const std::string& name, const std::string& type, const std::string& parent,
                   const std::string& child, const std::string& extra = "") {
   return "<joint name=\"" + name + "\" type=\"" + type + "\"><parent link=\"" + parent +
-         "\"/><child link=\"" + child + "\"/><origin xyz=\"0 0 0.1\" rpy=\"0 0 0\"/>"
-         "<axis xyz=\"0 0 1\"/>" + extra + "</joint>";
+         "\"/><child link=\"" + child +
+         "\"/><origin xyz=\"0 0 0.1\" rpy=\"0 0 0\"/>"
+         "<axis xyz=\"0 0 1\"/>" +
+         extra + "</joint>";
 }
 
 const std::string kLimit = "<limit lower=\"-1\" upper=\"1\" effort=\"10\" velocity=\"1\"/>";
@@ -65,7 +67,8 @@ TEST(RobotLoader, ResolvesUserPaths) {
   const auto dir = std::filesystem::temp_directory_path() / "ecotraj_loader_test";
   std::filesystem::create_directories(dir);
   {
-    std::ofstream(dir / "arm.urdf") << Urdf(Link("base") + Joint("j1", "revolute", "base", "l1", kLimit) + Link("l1"));
+    std::ofstream(dir / "arm.urdf")
+        << Urdf(Link("base") + Joint("j1", "revolute", "base", "l1", kLimit) + Link("l1"));
     std::ofstream(dir / "arm.actuators.json") << kOneJointActuators;
   }
   const Robot robot = LoadRobot((dir / "arm.urdf").string());
@@ -76,11 +79,13 @@ TEST(RobotLoader, ResolvesUserPaths) {
 
 TEST(RobotLoader, FixedJointsAreMergedIntoTheirBody) {
   // A 1 kg link and a 1 kg fixed child 0.2 m further along x: one body of 2 kg, CoM at x = 0.1.
-  const std::string fixed = "<joint name=\"f\" type=\"fixed\"><parent link=\"l1\"/><child link=\"l2\"/>"
-                            "<origin xyz=\"0.2 0 0\"/></joint>";
-  const Robot robot = LoadRobotFromStrings(
-      Urdf(Link("base") + Joint("j1", "revolute", "base", "l1", kLimit) + Link("l1") + fixed + Link("l2")),
-      kOneJointActuators);
+  const std::string fixed =
+      "<joint name=\"f\" type=\"fixed\"><parent link=\"l1\"/><child link=\"l2\"/>"
+      "<origin xyz=\"0.2 0 0\"/></joint>";
+  const Robot robot =
+      LoadRobotFromStrings(Urdf(Link("base") + Joint("j1", "revolute", "base", "l1", kLimit) +
+                                Link("l1") + fixed + Link("l2")),
+                           kOneJointActuators);
   ASSERT_EQ(robot.model.nv(), 1);
   EXPECT_DOUBLE_EQ(robot.model.bodies[0].mass, 2.0);
   EXPECT_NEAR(robot.model.bodies[0].com.x(), 0.1, 1e-15);
@@ -104,21 +109,27 @@ TEST(RobotLoader, RefusesBadUrdf) {
 }
 
 TEST(RobotLoader, RefusesBadActuatorFiles) {
-  const std::string urdf = Urdf(Link("base") + Joint("j1", "revolute", "base", "l1", kLimit) + Link("l1"));
+  const std::string urdf =
+      Urdf(Link("base") + Joint("j1", "revolute", "base", "l1", kLimit) + Link("l1"));
   ExpectError(urdf, "{not json", "not valid JSON");
   ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 1, "joints": {}})",
               "joint 'j1' is missing");
   ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 1,
-      "joints": {"j1": {"r": 1}, "j9": {"r": 1}}})", "unknown joint 'j9'");
+      "joints": {"j1": {"r": 1}, "j9": {"r": 1}}})",
+              "unknown joint 'j9'");
   ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 1,
-      "joints": {"j1": {"r": -1}}})", "'r' = -1 is negative");
+      "joints": {"j1": {"r": -1}}})",
+              "'r' = -1 is negative");
   ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 1,
-      "joints": {"j1": {"r": 1, "viscous": 0.1}}})", "unknown key 'viscous'");
+      "joints": {"j1": {"r": 1, "viscous": 0.1}}})",
+              "unknown key 'viscous'");
   ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 1,
-      "joints": {"j1": {"r": 1, "coulomb_friction_nm": 1}}})", "coulomb_smoothing");
+      "joints": {"j1": {"r": 1, "coulomb_friction_nm": 1}}})",
+              "coulomb_smoothing");
   ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 2, "joints": {}})", "version");
   ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 1,
-      "joints": {"j1": {"armature_resistance_ohm": 1}}})", "need");
+      "joints": {"j1": {"armature_resistance_ohm": 1}}})",
+              "need");
 }
 
 }  // namespace

@@ -1,11 +1,10 @@
 // Seeded random robot states shared by the dynamics tests.
 #pragma once
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <random>
-
-#include <Eigen/Core>
 
 #include "dynamics/model.h"
 
@@ -39,8 +38,7 @@ class StateSampler {
 };
 
 inline double RelativeError(const Eigen::MatrixXd& ours, const Eigen::MatrixXd& reference) {
-  return (ours - reference).cwiseAbs().maxCoeff() /
-         std::max(1.0, reference.cwiseAbs().maxCoeff());
+  return (ours - reference).cwiseAbs().maxCoeff() / std::max(1.0, reference.cwiseAbs().maxCoeff());
 }
 
 }  // namespace ecotraj::dynamics::testing

@@ -1,8 +1,8 @@
 // The shipped UR5e URDF against Universal Robots' DH parameters, and the closed-form IK through
 // the model's own forward kinematics.
-#include <random>
-
 #include <gtest/gtest.h>
+
+#include <random>
 
 #include "dynamics/rnea.h"
 #include "dynamics/robot_loader.h"
@@ -45,7 +45,8 @@ TEST(Ur5eModel, InverseKinematicsReachesUrdfPosesOnEveryBranch) {
     const Eigen::Isometry3d target_dh = BaseLinkFromDhBase().inverse() * target;
     for (const UrIkBranch& branch : UrIkBranch::All()) {
       Eigen::Matrix<double, 6, 1> sol;
-      if (UrInverseKinematics(UrGeometry::Ur5e(), target_dh, branch, &sol) != UrIkStatus::kOk) continue;
+      if (UrInverseKinematics(UrGeometry::Ur5e(), target_dh, branch, &sol) != UrIkStatus::kOk)
+        continue;
       ++solved;
       ForwardKinematics(robot.model, data, Eigen::VectorXd(sol));
       const Eigen::Isometry3d reached = ToolPose(robot.model, data);

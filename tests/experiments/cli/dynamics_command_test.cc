@@ -1,10 +1,10 @@
 // `ecotraj dynamics`: JSON keys and values, and refusal of bad input with exit status 1.
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
-#include <sstream>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "dynamics/power.h"
 #include "dynamics/rnea.h"
@@ -82,9 +82,11 @@ TEST(DynamicsCommand, RefusesBadInput) {
                 "--q has 5 entries, the ur5e has 6 joints");
   ExpectRefused({"dynamics", "--robot", "ur5e", "--q", "1,2,3,4,5,6", "--v", "1"}, 1,
                 "--v has 1 entry, the ur5e has 6 joints");
-  ExpectRefused({"dynamics", "--robot", "scara", "--q", "1,nan"}, 1, "--q entry 2 ('nan') is not finite");
+  ExpectRefused({"dynamics", "--robot", "scara", "--q", "1,nan"}, 1,
+                "--q entry 2 ('nan') is not finite");
   ExpectRefused({"dynamics", "--robot", "scara", "--q", "1,inf"}, 1, "not finite");
-  ExpectRefused({"dynamics", "--robot", "scara", "--q", "1,abc"}, 1, "--q entry 2 ('abc') is not a number");
+  ExpectRefused({"dynamics", "--robot", "scara", "--q", "1,abc"}, 1,
+                "--q entry 2 ('abc') is not a number");
   ExpectRefused({"dynamics", "--robot", "scara", "--q", "1,"}, 1, "is not a number");
   ExpectRefused({"dynamics", "--robot", "nobot", "--q", "1"}, 1, "unknown robot 'nobot'");
   ExpectRefused({"dynamics", "--robot", "/nonexistent/x.urdf", "--q", "1"}, 1, "does not exist");

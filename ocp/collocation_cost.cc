@@ -1,0 +1,139 @@
+#include "ocp/collocation_cost.h"
+
+#include <cmath>
+
+#include "dynamics/rnea_derivatives.h"
+#include "ocp/prior.h"
+
+namespace ecotraj::ocp {
+
+CollocationGrid::CollocationGrid(const UniformBSpline& basis, int points) {
+  std::vector<double> gx, gw;
+  GaussLegendre01(points, &gx, &gw);
+  const double h = 1.0 / basis.segments();
+  for (int s = 0; s < basis.segments(); ++s) {
+    for (int g = 0; g < points; ++g) {
+      CollocationNode node;
+      node.xi = (s + gx[g]) * h;
+      node.weight = gw[g] * h;
+      node.first = basis.Evaluate(node.xi, node.n0, node.n1, node.n2);
+      nodes_.push_back(node);
+    }
+  }
+}
+
+double CoulombResidual(double v, double eps, double sigma, double* derivative) {
+  const double x = v / eps;
+  const double th = std::tanh(x);
+  if (sigma == 0.0) {
+    // sign(v) sqrt(v tanh(v / eps)) = sqrt(eps) x sqrt(G(x)), G(x) = tanh(x) / x.
+    double g, dg;
+    if (std::abs(x) < 1e-4) {
+      g = 1.0 - x * x / 3.0;
+      dg = -2.0 * x / 3.0;
+    } else {
+      g = th / x;
+      dg = (x * (1.0 - th * th) - th) / (x * x);
+    }
+    const double sg = std::sqrt(g);
+    const double root_eps = std::sqrt(eps);
+    if (derivative) *derivative = (sg + x * dg / (2.0 * sg)) / root_eps;
+    return root_eps * x * sg;
+  }
+  const double psi = std::sqrt(v * th - sigma * v + kCoulombShift * eps);
+  if (derivative) *derivative = (th + x * (1.0 - th * th) - sigma) / (2.0 * psi);
+  return psi;
+}
+
+CollocationCost::CollocationCost(const dynamics::Model& model, const Task& task,
+                                 const CollocationNode& node, const std::vector<int>& slots)
+    : model_(model), node_(node), slots_(slots), tf_(task.tf), data_(model) {
+  const int n = model.nv();
+  const double w = node.weight * task.tf;
+  prior_q_.resize(n);
+  prior_v_.resize(n);
+  prior_a_.resize(n);
+  CubicPrior(task.q0, task.qf, task.tf).Evaluate(node.xi * task.tf, prior_q_, prior_v_, prior_a_);
+  sqrt_r_.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const dynamics::Actuator& act = model.actuators[i];
+    sqrt_r_(i) = std::sqrt(w * act.r);
+    if (act.viscous_friction > 0.0) viscous_joints_.push_back(i);
+    if (act.coulomb_friction > 0.0) coulomb_joints_.push_back(i);
+  }
+  sqrt_fv_.resize(viscous_joints_.size());
+  for (size_t k = 0; k < viscous_joints_.size(); ++k) {
+    sqrt_fv_(k) = std::sqrt(w * model.actuators[viscous_joints_[k]].viscous_friction);
+  }
+  sqrt_fc_.resize(coulomb_joints_.size());
+  coulomb_sigma_.resize(coulomb_joints_.size());
+  for (size_t k = 0; k < coulomb_joints_.size(); ++k) {
+    const int i = coulomb_joints_[k];
+    sqrt_fc_(k) = std::sqrt(w * model.actuators[i].coulomb_friction);
+    const double dq = task.qf(i) - task.q0(i);
+    coulomb_sigma_(k) = dq > 0.0 ? 1.0 : (dq < 0.0 ? -1.0 : 0.0);
+  }
+  set_num_residuals(n + static_cast<int>(viscous_joints_.size() + coulomb_joints_.size()));
+  for (size_t b = 0; b < slots.size(); ++b) mutable_parameter_block_sizes()->push_back(n);
+  q_.resize(n);
+  v_.resize(n);
+  a_.resize(n);
+  du_.resize(n, n);
+  dphi_.resize(coulomb_joints_.size());
+}
+
+bool CollocationCost::Evaluate(double const* const* parameters, double* residuals,
+                               double** jacobians) const {
+  const int n = model_.nv();
+  const double inv_tf = 1.0 / tf_;
+  const double inv_tf2 = inv_tf * inv_tf;
+  q_ = prior_q_;
+  v_ = prior_v_;
+  a_ = prior_a_;
+  for (size_t b = 0; b < slots_.size(); ++b) {
+    const Eigen::Map<const Eigen::VectorXd> c(parameters[b], n);
+    const int k = slots_[b];
+    q_ += node_.n0[k] * c;
+    v_ += (node_.n1[k] * inv_tf) * c;
+    a_ += (node_.n2[k] * inv_tf2) * c;
+  }
+  if (jacobians) {
+    dynamics::ComputeRneaDerivatives(model_, data_, q_, v_, a_);
+  } else {
+    dynamics::Rnea(model_, data_, q_, v_, a_);
+  }
+  if (!data_.tau.allFinite()) return false;
+
+  const int nv_rows = static_cast<int>(viscous_joints_.size());
+  const int nc_rows = static_cast<int>(coulomb_joints_.size());
+  for (int i = 0; i < n; ++i) residuals[i] = sqrt_r_(i) * data_.tau(i);
+  for (int k = 0; k < nv_rows; ++k) residuals[n + k] = sqrt_fv_(k) * v_(viscous_joints_[k]);
+  for (int k = 0; k < nc_rows; ++k) {
+    const int i = coulomb_joints_[k];
+    const double eps = model_.actuators[i].coulomb_smoothing;
+    residuals[n + nv_rows + k] =
+        sqrt_fc_(k) * CoulombResidual(v_(i), eps, coulomb_sigma_(k), &dphi_(k));
+  }
+  if (!jacobians) return true;
+
+  const int rows = num_residuals();
+  for (size_t b = 0; b < slots_.size(); ++b) {
+    if (!jacobians[b]) continue;
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jac(
+        jacobians[b], rows, n);
+    const int k = slots_[b];
+    const double dq = node_.n0[k], dv = node_.n1[k] * inv_tf, da = node_.n2[k] * inv_tf2;
+    du_.noalias() = dq * data_.dtau_dq;
+    du_.noalias() += dv * data_.dtau_dv;
+    du_.noalias() += da * data_.M;
+    jac.topRows(n).noalias() = sqrt_r_.asDiagonal() * du_;
+    jac.bottomRows(rows - n).setZero();
+    for (int r = 0; r < nv_rows; ++r) jac(n + r, viscous_joints_[r]) = sqrt_fv_(r) * dv;
+    for (int r = 0; r < nc_rows; ++r) {
+      jac(n + nv_rows + r, coulomb_joints_[r]) = sqrt_fc_(r) * dphi_(r) * dv;
+    }
+  }
+  return true;
+}
+
+}  // namespace ecotraj::ocp

@@ -1,0 +1,79 @@
+#include "ocp/energy.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "dynamics/rnea.h"
+#include "ocp/bspline.h"
+
+namespace ecotraj::ocp {
+namespace {
+
+constexpr int kGaussPoints = 8;
+
+struct GaussRule {
+  std::vector<double> nodes, weights;
+  GaussRule() { GaussLegendre01(kGaussPoints, &nodes, &weights); }
+};
+
+const GaussRule& Rule() {
+  static const GaussRule rule;
+  return rule;
+}
+
+}  // namespace
+
+EnergyReport EvaluateEnergyFixed(const dynamics::Model& model, const Trajectory& trajectory,
+                                 int intervals) {
+  const int n = model.nv();
+  dynamics::Data data(model);
+  Eigen::VectorXd q(n), v(n), a(n);
+  const GaussRule& rule = Rule();
+  const double tf = trajectory.tf();
+  const double h = tf / intervals;
+  EnergyReport report;
+  report.intervals = intervals;
+  for (int k = 0; k < intervals; ++k) {
+    for (int g = 0; g < kGaussPoints; ++g) {
+      const double t = (k + rule.nodes[g]) * h;
+      const double w = rule.weights[g] * h;
+      trajectory.Evaluate(t, q, v, a);
+      dynamics::Rnea(model, data, q, v, a);
+      double joule = 0.0, mech = 0.0, fric = 0.0;
+      for (int i = 0; i < n; ++i) {
+        const double u = data.tau(i);
+        joule += model.actuators[i].r * u * u;
+        mech += v(i) * u;
+        fric += v(i) * data.tau_friction(i);
+      }
+      report.joule_j += w * joule;
+      report.mechanical_j += w * mech;
+      report.friction_j += w * fric;
+      report.peak_power_w = std::max(report.peak_power_w, std::abs(joule + mech));
+    }
+  }
+  report.energy_j = report.joule_j + report.mechanical_j;
+  return report;
+}
+
+EnergyReport EvaluateEnergy(const dynamics::Model& model, const Trajectory& trajectory,
+                            const EnergyOptions& options) {
+  int intervals = std::max(1, options.initial_intervals);
+  EnergyReport previous = EvaluateEnergyFixed(model, trajectory, intervals);
+  while (2 * intervals <= options.max_intervals) {
+    intervals *= 2;
+    EnergyReport current = EvaluateEnergyFixed(model, trajectory, intervals);
+    const double scale = std::max({std::abs(current.energy_j), current.joule_j, 1e-300});
+    const bool ok =
+        std::abs(current.energy_j - previous.energy_j) <= options.relative_tolerance * scale;
+    previous = current;
+    if (ok) {
+      previous.converged = true;
+      return previous;
+    }
+  }
+  return previous;
+}
+
+}  // namespace ecotraj::ocp

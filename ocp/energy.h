@@ -1,0 +1,39 @@
+// The energy of any trajectory, evaluated independently of the solver's residuals:
+//     E = int_0^tf P dt,   P = sum_i r_i u_i^2 + v_i u_i,   u = RNEA(q, v, a) + friction.
+// Composite Gauss-Legendre quadrature (8 nodes per interval) over uniform intervals, doubling
+// the number of intervals until two successive values agree to `relative_tolerance`. The oracle's
+// optimum, the prior and every learned candidate are scored by this one function.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "dynamics/model.h"
+#include "ocp/trajectory.h"
+
+namespace ecotraj::ocp {
+
+struct EnergyOptions {
+  int initial_intervals = 32;
+  int max_intervals = 1 << 14;
+  double relative_tolerance = 1e-10;  ///< on |E_2N - E_N| / max(|E_2N|, joule_2N)
+};
+
+struct EnergyReport {
+  double energy_j = 0.0;      ///< signed integral of P (regenerated energy counts negative)
+  double joule_j = 0.0;       ///< int sum r_i u_i^2
+  double mechanical_j = 0.0;  ///< int sum v_i u_i
+  double friction_j = 0.0;    ///< int sum v_i tau_friction_i (part of mechanical_j)
+  double peak_power_w = 0.0;  ///< max |P| over the quadrature nodes
+  int intervals = 0;          ///< intervals of the accepted estimate
+  bool converged = false;     ///< tolerance met before max_intervals
+};
+
+/// Adaptive evaluation (see the file comment). Never throws.
+EnergyReport EvaluateEnergy(const dynamics::Model& model, const Trajectory& trajectory,
+                            const EnergyOptions& options = {});
+
+/// One fixed-resolution estimate with `intervals` Gauss intervals (no adaptivity).
+EnergyReport EvaluateEnergyFixed(const dynamics::Model& model, const Trajectory& trajectory,
+                                 int intervals);
+
+}  // namespace ecotraj::ocp

@@ -1,0 +1,175 @@
+#include "ocp/min_energy_problem.h"
+
+#include <ceres/ceres.h>
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "dynamics/rnea_derivatives.h"
+#include "ocp/collocation_cost.h"
+
+namespace ecotraj::ocp {
+
+bool OracleOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = "OracleOptions: " + m;
+    return false;
+  };
+  if (degree < 1 || degree > UniformBSpline::kMaxDegree) return fail("degree must be in [1, 7]");
+  if (segments < 1) return fail("segments must be >= 1");
+  if (segments + degree < 5) return fail("segments + degree must be >= 5 (no free coefficient)");
+  if (quadrature_points < 0 || quadrature_points > 16) {
+    return fail("quadrature_points must be in [0, 16]");
+  }
+  if (max_iterations < 0) return fail("max_iterations must be >= 0");
+  for (double x : {function_tolerance, gradient_tolerance, parameter_tolerance}) {
+    if (!std::isfinite(x) || x < 0.0) return fail("tolerances must be finite and >= 0");
+  }
+  if (!(max_solver_time_s > 0.0)) return fail("max_solver_time_s must be > 0");
+  if (num_threads < 1) return fail("num_threads must be >= 1");
+  if (energy.initial_intervals < 1 || energy.max_intervals < energy.initial_intervals ||
+      !(energy.relative_tolerance > 0.0)) {
+    return fail("energy options are inconsistent");
+  }
+  return true;
+}
+
+const char* StatusName(OracleSolution::Status status) {
+  switch (status) {
+    case OracleSolution::Status::kConverged:
+      return "converged";
+    case OracleSolution::Status::kNoConvergence:
+      return "no_convergence";
+    case OracleSolution::Status::kFailed:
+      return "failed";
+  }
+  return "unknown";
+}
+
+MinEnergyOracle::MinEnergyOracle(const dynamics::Robot& robot, const OracleOptions& options)
+    : robot_(robot), options_(options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument(why);
+}
+
+OracleSolution MinEnergyOracle::Solve(const Task& task) const {
+  const int n = robot_.model.nv();
+  return SolveFromCoefficients(task,
+                               Eigen::MatrixXd::Zero(n, options_.segments + options_.degree - 4));
+}
+
+OracleSolution MinEnergyOracle::Solve(const Task& task, const Trajectory& warm_start) const {
+  std::string why;
+  if (!CheckTask(robot_.model, task, &why)) throw std::invalid_argument(why);
+  if (warm_start.nv() != robot_.model.nv() ||
+      std::abs(warm_start.tf() - task.tf) > 1e-12 * task.tf) {
+    throw std::invalid_argument("warm start does not match the task (size or tf)");
+  }
+  ResidualSplineTrajectory fit(task, options_.degree, options_.segments);
+  fit.FitTo(warm_start);
+  return SolveFromCoefficients(task, fit.FreeCoefficients());
+}
+
+OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
+                                                      const Eigen::MatrixXd& free) const {
+  const dynamics::Model& model = robot_.model;
+  std::string why;
+  if (!CheckTask(model, task, &why)) throw std::invalid_argument(why);
+  const int n = model.nv();
+  auto trajectory =
+      std::make_shared<ResidualSplineTrajectory>(task, options_.degree, options_.segments);
+  const int num_free = trajectory->num_free();
+  if (free.rows() != n || free.cols() != num_free || !free.allFinite()) {
+    throw std::invalid_argument("initial coefficients must be a finite " + std::to_string(n) +
+                                " x " + std::to_string(num_free) + " matrix");
+  }
+
+  OracleSolution solution;
+  solution.trajectory = trajectory;
+  {
+    const ResidualSplineTrajectory prior(task, options_.degree, options_.segments);
+    solution.prior_energy = EvaluateEnergy(model, prior, options_.energy);
+  }
+
+  // Parameter blocks: the free coefficient columns, contiguous (column-major).
+  Eigen::MatrixXd x = free;
+  ceres::Problem problem;
+  const CollocationGrid grid(trajectory->basis(), options_.quadrature_points > 0
+                                                      ? options_.quadrature_points
+                                                      : options_.degree + 1);
+  for (const CollocationNode& node : grid.nodes()) {
+    std::vector<double*> blocks;
+    std::vector<int> slots;
+    for (int k = 0; k <= options_.degree; ++k) {
+      const int j = node.first + k - 2;  // free column index
+      if (j >= 0 && j < num_free) {
+        blocks.push_back(x.col(j).data());
+        slots.push_back(k);
+      }
+    }
+    problem.AddResidualBlock(new CollocationCost(model, task, node, slots), nullptr, blocks);
+  }
+
+  ceres::Solver::Options solver_options;
+  solver_options.minimizer_type = ceres::TRUST_REGION;
+  solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  const int unknowns = n * num_free;
+  switch (options_.linear_solver) {
+    case OracleOptions::LinearSolver::kAuto:
+      solver_options.linear_solver_type =
+          unknowns <= 120 ? ceres::DENSE_NORMAL_CHOLESKY : ceres::SPARSE_NORMAL_CHOLESKY;
+      break;
+    case OracleOptions::LinearSolver::kDenseNormalCholesky:
+      solver_options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+      break;
+    case OracleOptions::LinearSolver::kDenseQr:
+      solver_options.linear_solver_type = ceres::DENSE_QR;
+      break;
+    case OracleOptions::LinearSolver::kSparseNormalCholesky:
+      solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+      break;
+  }
+  solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  solver_options.max_num_iterations = options_.max_iterations;
+  solver_options.function_tolerance = options_.function_tolerance;
+  solver_options.gradient_tolerance = options_.gradient_tolerance;
+  solver_options.parameter_tolerance = options_.parameter_tolerance;
+  solver_options.max_solver_time_in_seconds = options_.max_solver_time_s;
+  solver_options.num_threads = options_.num_threads;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.minimizer_progress_to_stdout = false;
+
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+
+  solution.message = summary.message;
+  solution.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+  solution.solve_time_s = summary.total_time_in_seconds;
+  solution.initial_cost = summary.initial_cost;
+  solution.final_cost = summary.final_cost;
+  switch (summary.termination_type) {
+    case ceres::CONVERGENCE:
+    case ceres::USER_SUCCESS:
+      solution.status = OracleSolution::Status::kConverged;
+      break;
+    case ceres::NO_CONVERGENCE:
+      solution.status = OracleSolution::Status::kNoConvergence;
+      break;
+    default:
+      solution.status = OracleSolution::Status::kFailed;
+      break;
+  }
+  if (options_.max_iterations == 0) solution.status = OracleSolution::Status::kNoConvergence;
+  if (!x.allFinite()) {
+    solution.status = OracleSolution::Status::kFailed;
+    solution.message = "non-finite coefficients: " + solution.message;
+    return solution;
+  }
+  trajectory->SetFreeCoefficients(x);
+  solution.energy = EvaluateEnergy(model, *trajectory, options_.energy);
+  return solution;
+}
+
+}  // namespace ecotraj::ocp

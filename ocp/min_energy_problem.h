@@ -1,0 +1,94 @@
+// The oracle: the fixed-time, rest-to-rest minimum-energy OCP
+//     minimise  E = int_0^tf sum_i (r_i u_i^2 + v_i u_i) dt
+//     s.t.      u = ID(q, v, a) (RNEA + friction),  q(0) = q0, q(tf) = qf, v(0) = v(tf) = 0,
+// solved as an exact, unconstrained Ceres least-squares problem.
+//
+// 1. Inverse-dynamics collocation: q(t) = p(t) + r(xi) (residual_spline.h) satisfies the boundary
+//    conditions for any coefficients, and u is computed from q by inverse dynamics at every
+//    quadrature node, so the dynamics hold exactly and nothing is penalised.
+// 2. Energy identity: for rest-to-rest motion int v.u dt = V(qf) - V(q0) + int v.tau_friction dt,
+//    so E = int (u^T R u + f_v v^2 + f_c v tanh(v/eps)) dt + const, a sum of squares. Residuals
+//    per Gauss node k (weight w_k, s) and joint i:
+//        sqrt(w_k r_i) u_i,   sqrt(w_k f_v,i) v_i,   sqrt(w_k f_c,i) phi(v_i),
+//    with phi(v) = sign(v) sqrt(v tanh(v/eps)), smooth (phi^2 = v tanh(v/eps)).
+// Jacobians are analytic: d u / d c_j = dtau/dq N_j + dtau/dv N_j'/tf + M N_j''/tf^2, from
+// dynamics/rnea_derivatives.h. Each node touches degree+1 coefficient columns, so the Jacobian is
+// block-banded; Ceres' Levenberg-Marquardt solves it with SPARSE_NORMAL_CHOLESKY (SuiteSparse)
+// or, for small problems, dense Cholesky. The reported energy is always EvaluateEnergy's signed
+// integral of P, never the solver's cost.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "dynamics/robot_loader.h"
+#include "ocp/energy.h"
+#include "ocp/residual_spline.h"
+#include "ocp/task.h"
+
+namespace ecotraj::ocp {
+
+struct OracleOptions {
+  int degree = 5;             ///< B-spline degree of the residual
+  int segments = 12;          ///< B-spline intervals on [0, 1] (the resolution)
+  int quadrature_points = 0;  ///< Gauss points per interval; 0 = degree + 1
+  int max_iterations = 100;
+  double function_tolerance = 1e-12;
+  double gradient_tolerance = 1e-12;
+  double parameter_tolerance = 1e-10;
+  double max_solver_time_s = 1e6;
+  enum class LinearSolver { kAuto, kDenseNormalCholesky, kDenseQr, kSparseNormalCholesky };
+  LinearSolver linear_solver = LinearSolver::kAuto;  ///< kAuto: dense up to 120 unknowns
+  int num_threads = 1;
+  EnergyOptions energy;  ///< for the reported energies
+
+  bool IsValid(std::string* error) const;
+};
+
+struct OracleSolution {
+  enum class Status {
+    kConverged,      ///< Ceres met a convergence tolerance
+    kNoConvergence,  ///< iteration or time budget exhausted: not an optimum
+    kFailed          ///< numerical failure (e.g. non-finite torques)
+  };
+  Status status = Status::kFailed;
+  std::string message;      ///< Ceres' termination message, or why it failed
+  int iterations = 0;       ///< Levenberg-Marquardt iterations (successful + unsuccessful)
+  double solve_time_s = 0;  ///< wall time of the Ceres solve
+  double initial_cost = 0;  ///< Ceres cost (half the sum of squares) at the start
+  double final_cost = 0;
+  std::shared_ptr<ResidualSplineTrajectory> trajectory;  ///< the solution (or last iterate)
+  EnergyReport energy;                                   ///< of the solution
+  EnergyReport prior_energy;                             ///< of the cubic prior of the same task
+
+  bool converged() const { return status == Status::kConverged; }
+  /// 1 - energy / prior_energy.
+  double saving() const { return 1.0 - energy.energy_j / prior_energy.energy_j; }
+};
+
+const char* StatusName(OracleSolution::Status status);
+
+class MinEnergyOracle {
+ public:
+  /// Throws std::invalid_argument when !options.IsValid().
+  MinEnergyOracle(const dynamics::Robot& robot, const OracleOptions& options = {});
+
+  /// Solves from the cubic prior (zero residual). Throws std::invalid_argument for a task that
+  /// fails CheckTask; numerical trouble is reported in the status.
+  OracleSolution Solve(const Task& task) const;
+
+  /// Solves from a warm start: any trajectory of the same task, projected onto the spline.
+  OracleSolution Solve(const Task& task, const Trajectory& warm_start) const;
+
+  /// Solves from given free coefficients (n x (K-4)), e.g. a previous solution's.
+  OracleSolution SolveFromCoefficients(const Task& task, const Eigen::MatrixXd& free) const;
+
+  const OracleOptions& options() const { return options_; }
+  const dynamics::Robot& robot() const { return robot_; }
+
+ private:
+  const dynamics::Robot& robot_;
+  OracleOptions options_;
+};
+
+}  // namespace ecotraj::ocp
