@@ -8,42 +8,26 @@ namespace ecotraj::ocp {
 
 UniformBSpline::UniformBSpline(int degree, int segments) : degree_(degree), segments_(segments) {
   assert(degree >= 1 && degree <= kMaxDegree && segments >= 1);
-}
-
-double UniformBSpline::Knot(int j) const {
-  if (j <= degree_) return 0.0;
-  if (j >= segments_ + degree_) return 1.0;
-  return static_cast<double>(j - degree_) / segments_;
-}
-
-// k-th derivative of N_{span-d+r, d} from the table of non-zero basis values of degrees <= d:
-//   D(k, d, r) = d [ D(k-1, d-1, r-1) / (u_{i+d} - u_i) - D(k-1, d-1, r) / (u_{i+d+1} - u_{i+1}) ]
-// with i = span - d + r; terms with a zero knot span or an index outside [0, d-1] vanish.
-double UniformBSpline::Derivative(int k, int d, int r, int span,
-                                  const double (*table)[kMaxDegree + 1]) const {
-  if (r < 0 || r > d) return 0.0;
-  if (k == 0) return table[d][r];
-  if (d == 0) return 0.0;
-  const int i = span - d + r;
-  double out = 0.0;
-  const double left = Knot(i + d) - Knot(i);
-  if (left > 0.0) out += Derivative(k - 1, d - 1, r - 1, span, table) / left;
-  const double right = Knot(i + d + 1) - Knot(i + 1);
-  if (right > 0.0) out -= Derivative(k - 1, d - 1, r, span, table) / right;
-  return d * out;
+  knots_.resize(segments + 2 * degree + 1);
+  for (int j = 0; j < static_cast<int>(knots_.size()); ++j) {
+    knots_[j] = j <= degree
+                    ? 0.0
+                    : (j >= segments + degree ? 1.0 : static_cast<double>(j - degree) / segments);
+  }
 }
 
 int UniformBSpline::Evaluate(double xi, double* values, double* d1, double* d2) const {
   xi = std::clamp(xi, 0.0, 1.0);
   const int p = degree_;
   const int span = p + std::min(static_cast<int>(std::floor(xi * segments_)), segments_ - 1);
+  const double* u = knots_.data();
   // table[d][r] = N_{span-d+r, d}(xi) (Cox-de Boor triangle).
-  double table[kMaxDegree + 1][kMaxDegree + 1] = {};
+  double table[kMaxDegree + 1][kMaxDegree + 1];
   double left[kMaxDegree + 1], right[kMaxDegree + 1];
   table[0][0] = 1.0;
   for (int d = 1; d <= p; ++d) {
-    left[d] = xi - Knot(span + 1 - d);
-    right[d] = Knot(span + d) - xi;
+    left[d] = xi - u[span + 1 - d];
+    right[d] = u[span + d] - xi;
     double saved = 0.0;
     for (int r = 0; r < d; ++r) {
       const double temp = table[d - 1][r] / (right[r + 1] + left[d - r]);
@@ -52,10 +36,29 @@ int UniformBSpline::Evaluate(double xi, double* values, double* d1, double* d2) 
     }
     table[d][d] = saved;
   }
+  // N_{i,d} from the table (zero outside its support); 1 / (u_b - u_a) or 0 for an empty span.
+  auto basis = [&](int i, int d) {
+    const int r = i - span + d;
+    return (d >= 0 && r >= 0 && r <= d) ? table[d][r] : 0.0;
+  };
+  auto inv = [&](int a, int b) { return u[b] > u[a] ? 1.0 / (u[b] - u[a]) : 0.0; };
   for (int r = 0; r <= p; ++r) {
+    const int i = span - p + r;
     if (values) values[r] = table[p][r];
-    if (d1) d1[r] = Derivative(1, p, r, span, table);
-    if (d2) d2[r] = Derivative(2, p, r, span, table);
+    // N'_{i,p} = p [N_{i,p-1} / (u_{i+p} - u_i) - N_{i+1,p-1} / (u_{i+p+1} - u_{i+1})].
+    if (d1)
+      d1[r] = p * (basis(i, p - 1) * inv(i, i + p) - basis(i + 1, p - 1) * inv(i + 1, i + p + 1));
+    if (d2) {
+      if (p < 2) {
+        d2[r] = 0.0;
+      } else {
+        const double a =
+            basis(i, p - 2) * inv(i, i + p - 1) - basis(i + 1, p - 2) * inv(i + 1, i + p);
+        const double b =
+            basis(i + 1, p - 2) * inv(i + 1, i + p) - basis(i + 2, p - 2) * inv(i + 2, i + p + 1);
+        d2[r] = p * (p - 1) * (a * inv(i, i + p) - b * inv(i + 1, i + p + 1));
+      }
+    }
   }
   return span - p;
 }

@@ -29,13 +29,12 @@ class UniformBSpline {
   int Evaluate(double xi, double* values, double* d1, double* d2) const;
 
   /// Knot u_j (j in [0, K + p]).
-  double Knot(int j) const;
+  double Knot(int j) const { return knots_[j]; }
 
  private:
-  double Derivative(int k, int d, int r, int span, const double (*table)[kMaxDegree + 1]) const;
-
   int degree_;
   int segments_;
+  std::vector<double> knots_;
 };
 
 /// Gauss-Legendre nodes and weights on [0, 1] (1 <= points <= 16).

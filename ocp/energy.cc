@@ -59,7 +59,9 @@ EnergyReport EvaluateEnergyFixed(const dynamics::Model& model, const Trajectory&
 
 EnergyReport EvaluateEnergy(const dynamics::Model& model, const Trajectory& trajectory,
                             const EnergyOptions& options) {
-  int intervals = std::max(1, options.initial_intervals);
+  // Start at a multiple of the trajectory's smooth pieces, so no interval straddles a knot.
+  const int pieces = std::max(1, trajectory.smooth_pieces());
+  int intervals = pieces * std::max(1, (options.initial_intervals + pieces - 1) / pieces);
   EnergyReport previous = EvaluateEnergyFixed(model, trajectory, intervals);
   while (2 * intervals <= options.max_intervals) {
     intervals *= 2;

@@ -1,6 +1,7 @@
 // The energy of any trajectory, evaluated independently of the solver's residuals:
 //     E = int_0^tf P dt,   P = sum_i r_i u_i^2 + v_i u_i,   u = RNEA(q, v, a) + friction.
-// Composite Gauss-Legendre quadrature (8 nodes per interval) over uniform intervals, doubling
+// Composite Gauss-Legendre quadrature (8 nodes per interval) over uniform intervals aligned with
+// the trajectory's smooth pieces, doubling
 // the number of intervals until two successive values agree to `relative_tolerance`. The oracle's
 // optimum, the prior and every learned candidate are scored by this one function.
 #pragma once

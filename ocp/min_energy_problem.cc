@@ -119,7 +119,7 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
   switch (options_.linear_solver) {
     case OracleOptions::LinearSolver::kAuto:
       solver_options.linear_solver_type =
-          unknowns <= 120 ? ceres::DENSE_NORMAL_CHOLESKY : ceres::SPARSE_NORMAL_CHOLESKY;
+          unknowns <= 40 ? ceres::DENSE_NORMAL_CHOLESKY : ceres::SPARSE_NORMAL_CHOLESKY;
       break;
     case OracleOptions::LinearSolver::kDenseNormalCholesky:
       solver_options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;

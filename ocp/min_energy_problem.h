@@ -32,13 +32,13 @@ struct OracleOptions {
   int degree = 5;             ///< B-spline degree of the residual
   int segments = 12;          ///< B-spline intervals on [0, 1] (the resolution)
   int quadrature_points = 0;  ///< Gauss points per interval; 0 = degree + 1
-  int max_iterations = 100;
-  double function_tolerance = 1e-12;
+  int max_iterations = 300;
+  double function_tolerance = 1e-10;
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-10;
   double max_solver_time_s = 1e6;
   enum class LinearSolver { kAuto, kDenseNormalCholesky, kDenseQr, kSparseNormalCholesky };
-  LinearSolver linear_solver = LinearSolver::kAuto;  ///< kAuto: dense up to 120 unknowns
+  LinearSolver linear_solver = LinearSolver::kAuto;  ///< kAuto: dense up to 40 unknowns
   int num_threads = 1;
   EnergyOptions energy;  ///< for the reported energies
 

@@ -24,6 +24,7 @@ class ResidualSplineTrajectory : public Trajectory {
   double tf() const override { return task_.tf; }
   void Evaluate(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v,
                 Eigen::Ref<Eigen::VectorXd> a) const override;
+  int smooth_pieces() const override { return basis_.segments(); }
 
   /// The residual r(xi) = q - p and its xi-derivatives (outputs sized nv).
   void EvaluateResidual(double xi, Eigen::Ref<Eigen::VectorXd> r, Eigen::Ref<Eigen::VectorXd> dr,

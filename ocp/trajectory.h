@@ -15,6 +15,9 @@ class Trajectory {
   /// Implementations allocate nothing and do not throw.
   virtual void Evaluate(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v,
                         Eigen::Ref<Eigen::VectorXd> a) const = 0;
+  /// The trajectory is smooth on each of this many equal sub-intervals of [0, tf] (a spline's
+  /// segments); quadratures align their intervals with them.
+  virtual int smooth_pieces() const { return 1; }
 };
 
 }  // namespace ecotraj::ocp

@@ -1,13 +1,16 @@
 # The `ecotraj` command line. Commands live in a library so the tests can run them in-process.
 add_library(ecotraj_cli
+  atomic_file.cc
   cli.cc
   dynamics_command.cc
   parse.cc
+  solve_command.cc
+  trajectory_csv.cc
 )
 add_library(ecotraj::cli ALIAS ecotraj_cli)
 target_include_directories(ecotraj_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ecotraj_cli
-  PUBLIC ecotraj::dynamics
+  PUBLIC ecotraj::dynamics ecotraj::ocp
   PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json ecotraj::warnings)
 target_compile_definitions(ecotraj_cli PRIVATE ECOTRAJ_VERSION="${PROJECT_VERSION}")
 

@@ -1,9 +1,13 @@
 // The `ecotraj` command line, callable in-process.
 //
 //   ecotraj dynamics --robot NAME|PATH [--actuators FILE] --q a,b,... [--v ...] [--a ...] [--json]
+//   ecotraj solve --robot NAME|PATH --q0 ... --qf ... --tf T [--json] [--out traj.csv] [--rate HZ]
+//                 [--segments N] [--degree D] [--max-iterations K]
 //
 // Exit status: 0 on success, 1 when the input is refused (bad robot, wrong sizes, NaN, ...) or a
-// run fails, 2 for command-line usage errors. Errors go to `err` as one line naming the problem.
+// run fails, 2 for command-line usage errors, 3 when a solve did not converge or its
+// verification failed (the result is still printed, marked as not optimal). Errors go to `err`
+// as one line naming the problem.
 #pragma once
 
 #include <iosfwd>

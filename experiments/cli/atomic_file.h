@@ -1,0 +1,13 @@
+// Atomic file output: the content goes to a temporary file beside the target, is flushed, and is
+// renamed over the target only when complete, so a reader never sees a half-written file and a
+// failed write leaves any previous file intact.
+#pragma once
+
+#include <string>
+
+namespace ecotraj::cli {
+
+/// Writes `content` to `path` atomically. Throws std::runtime_error naming the path on failure.
+void WriteFileAtomically(const std::string& path, const std::string& content);
+
+}  // namespace ecotraj::cli

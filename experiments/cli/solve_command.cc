@@ -1,0 +1,117 @@
+// ecotraj solve: the minimum-energy oracle for one task, verified by simulation.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <iomanip>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <sstream>
+
+#include "dynamics/robot_loader.h"
+#include "experiments/cli/atomic_file.h"
+#include "experiments/cli/commands.h"
+#include "experiments/cli/parse.h"
+#include "experiments/cli/trajectory_csv.h"
+#include "ocp/min_energy_problem.h"
+#include "ocp/verifier.h"
+
+namespace ecotraj::cli {
+namespace {
+
+class SolveCommand : public Command {
+ public:
+  explicit SolveCommand(CLI::App& root) {
+    app_ = root.add_subcommand("solve",
+                               "Minimum-energy trajectory for one task (the oracle), "
+                               "verified by simulation");
+    app_->add_option("--robot", robot_, "shipped robot name or path to a URDF")->required();
+    app_->add_option("--actuators", actuators_, "actuator file (default: beside the URDF)");
+    app_->add_option("--q0", q0_, "start configuration, comma-separated (rad)")->required();
+    app_->add_option("--qf", qf_, "goal configuration (rad)")->required();
+    app_->add_option("--tf", tf_, "duration (s)")->required();
+    app_->add_option("--segments", options_.segments, "B-spline segments (resolution)")
+        ->capture_default_str();
+    app_->add_option("--degree", options_.degree, "B-spline degree")->capture_default_str();
+    app_->add_option("--max-iterations", options_.max_iterations, "solver iteration budget")
+        ->capture_default_str();
+    app_->add_option("--rate", rate_hz_, "sample rate of --out (Hz)")->capture_default_str();
+    app_->add_option("--out", out_csv_, "write the trajectory as CSV");
+    app_->add_flag("--json", json_, "print JSON");
+  }
+  CLI::App* app() const override { return app_; }
+
+  int Run(std::ostream& out, std::ostream& err) const override {
+    const dynamics::Robot robot = dynamics::LoadRobot(robot_, actuators_);
+    ocp::Task task{ParseVector(q0_, "--q0"), ParseVector(qf_, "--qf"), tf_};
+    std::string why;
+    if (!ocp::CheckTask(robot.model, task, &why)) throw InputError(why);
+    if (!options_.IsValid(&why)) throw InputError(why);
+    if (!(rate_hz_ > 0.0) || !std::isfinite(rate_hz_)) throw InputError("--rate must be > 0");
+
+    const ocp::MinEnergyOracle oracle(robot, options_);
+    const ocp::OracleSolution s = oracle.Solve(task);
+    const ocp::Verification ver = ocp::VerifyBySimulation(robot, *s.trajectory);
+    if (!out_csv_.empty()) {
+      WriteFileAtomically(out_csv_, TrajectoryCsv(robot.model, *s.trajectory, rate_hz_));
+    }
+    if (json_) {
+      nlohmann::ordered_json j;
+      j["robot"] = robot.name;
+      j["energy_j"] = s.energy.energy_j;
+      j["prior_energy_j"] = s.prior_energy.energy_j;
+      j["saving"] = s.saving();
+      j["converged"] = s.converged();
+      j["status"] = ocp::StatusName(s.status);
+      j["message"] = s.message;
+      j["iterations"] = s.iterations;
+      j["solve_time_s"] = s.solve_time_s;
+      j["energy_parts_j"] = {{"joule", s.energy.joule_j},
+                             {"mechanical", s.energy.mechanical_j},
+                             {"friction", s.energy.friction_j}};
+      j["resolution"] = {{"degree", options_.degree}, {"segments", options_.segments}};
+      j["verification"] = {{"integrated", ver.integrated},
+                           {"terminal_position_error", ver.terminal_position_error},
+                           {"terminal_velocity_error", ver.terminal_velocity_error},
+                           {"max_deviation", ver.max_deviation},
+                           {"energy_j", ver.energy_j}};
+      if (!ver.integrated) j["verification"]["message"] = ver.message;
+      out << j.dump(2) << "\n";
+    } else {
+      out << std::setprecision(6);
+      out << robot.name << ": " << ocp::StatusName(s.status) << " after " << s.iterations
+          << " iterations in " << s.solve_time_s * 1e3 << " ms\n"
+          << "  energy " << s.energy.energy_j << " J, cubic prior " << s.prior_energy.energy_j
+          << " J, saving " << 100.0 * s.saving() << " %\n"
+          << "  verification: terminal position error " << ver.terminal_position_error
+          << " rad, velocity error " << ver.terminal_velocity_error << " rad/s, max deviation "
+          << ver.max_deviation << " rad, simulated energy " << ver.energy_j << " J\n";
+      if (!s.converged()) out << "  NOT an optimum: " << s.message << "\n";
+      if (!out_csv_.empty()) out << "  trajectory written to " << out_csv_ << "\n";
+    }
+    if (!s.converged()) {
+      err << "error: the solve did not converge (" << ocp::StatusName(s.status)
+          << "): " << s.message << "\n";
+      return 3;
+    }
+    if (!ver.integrated) {
+      err << "error: verification failed: " << ver.message << "\n";
+      return 3;
+    }
+    return 0;
+  }
+
+ private:
+  CLI::App* app_ = nullptr;
+  std::string robot_, actuators_, q0_, qf_, out_csv_;
+  double tf_ = 0.0;
+  double rate_hz_ = 100.0;
+  ocp::OracleOptions options_;
+  bool json_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> AddSolveCommand(CLI::App& root) {
+  return std::make_unique<SolveCommand>(root);
+}
+
+}  // namespace ecotraj::cli
