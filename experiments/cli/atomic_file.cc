@@ -14,9 +14,11 @@ void WriteFileAtomically(const std::string& path, const std::string& content) {
   namespace fs = std::filesystem;
   const fs::path target(path);
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  std::error_code ec;
+  fs::create_directories(dir, ec);
   if (!fs::is_directory(dir)) {
-    throw std::runtime_error("cannot write '" + path + "': directory '" + dir.string() +
-                             "' does not exist");
+    throw std::runtime_error("cannot write '" + path + "': cannot create directory '" +
+                             dir.string() + "'" + (ec ? ": " + ec.message() : ""));
   }
   const std::string tmp =
       (dir / ("." + target.filename().string() + ".tmp." + std::to_string(::getpid()))).string();

@@ -7,7 +7,8 @@
 
 namespace ecotraj::cli {
 
-/// Writes `content` to `path` atomically. Throws std::runtime_error naming the path on failure.
+/// Writes `content` to `path` atomically, creating missing parent directories. Throws
+/// std::runtime_error naming the path on failure.
 void WriteFileAtomically(const std::string& path, const std::string& content);
 
 }  // namespace ecotraj::cli
