@@ -6,20 +6,35 @@
 
 namespace ecotraj::ocp {
 
-UniformBSpline::UniformBSpline(int degree, int segments) : degree_(degree), segments_(segments) {
-  assert(degree >= 1 && degree <= kMaxDegree && segments >= 1);
+BSplineBasis::BSplineBasis(int degree, int segments, double grading)
+    : degree_(degree), segments_(segments), grading_(grading) {
+  assert(degree >= 1 && degree <= kMaxDegree && segments >= 1 && grading >= 0.0 && grading < 1.0);
   knots_.resize(segments + 2 * degree + 1);
   for (int j = 0; j < static_cast<int>(knots_.size()); ++j) {
-    knots_[j] = j <= degree
-                    ? 0.0
-                    : (j >= segments + degree ? 1.0 : static_cast<double>(j - degree) / segments);
+    if (j <= degree) {
+      knots_[j] = 0.0;
+    } else if (j >= segments + degree) {
+      knots_[j] = 1.0;
+    } else {
+      const double z = static_cast<double>(j - degree) / segments;
+      knots_[j] = z - grading * std::sin(2.0 * M_PI * z) / (2.0 * M_PI);
+    }
   }
 }
 
-int UniformBSpline::Evaluate(double xi, double* values, double* d1, double* d2) const {
+int BSplineBasis::Evaluate(double xi, double* values, double* d1, double* d2) const {
   xi = std::clamp(xi, 0.0, 1.0);
   const int p = degree_;
-  const int span = p + std::min(static_cast<int>(std::floor(xi * segments_)), segments_ - 1);
+  int interval;
+  if (grading_ == 0.0) {
+    interval = std::min(static_cast<int>(std::floor(xi * segments_)), segments_ - 1);
+  } else {
+    // Last breakpoint b_s <= xi among b_0..b_{m-1}.
+    const auto first = knots_.begin() + p, last = knots_.begin() + p + segments_;
+    interval = static_cast<int>(std::upper_bound(first, last, xi) - first) - 1;
+    interval = std::clamp(interval, 0, segments_ - 1);
+  }
+  const int span = p + interval;
   const double* u = knots_.data();
   // table[d][r] = N_{span-d+r, d}(xi) (Cox-de Boor triangle).
   double table[kMaxDegree + 1][kMaxDegree + 1];

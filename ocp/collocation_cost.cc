@@ -7,14 +7,14 @@
 
 namespace ecotraj::ocp {
 
-CollocationGrid::CollocationGrid(const UniformBSpline& basis, int points) {
+CollocationGrid::CollocationGrid(const BSplineBasis& basis, int points) {
   std::vector<double> gx, gw;
   GaussLegendre01(points, &gx, &gw);
-  const double h = 1.0 / basis.segments();
   for (int s = 0; s < basis.segments(); ++s) {
+    const double lo = basis.Breakpoint(s), h = basis.Breakpoint(s + 1) - lo;
     for (int g = 0; g < points; ++g) {
       CollocationNode node;
-      node.xi = (s + gx[g]) * h;
+      node.xi = lo + gx[g] * h;
       node.weight = gw[g] * h;
       node.first = basis.Evaluate(node.xi, node.n0, node.n1, node.n2);
       nodes_.push_back(node);
@@ -22,27 +22,44 @@ CollocationGrid::CollocationGrid(const UniformBSpline& basis, int points) {
   }
 }
 
-double CoulombResidual(double v, double eps, double sigma, double* derivative) {
+double SignedCoulombRoot(double v, double eps, double* derivative) {
+  // sign(v) sqrt(v tanh(v / eps)) = sqrt(eps) x sqrt(G(x)), G(x) = tanh(x) / x, x = v / eps.
+  const double x = v / eps;
+  double g, dg;
+  if (std::abs(x) < 1e-4) {
+    g = 1.0 - x * x / 3.0;
+    dg = -2.0 * x / 3.0;
+  } else {
+    const double th = std::tanh(x);
+    g = th / x;
+    dg = (x * (1.0 - th * th) - th) / (x * x);
+  }
+  const double sg = std::sqrt(g);
+  const double root_eps = std::sqrt(eps);
+  if (derivative) *derivative = (sg + x * dg / (2.0 * sg)) / root_eps;
+  return root_eps * x * sg;
+}
+
+void CoulombResidualPair(double v, double eps, double sigma, double residual[2],
+                         double derivative[2]) {
+  if (sigma == 0.0) {
+    residual[0] = SignedCoulombRoot(v, eps, &derivative[0]);
+    residual[1] = 0.0;
+    derivative[1] = 0.0;
+    return;
+  }
+  const double root_eps = std::sqrt(eps);
   const double x = v / eps;
   const double th = std::tanh(x);
-  if (sigma == 0.0) {
-    // sign(v) sqrt(v tanh(v / eps)) = sqrt(eps) x sqrt(G(x)), G(x) = tanh(x) / x.
-    double g, dg;
-    if (std::abs(x) < 1e-4) {
-      g = 1.0 - x * x / 3.0;
-      dg = -2.0 * x / 3.0;
-    } else {
-      g = th / x;
-      dg = (x * (1.0 - th * th) - th) / (x * x);
-    }
-    const double sg = std::sqrt(g);
-    const double root_eps = std::sqrt(eps);
-    if (derivative) *derivative = (sg + x * dg / (2.0 * sg)) / root_eps;
-    return root_eps * x * sg;
-  }
-  const double psi = std::sqrt(v * th - sigma * v + kCoulombShift * eps);
-  if (derivative) *derivative = (th + x * (1.0 - th * th) - sigma) / (2.0 * psi);
-  return psi;
+  const double sech2 = 1.0 - th * th;
+  const double g2 = kCoulombCurvature * kCoulombCurvature;
+  const double h = x * th - sigma * x + kCoulombPairShift - g2 * th * th;
+  const double dh = th + x * sech2 - sigma - 2.0 * g2 * th * sech2;
+  const double root_h = std::sqrt(h);
+  residual[0] = root_eps * root_h;
+  derivative[0] = dh / (2.0 * root_eps * root_h);
+  residual[1] = root_eps * kCoulombCurvature * th;
+  derivative[1] = kCoulombCurvature * sech2 / root_eps;
 }
 
 CollocationCost::CollocationCost(const dynamics::Model& model, const Task& task,
@@ -73,13 +90,13 @@ CollocationCost::CollocationCost(const dynamics::Model& model, const Task& task,
     const double dq = task.qf(i) - task.q0(i);
     coulomb_sigma_(k) = dq > 0.0 ? 1.0 : (dq < 0.0 ? -1.0 : 0.0);
   }
-  set_num_residuals(n + static_cast<int>(viscous_joints_.size() + coulomb_joints_.size()));
+  set_num_residuals(n + static_cast<int>(viscous_joints_.size() + 2 * coulomb_joints_.size()));
   for (size_t b = 0; b < slots.size(); ++b) mutable_parameter_block_sizes()->push_back(n);
   q_.resize(n);
   v_.resize(n);
   a_.resize(n);
   du_.resize(n, n);
-  dphi_.resize(coulomb_joints_.size());
+  dphi_.resize(2 * coulomb_joints_.size());
 }
 
 bool CollocationCost::Evaluate(double const* const* parameters, double* residuals,
@@ -110,9 +127,11 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
   for (int k = 0; k < nv_rows; ++k) residuals[n + k] = sqrt_fv_(k) * v_(viscous_joints_[k]);
   for (int k = 0; k < nc_rows; ++k) {
     const int i = coulomb_joints_[k];
-    const double eps = model_.actuators[i].coulomb_smoothing;
-    residuals[n + nv_rows + k] =
-        sqrt_fc_(k) * CoulombResidual(v_(i), eps, coulomb_sigma_(k), &dphi_(k));
+    double r[2];
+    CoulombResidualPair(v_(i), model_.actuators[i].coulomb_smoothing, coulomb_sigma_(k), r,
+                        &dphi_(2 * k));
+    residuals[n + nv_rows + 2 * k] = sqrt_fc_(k) * r[0];
+    residuals[n + nv_rows + 2 * k + 1] = sqrt_fc_(k) * r[1];
   }
   if (!jacobians) return true;
 
@@ -130,7 +149,8 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
     jac.bottomRows(rows - n).setZero();
     for (int r = 0; r < nv_rows; ++r) jac(n + r, viscous_joints_[r]) = sqrt_fv_(r) * dv;
     for (int r = 0; r < nc_rows; ++r) {
-      jac(n + nv_rows + r, coulomb_joints_[r]) = sqrt_fc_(r) * dphi_(r) * dv;
+      jac(n + nv_rows + 2 * r, coulomb_joints_[r]) = sqrt_fc_(r) * dphi_(2 * r) * dv;
+      jac(n + nv_rows + 2 * r + 1, coulomb_joints_[r]) = sqrt_fc_(r) * dphi_(2 * r + 1) * dv;
     }
   }
   return true;

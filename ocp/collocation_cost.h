@@ -19,36 +19,49 @@ struct CollocationNode {
   double xi = 0.0;
   double weight = 0.0;
   int first = 0;
-  double n0[UniformBSpline::kMaxDegree + 1] = {};
-  double n1[UniformBSpline::kMaxDegree + 1] = {};
-  double n2[UniformBSpline::kMaxDegree + 1] = {};
+  double n0[BSplineBasis::kMaxDegree + 1] = {};
+  double n1[BSplineBasis::kMaxDegree + 1] = {};
+  double n2[BSplineBasis::kMaxDegree + 1] = {};
 };
 
 /// All Gauss nodes of a basis, `points` per B-spline interval.
 class CollocationGrid {
  public:
-  CollocationGrid(const UniformBSpline& basis, int points);
+  CollocationGrid(const BSplineBasis& basis, int points);
   const std::vector<CollocationNode>& nodes() const { return nodes_; }
 
  private:
   std::vector<CollocationNode> nodes_;
 };
 
-/// Residual of the Coulomb energy density f(v) = v tanh(v / eps) of one joint whose total motion
-/// has sign sigma (+1, -1 or 0), and its derivative:
-///     sigma != 0:  psi(v) = sqrt(f(v) - sigma v + kappa eps),  kappa = 0.3 > max_x x (1 - tanh x)
-///     sigma == 0:  psi(v) = sign(v) sqrt(f(v))
-/// Both are smooth. Because the quadrature integrates v exactly, sum_k w_k sigma v_k = sigma dq is
-/// the same for every trajectory, so int f dt and int psi^2 dt differ by a constant: the optimum
-/// is unchanged. The shift removes the huge Gauss-Newton curvature that sqrt(f) ~ sqrt|v| would
-/// put on every node moving in the task's direction, where f is in fact linear.
-double CoulombResidual(double v, double eps, double sigma, double* derivative);
-constexpr double kCoulombShift = 0.3;
+/// sign(v) sqrt(v tanh(v / eps)) and its derivative: smooth, and its square is the Coulomb energy
+/// density v tanh(v / eps).
+double SignedCoulombRoot(double v, double eps, double* derivative);
+
+/// The Coulomb energy density of a joint whose total motion has sign sigma, as two squares:
+///     sigma != 0:  r_0^2 + r_1^2 = eps (f(x) - sigma x + kappa),  f(x) = x tanh x,  x = v / eps,
+///                  r_1 = sqrt(eps) gamma tanh x,
+///                  r_0 = sqrt(eps) sqrt(f(x) - sigma x + kappa - gamma^2 tanh^2 x),
+///     sigma == 0:  r_0 = SignedCoulombRoot(v, eps), r_1 = 0,
+/// with kappa = 1.0 and gamma^2 = 0.8 (r_0^2 >= 0.18 eps for all x).
+/// Why: the quadrature integrates v exactly, so sum_k w_k sigma v_k = sigma (qf - q0) is the same
+/// for every trajectory and the shift by -sigma v + kappa leaves the optimum unchanged; it removes
+/// the huge Gauss-Newton curvature that sqrt(f) ~ sqrt|v| puts on every node moving in the task's
+/// direction, where f is in fact linear. A single shifted root would have zero Gauss-Newton
+/// curvature where f'(x) = sigma, inside the convex transition |x| < 1.2 where the true
+/// curvature is largest; r_1 restores it and vanishes with it for |x| >> 1. On the UR5e this
+/// halves the Levenberg-Marquardt iterations (experiments/benchmarks/oracle_benchmark).
+void CoulombResidualPair(double v, double eps, double sigma, double residual[2],
+                         double derivative[2]);
+constexpr double kCoulombPairShift = 1.0;
+constexpr double kCoulombCurvature = 0.894427190999916;  // gamma = sqrt(0.8)
 
 /// Residuals of one node for the free coefficient columns in its support. Parameter block b is
 /// the n-vector c_j of basis slot slots[b] (j = node.first + slots[b]). Residual layout: n torque
-/// rows sqrt(w r_i) u_i, then one row sqrt(w f_v,i) v_i per joint with f_v > 0, then one row
-/// sqrt(w f_c,i) psi(v_i) per joint with f_c > 0 (w = weight * tf).
+/// rows sqrt(w r_i) u_i (u = RNEA + friction), then one row sqrt(w f_v,i) v_i per joint with
+/// f_v > 0, then two rows sqrt(w f_c,i) CoulombResidualPair(v_i) per joint with f_c > 0
+/// (w = weight * tf). One cost for all rows: Ceres forms J^T J per residual block, and splitting
+/// the velocity-only rows into blocks of their own measured slower.
 class CollocationCost : public ceres::CostFunction {
  public:
   CollocationCost(const dynamics::Model& model, const Task& task, const CollocationNode& node,

@@ -30,27 +30,31 @@ EnergyReport EvaluateEnergyFixed(const dynamics::Model& model, const Trajectory&
   dynamics::Data data(model);
   Eigen::VectorXd q(n), v(n), a(n);
   const GaussRule& rule = Rule();
-  const double tf = trajectory.tf();
-  const double h = tf / intervals;
+  const std::vector<double> breaks = trajectory.Breakpoints();
+  const int pieces = static_cast<int>(breaks.size()) - 1;
+  const int per_piece = std::max(1, (intervals + pieces - 1) / pieces);
   EnergyReport report;
-  report.intervals = intervals;
-  for (int k = 0; k < intervals; ++k) {
-    for (int g = 0; g < kGaussPoints; ++g) {
-      const double t = (k + rule.nodes[g]) * h;
-      const double w = rule.weights[g] * h;
-      trajectory.Evaluate(t, q, v, a);
-      dynamics::Rnea(model, data, q, v, a);
-      double joule = 0.0, mech = 0.0, fric = 0.0;
-      for (int i = 0; i < n; ++i) {
-        const double u = data.tau(i);
-        joule += model.actuators[i].r * u * u;
-        mech += v(i) * u;
-        fric += v(i) * data.tau_friction(i);
+  report.intervals = per_piece * pieces;
+  for (int p = 0; p < pieces; ++p) {
+    const double h = (breaks[p + 1] - breaks[p]) / per_piece;
+    for (int k = 0; k < per_piece; ++k) {
+      for (int g = 0; g < kGaussPoints; ++g) {
+        const double t = breaks[p] + (k + rule.nodes[g]) * h;
+        const double w = rule.weights[g] * h;
+        trajectory.Evaluate(t, q, v, a);
+        dynamics::Rnea(model, data, q, v, a);
+        double joule = 0.0, mech = 0.0, fric = 0.0;
+        for (int i = 0; i < n; ++i) {
+          const double u = data.tau(i);
+          joule += model.actuators[i].r * u * u;
+          mech += v(i) * u;
+          fric += v(i) * data.tau_friction(i);
+        }
+        report.joule_j += w * joule;
+        report.mechanical_j += w * mech;
+        report.friction_j += w * fric;
+        report.peak_power_w = std::max(report.peak_power_w, std::abs(joule + mech));
       }
-      report.joule_j += w * joule;
-      report.mechanical_j += w * mech;
-      report.friction_j += w * fric;
-      report.peak_power_w = std::max(report.peak_power_w, std::abs(joule + mech));
     }
   }
   report.energy_j = report.joule_j + report.mechanical_j;
@@ -59,8 +63,8 @@ EnergyReport EvaluateEnergyFixed(const dynamics::Model& model, const Trajectory&
 
 EnergyReport EvaluateEnergy(const dynamics::Model& model, const Trajectory& trajectory,
                             const EnergyOptions& options) {
-  // Start at a multiple of the trajectory's smooth pieces, so no interval straddles a knot.
-  const int pieces = std::max(1, trajectory.smooth_pieces());
+  // Intervals are split evenly over the trajectory's smooth pieces (no interval straddles a knot).
+  const int pieces = std::max(1, static_cast<int>(trajectory.Breakpoints().size()) - 1);
   int intervals = pieces * std::max(1, (options.initial_intervals + pieces - 1) / pieces);
   EnergyReport previous = EvaluateEnergyFixed(model, trajectory, intervals);
   while (2 * intervals <= options.max_intervals) {

@@ -33,7 +33,8 @@ struct EnergyReport {
 EnergyReport EvaluateEnergy(const dynamics::Model& model, const Trajectory& trajectory,
                             const EnergyOptions& options = {});
 
-/// One fixed-resolution estimate with `intervals` Gauss intervals (no adaptivity).
+/// One fixed-resolution estimate with about `intervals` Gauss intervals, split evenly over the
+/// trajectory's smooth pieces (no adaptivity).
 EnergyReport EvaluateEnergyFixed(const dynamics::Model& model, const Trajectory& trajectory,
                                  int intervals);
 

@@ -2,6 +2,7 @@
 
 #include <ceres/ceres.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -17,8 +18,9 @@ bool OracleOptions::IsValid(std::string* error) const {
     if (error) *error = "OracleOptions: " + m;
     return false;
   };
-  if (degree < 1 || degree > UniformBSpline::kMaxDegree) return fail("degree must be in [1, 7]");
+  if (degree < 1 || degree > BSplineBasis::kMaxDegree) return fail("degree must be in [1, 7]");
   if (segments < 1) return fail("segments must be >= 1");
+  if (!(knot_grading >= 0.0 && knot_grading < 1.0)) return fail("knot_grading must be in [0, 1)");
   if (segments + degree < 5) return fail("segments + degree must be >= 5 (no free coefficient)");
   if (quadrature_points < 0 || quadrature_points > 16) {
     return fail("quadrature_points must be in [0, 16]");
@@ -28,6 +30,8 @@ bool OracleOptions::IsValid(std::string* error) const {
     if (!std::isfinite(x) || x < 0.0) return fail("tolerances must be finite and >= 0");
   }
   if (!(max_solver_time_s > 0.0)) return fail("max_solver_time_s must be > 0");
+  std::string why;
+  if (!verification.IsValid(&why)) return fail(why);
   if (num_threads < 1) return fail("num_threads must be >= 1");
   if (energy.initial_intervals < 1 || energy.max_intervals < energy.initial_intervals ||
       !(energy.relative_tolerance > 0.0)) {
@@ -67,7 +71,7 @@ OracleSolution MinEnergyOracle::Solve(const Task& task, const Trajectory& warm_s
       std::abs(warm_start.tf() - task.tf) > 1e-12 * task.tf) {
     throw std::invalid_argument("warm start does not match the task (size or tf)");
   }
-  ResidualSplineTrajectory fit(task, options_.degree, options_.segments);
+  ResidualSplineTrajectory fit(task, options_.degree, options_.segments, options_.knot_grading);
   fit.FitTo(warm_start);
   return SolveFromCoefficients(task, fit.FreeCoefficients());
 }
@@ -78,8 +82,8 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
   std::string why;
   if (!CheckTask(model, task, &why)) throw std::invalid_argument(why);
   const int n = model.nv();
-  auto trajectory =
-      std::make_shared<ResidualSplineTrajectory>(task, options_.degree, options_.segments);
+  auto trajectory = std::make_shared<ResidualSplineTrajectory>(
+      task, options_.degree, options_.segments, options_.knot_grading);
   const int num_free = trajectory->num_free();
   if (free.rows() != n || free.cols() != num_free || !free.allFinite()) {
     throw std::invalid_argument("initial coefficients must be a finite " + std::to_string(n) +
@@ -89,7 +93,8 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
   OracleSolution solution;
   solution.trajectory = trajectory;
   {
-    const ResidualSplineTrajectory prior(task, options_.degree, options_.segments);
+    const ResidualSplineTrajectory prior(task, options_.degree, options_.segments,
+                                         options_.knot_grading);
     solution.prior_energy = EvaluateEnergy(model, prior, options_.energy);
   }
 
@@ -99,14 +104,15 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
   const CollocationGrid grid(trajectory->basis(), options_.quadrature_points > 0
                                                       ? options_.quadrature_points
                                                       : options_.degree + 1);
+  // Parameter block j is free column j of x (column-major, so contiguous).
   for (const CollocationNode& node : grid.nodes()) {
-    std::vector<double*> blocks;
     std::vector<int> slots;
+    std::vector<double*> blocks;
     for (int k = 0; k <= options_.degree; ++k) {
       const int j = node.first + k - 2;  // free column index
       if (j >= 0 && j < num_free) {
-        blocks.push_back(x.col(j).data());
         slots.push_back(k);
+        blocks.push_back(x.col(j).data());
       }
     }
     problem.AddResidualBlock(new CollocationCost(model, task, node, slots), nullptr, blocks);
@@ -145,7 +151,8 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
   ceres::Solve(solver_options, &problem, &summary);
 
   solution.message = summary.message;
-  solution.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+  // summary.iterations[0] is the evaluation at the start point, not a step.
+  solution.iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
   solution.solve_time_s = summary.total_time_in_seconds;
   solution.initial_cost = summary.initial_cost;
   solution.final_cost = summary.final_cost;
@@ -169,6 +176,10 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
   }
   trajectory->SetFreeCoefficients(x);
   solution.energy = EvaluateEnergy(model, *trajectory, options_.energy);
+  if (options_.verify) {
+    solution.verification = VerifyBySimulation(robot_, *trajectory, options_.verification);
+    solution.verified = true;
+  }
   return solution;
 }
 

@@ -18,6 +18,7 @@
 // integral of P, never the solver's cost.
 #pragma once
 
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -25,14 +26,16 @@
 #include "ocp/energy.h"
 #include "ocp/residual_spline.h"
 #include "ocp/task.h"
+#include "ocp/verifier.h"
 
 namespace ecotraj::ocp {
 
 struct OracleOptions {
   int degree = 5;             ///< B-spline degree of the residual
   int segments = 12;          ///< B-spline intervals on [0, 1] (the resolution)
+  double knot_grading = 0.9;  ///< in [0, 1): end intervals shrink by 1 - grading (bspline.h)
   int quadrature_points = 0;  ///< Gauss points per interval; 0 = degree + 1
-  int max_iterations = 300;
+  int max_iterations = 500;
   double function_tolerance = 1e-10;
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-10;
@@ -41,6 +44,8 @@ struct OracleOptions {
   LinearSolver linear_solver = LinearSolver::kAuto;  ///< kAuto: dense up to 40 unknowns
   int num_threads = 1;
   EnergyOptions energy;  ///< for the reported energies
+  bool verify = true;    ///< re-simulate every solution with CVODES (verifier.h)
+  VerificationOptions verification;
 
   bool IsValid(std::string* error) const;
 };
@@ -60,10 +65,15 @@ struct OracleSolution {
   std::shared_ptr<ResidualSplineTrajectory> trajectory;  ///< the solution (or last iterate)
   EnergyReport energy;                                   ///< of the solution
   EnergyReport prior_energy;                             ///< of the cubic prior of the same task
+  bool verified = false;      ///< `verification` was computed (OracleOptions::verify)
+  Verification verification;  ///< the CVODES re-simulation of the solution
 
   bool converged() const { return status == Status::kConverged; }
-  /// 1 - energy / prior_energy.
-  double saving() const { return 1.0 - energy.energy_j / prior_energy.energy_j; }
+  /// (prior_energy - energy) / |prior_energy|: 1 - energy / prior_energy for the usual positive
+  /// prior energy, and still positive when the optimum regenerates more than the prior does.
+  double saving() const {
+    return (prior_energy.energy_j - energy.energy_j) / std::abs(prior_energy.energy_j);
+  }
 };
 
 const char* StatusName(OracleSolution::Status status);

@@ -5,10 +5,11 @@
 
 namespace ecotraj::ocp {
 
-ResidualSplineTrajectory::ResidualSplineTrajectory(const Task& task, int degree, int segments)
+ResidualSplineTrajectory::ResidualSplineTrajectory(const Task& task, int degree, int segments,
+                                                   double grading)
     : task_(task),
       prior_(task.q0, task.qf, task.tf),
-      basis_(degree, segments),
+      basis_(degree, segments, grading),
       coefficients_(Eigen::MatrixXd::Zero(task.q0.size(), segments + degree)) {
   assert(segments + degree >= 5);
 }
@@ -16,8 +17,8 @@ ResidualSplineTrajectory::ResidualSplineTrajectory(const Task& task, int degree,
 void ResidualSplineTrajectory::EvaluateResidual(double xi, Eigen::Ref<Eigen::VectorXd> r,
                                                 Eigen::Ref<Eigen::VectorXd> dr,
                                                 Eigen::Ref<Eigen::VectorXd> ddr) const {
-  double n0[UniformBSpline::kMaxDegree + 1], n1[UniformBSpline::kMaxDegree + 1],
-      n2[UniformBSpline::kMaxDegree + 1];
+  double n0[BSplineBasis::kMaxDegree + 1], n1[BSplineBasis::kMaxDegree + 1],
+      n2[BSplineBasis::kMaxDegree + 1];
   const int first = basis_.Evaluate(xi, n0, n1, n2);
   r.setZero();
   dr.setZero();
@@ -36,8 +37,8 @@ void ResidualSplineTrajectory::Evaluate(double t, Eigen::Ref<Eigen::VectorXd> q,
   const double tf = task_.tf;
   const double xi = t / tf;
   prior_.Evaluate(t, q, v, a);
-  double n0[UniformBSpline::kMaxDegree + 1], n1[UniformBSpline::kMaxDegree + 1],
-      n2[UniformBSpline::kMaxDegree + 1];
+  double n0[BSplineBasis::kMaxDegree + 1], n1[BSplineBasis::kMaxDegree + 1],
+      n2[BSplineBasis::kMaxDegree + 1];
   const int first = basis_.Evaluate(xi, n0, n1, n2);
   const double inv_tf = 1.0 / tf;
   for (int k = 0; k <= basis_.degree(); ++k) {
@@ -46,6 +47,13 @@ void ResidualSplineTrajectory::Evaluate(double t, Eigen::Ref<Eigen::VectorXd> q,
     v += (n1[k] * inv_tf) * c;
     a += (n2[k] * inv_tf * inv_tf) * c;
   }
+}
+
+std::vector<double> ResidualSplineTrajectory::Breakpoints() const {
+  std::vector<double> out(basis_.segments() + 1);
+  for (int s = 0; s <= basis_.segments(); ++s) out[s] = basis_.Breakpoint(s) * task_.tf;
+  out.back() = task_.tf;
+  return out;
 }
 
 void ResidualSplineTrajectory::SetFreeCoefficients(const Eigen::MatrixXd& free) {
@@ -59,9 +67,11 @@ void ResidualSplineTrajectory::FitTo(const Trajectory& other, int samples_per_se
   Eigen::MatrixXd design = Eigen::MatrixXd::Zero(samples, num_free());
   Eigen::MatrixXd target(samples, n);
   Eigen::VectorXd q(n), v(n), a(n), p(n), pv(n), pa(n);
-  double n0[UniformBSpline::kMaxDegree + 1];
+  double n0[BSplineBasis::kMaxDegree + 1];
   for (int s = 0; s < samples; ++s) {
-    const double xi = (s + 0.5) / samples;
+    const int piece = s / samples_per_segment;
+    const double lo = basis_.Breakpoint(piece), hi = basis_.Breakpoint(piece + 1);
+    const double xi = lo + (hi - lo) * ((s % samples_per_segment) + 0.5) / samples_per_segment;
     const int first = basis_.Evaluate(xi, n0, nullptr, nullptr);
     for (int k = 0; k <= basis_.degree(); ++k) {
       const int j = first + k - 2;

@@ -3,7 +3,7 @@
 // with N_j the clamped uniform B-spline basis of bspline.h and the coefficient columns
 // c_0 = c_1 = c_{K-2} = c_{K-1} = 0, so q(0) = q0, q(tf) = qf, v(0) = v(tf) = 0 for any free
 // coefficients c_2..c_{K-3} (K - 4 free columns of n values each). Resolution = (degree,
-// segments); zero coefficients give the prior itself.
+// segments, knot grading); zero coefficients give the prior itself.
 #pragma once
 
 #include <Eigen/Core>
@@ -17,14 +17,15 @@ namespace ecotraj::ocp {
 
 class ResidualSplineTrajectory : public Trajectory {
  public:
-  /// Requires segments + degree >= 5 (at least one free coefficient column).
-  ResidualSplineTrajectory(const Task& task, int degree, int segments);
+  /// Requires segments + degree >= 5 (at least one free coefficient column); knot grading as in
+  /// bspline.h.
+  ResidualSplineTrajectory(const Task& task, int degree, int segments, double grading = 0.0);
 
   int nv() const override { return static_cast<int>(task_.q0.size()); }
   double tf() const override { return task_.tf; }
   void Evaluate(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v,
                 Eigen::Ref<Eigen::VectorXd> a) const override;
-  int smooth_pieces() const override { return basis_.segments(); }
+  std::vector<double> Breakpoints() const override;
 
   /// The residual r(xi) = q - p and its xi-derivatives (outputs sized nv).
   void EvaluateResidual(double xi, Eigen::Ref<Eigen::VectorXd> r, Eigen::Ref<Eigen::VectorXd> dr,
@@ -32,7 +33,7 @@ class ResidualSplineTrajectory : public Trajectory {
 
   const Task& task() const { return task_; }
   const CubicPrior& prior() const { return prior_; }
-  const UniformBSpline& basis() const { return basis_; }
+  const BSplineBasis& basis() const { return basis_; }
   int num_free() const { return basis_.num_basis() - 4; }
 
   /// n x K coefficient matrix; columns 0, 1, K-2, K-1 must stay zero.
@@ -49,7 +50,7 @@ class ResidualSplineTrajectory : public Trajectory {
  private:
   Task task_;
   CubicPrior prior_;
-  UniformBSpline basis_;
+  BSplineBasis basis_;
   Eigen::MatrixXd coefficients_;
 };
 

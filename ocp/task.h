@@ -17,7 +17,7 @@ struct Task {
 
 /// Checks a task against a robot: sizes, finiteness, tf > 0, q0 and qf within the joint limits.
 /// On failure returns false and writes a message naming the problem, e.g.
-/// "q0 has 5 entries, the ur5e has 6 joints" or "qf[3] = 3.5 is above the upper limit 3.14159 of
+/// "q0 has 5 entries, the ur5e has 6 joints" or "qf[2] = 3.5 is above the upper limit 3.14159 of
 /// elbow_joint". Never throws.
 bool CheckTask(const dynamics::Model& model, const Task& task, std::string* error);
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <vector>
 
 namespace ecotraj::ocp {
 
@@ -15,9 +16,9 @@ class Trajectory {
   /// Implementations allocate nothing and do not throw.
   virtual void Evaluate(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v,
                         Eigen::Ref<Eigen::VectorXd> a) const = 0;
-  /// The trajectory is smooth on each of this many equal sub-intervals of [0, tf] (a spline's
-  /// segments); quadratures align their intervals with them.
-  virtual int smooth_pieces() const { return 1; }
+  /// Increasing times 0 = t_0 < ... < t_m = tf between which the trajectory is smooth (a
+  /// spline's breakpoints); quadratures align their intervals with them.
+  virtual std::vector<double> Breakpoints() const { return {0.0, tf()}; }
 };
 
 }  // namespace ecotraj::ocp

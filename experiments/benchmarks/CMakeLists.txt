@@ -2,3 +2,7 @@ find_package(benchmark REQUIRED)
 add_executable(dynamics_benchmark dynamics_benchmark.cc)
 target_link_libraries(dynamics_benchmark PRIVATE ecotraj::dynamics benchmark::benchmark
                                                  ecotraj::warnings)
+
+add_executable(oracle_benchmark oracle_benchmark.cc)
+target_link_libraries(oracle_benchmark PRIVATE ecotraj::ocp benchmark::benchmark ecotraj::warnings)
+target_include_directories(oracle_benchmark PRIVATE ${PROJECT_SOURCE_DIR})

@@ -49,7 +49,7 @@ class SolveCommand : public Command {
 
     const ocp::MinEnergyOracle oracle(robot, options_);
     const ocp::OracleSolution s = oracle.Solve(task);
-    const ocp::Verification ver = ocp::VerifyBySimulation(robot, *s.trajectory);
+    const ocp::Verification& ver = s.verification;
     if (!out_csv_.empty()) {
       WriteFileAtomically(out_csv_, TrajectoryCsv(robot.model, *s.trajectory, rate_hz_));
     }

@@ -1,5 +1,6 @@
 // Inverse dynamics, mass matrix, forward dynamics and kinematics against KDL and closed forms.
 #include "dynamics/rnea.h"
+#include "dynamics/rnea_derivatives.h"
 
 #include <gtest/gtest.h>
 
@@ -13,18 +14,28 @@
 #include "dynamics/robot_loader.h"
 #include "tests/dynamics/test_states.h"
 
-// Counts heap allocations, to check that the algorithms allocate nothing per call.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+// Counts heap allocations, to check that the algorithms allocate nothing per call. malloc itself
+// is interposed (glibc), so Eigen's aligned_malloc and operator new are both counted.
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+}
 namespace {
 thread_local long g_allocations = 0;
 }
-void* operator new(std::size_t size) {
+extern "C" void* malloc(std::size_t size) {
   ++g_allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
+  return __libc_malloc(size);
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+extern "C" void* calloc(std::size_t count, std::size_t size) {
+  ++g_allocations;
+  return __libc_calloc(count, size);
+}
+extern "C" void* realloc(void* p, std::size_t size) {
+  ++g_allocations;
+  return __libc_realloc(p, size);
+}
 
 namespace ecotraj::dynamics {
 namespace {
@@ -152,6 +163,7 @@ TEST_P(RobotTest, AlgorithmsDoNotAllocate) {
     ComputeMassMatrix(model, data, s.q);
     ForwardDynamics(model, data, s.q, s.v, s.a);
     ForwardKinematics(model, data, s.q);
+    ComputeRneaDerivatives(model, data, s.q, s.v, s.a);
   }
   EXPECT_EQ(g_allocations - before, 0);
 }

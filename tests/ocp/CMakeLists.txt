@@ -1,2 +1,6 @@
 set(_libs ecotraj::ocp ecotraj::dynamics Ceres::ceres)
 ecotraj_add_test(verifier_test SOURCES verifier_test.cc LIBS ${_libs})
+ecotraj_add_test(bspline_test SOURCES bspline_test.cc LIBS ${_libs})
+ecotraj_add_test(collocation_cost_test SOURCES collocation_cost_test.cc LIBS ${_libs})
+ecotraj_add_test(min_energy_problem_test SOURCES min_energy_problem_test.cc LIBS ${_libs})
+ecotraj_add_test(task_test SOURCES task_test.cc LIBS ${_libs})

@@ -1,0 +1,56 @@
+// Seeded random tasks inside the paper's training ranges, for benchmarks and experiments.
+//   pendulum: q0, qf in [-pi/4, pi/4], tf in [1.0, 1.5] s
+//   scara:    q1 in [0, pi], q2 in [0, 3 pi/4], tf in [2.5, 3.5] s
+//   ur5e:     each joint within +-0.6 rad of (0, -1.57, 1.57, -1.57, -1.57, 0), tf in [2.5, 3.0] s
+//   other:    each joint uniform in its limits clipped to [-1, 1] rad, tf in [1, 3] s
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "dynamics/robot_loader.h"
+#include "ocp/task.h"
+
+namespace ecotraj::experiments {
+
+class TaskSampler {
+ public:
+  TaskSampler(const dynamics::Robot& robot, unsigned seed) : robot_(robot), rng_(seed) {}
+
+  ocp::Task Next() {
+    const int n = robot_.model.nv();
+    ocp::Task task{Eigen::VectorXd(n), Eigen::VectorXd(n), 0.0};
+    auto uniform = [&](double lo, double hi) {
+      return std::uniform_real_distribution<double>(lo, hi)(rng_);
+    };
+    const std::string& name = robot_.name;
+    for (int i = 0; i < n; ++i) {
+      for (Eigen::VectorXd* q : {&task.q0, &task.qf}) {
+        if (name == "pendulum") {
+          (*q)(i) = uniform(-M_PI / 4, M_PI / 4);
+        } else if (name == "scara") {
+          (*q)(i) = i == 0 ? uniform(0.0, M_PI) : uniform(0.0, 0.75 * M_PI);
+        } else if (name == "ur5e") {
+          static const double home[6] = {0.0, -1.57, 1.57, -1.57, -1.57, 0.0};
+          (*q)(i) = home[i] + uniform(-0.6, 0.6);
+        } else {
+          const auto& l = robot_.model.limits[i];
+          (*q)(i) = uniform(std::max(l.lower, -1.0), std::min(l.upper, 1.0));
+        }
+      }
+    }
+    task.tf = name == "pendulum" ? uniform(1.0, 1.5)
+              : name == "scara"  ? uniform(2.5, 3.5)
+              : name == "ur5e"   ? uniform(2.5, 3.0)
+                                 : uniform(1.0, 3.0);
+    return task;
+  }
+
+ private:
+  const dynamics::Robot& robot_;
+  std::mt19937 rng_;
+};
+
+}  // namespace ecotraj::experiments
