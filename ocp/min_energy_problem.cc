@@ -40,6 +40,10 @@ bool OracleOptions::IsValid(std::string* error) const {
   return true;
 }
 
+int OracleOptions::QuadraturePoints() const {
+  return quadrature_points > 0 ? quadrature_points : std::max(2, degree - 1);
+}
+
 const char* StatusName(OracleSolution::Status status) {
   switch (status) {
     case OracleSolution::Status::kConverged:
@@ -101,9 +105,7 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
   // Parameter blocks: the free coefficient columns, contiguous (column-major).
   Eigen::MatrixXd x = free;
   ceres::Problem problem;
-  const CollocationGrid grid(trajectory->basis(), options_.quadrature_points > 0
-                                                      ? options_.quadrature_points
-                                                      : options_.degree + 1);
+  const CollocationGrid grid(trajectory->basis(), options_.QuadraturePoints());
   // Parameter block j is free column j of x (column-major, so contiguous).
   for (const CollocationNode& node : grid.nodes()) {
     std::vector<int> slots;

@@ -34,7 +34,9 @@ struct OracleOptions {
   int degree = 5;             ///< B-spline degree of the residual
   int segments = 12;          ///< B-spline intervals on [0, 1] (the resolution)
   double knot_grading = 0.9;  ///< in [0, 1): end intervals shrink by 1 - grading (bspline.h)
-  int quadrature_points = 0;  ///< Gauss points per interval; 0 = degree + 1
+  /// Gauss points per interval; 0 = max(2, degree - 1), which integrates v exactly (needed by
+  /// the Coulomb residual's shift) and u^2 exactly for a linear system.
+  int quadrature_points = 0;
   int max_iterations = 500;
   double function_tolerance = 1e-10;
   double gradient_tolerance = 1e-12;
@@ -48,6 +50,8 @@ struct OracleOptions {
   VerificationOptions verification;
 
   bool IsValid(std::string* error) const;
+  /// The Gauss points per interval actually used.
+  int QuadraturePoints() const;
 };
 
 struct OracleSolution {
