@@ -8,3 +8,8 @@ endif()
 add_executable(oracle_resolution oracle_resolution.cc)
 target_link_libraries(oracle_resolution PRIVATE ecotraj::ocp ecotraj::warnings)
 target_include_directories(oracle_resolution PRIVATE ${PROJECT_SOURCE_DIR})
+
+add_executable(dataset_table dataset_table.cc)
+target_link_libraries(dataset_table PRIVATE ecotraj::ocp ecotraj::warnings)
+target_include_directories(dataset_table PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(dataset_table PRIVATE ECOTRAJ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -98,10 +98,11 @@ class Simulation {
         n_(robot.model.nv()),
         tf_(planned.tf()),
         data_(robot.model),
-        dyn_param_(robot.kdl_chain, KDL::Vector(robot.model.gravity(0), robot.model.gravity(1),
-                                                robot.model.gravity(2))),
-        id_solver_(robot.kdl_chain, KDL::Vector(robot.model.gravity(0), robot.model.gravity(1),
-                                                robot.model.gravity(2))),
+        chain_(robot.kdl_chain),
+        dyn_param_(chain_, KDL::Vector(robot.model.gravity(0), robot.model.gravity(1),
+                                       robot.model.gravity(2))),
+        id_solver_(chain_, KDL::Vector(robot.model.gravity(0), robot.model.gravity(1),
+                                       robot.model.gravity(2))),
         no_wrenches_(robot.kdl_chain.getNrOfSegments(), KDL::Wrench::Zero()),
         kdl_q_(n_),
         kdl_v_(n_),
@@ -195,6 +196,9 @@ class Simulation {
   const int n_;
   const double tf_;
   dynamics::Data data_;
+  // A private copy: KDL::Joint caches its last pose in mutable members, so solvers of several
+  // threads must not share one chain.
+  KDL::Chain chain_;
   KDL::ChainDynParam dyn_param_;
   KDL::ChainIdSolver_RNE id_solver_;
   const KDL::Wrenches no_wrenches_;

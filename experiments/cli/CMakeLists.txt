@@ -1,7 +1,7 @@
 # The `ecotraj` command line. Commands live in a library so the tests can run them in-process.
 add_library(ecotraj_cli
-  atomic_file.cc
   cli.cc
+  dataset_command.cc
   dynamics_command.cc
   parse.cc
   solve_command.cc
@@ -12,7 +12,8 @@ target_include_directories(ecotraj_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ecotraj_cli
   PUBLIC ecotraj::dynamics ecotraj::ocp
   PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json ecotraj::warnings)
-target_compile_definitions(ecotraj_cli PRIVATE ECOTRAJ_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(ecotraj_cli PRIVATE ECOTRAJ_VERSION="${PROJECT_VERSION}"
+                                               ECOTRAJ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(ecotraj main.cc)
 target_link_libraries(ecotraj PRIVATE ecotraj::cli ecotraj::warnings)

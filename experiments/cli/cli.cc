@@ -4,6 +4,7 @@
 #include <ostream>
 
 #include "dynamics/urdf_chain.h"
+#include "ocp/dataset.h"
 #include "experiments/cli/commands.h"
 #include "experiments/cli/parse.h"
 
@@ -16,6 +17,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   std::vector<std::unique_ptr<Command>> commands;
   commands.push_back(AddDynamicsCommand(app));
   commands.push_back(AddSolveCommand(app));
+  commands.push_back(AddDatasetCommand(app));
 
   std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 consumes from the back
   try {
@@ -29,6 +31,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     try {
       return command->Run(out, err);
     } catch (const InputError& e) {
+      err << "error: " << e.what() << "\n";
+      return 1;
+    } catch (const ocp::DatasetError& e) {
       err << "error: " << e.what() << "\n";
       return 1;
     } catch (const dynamics::RobotDescriptionError& e) {

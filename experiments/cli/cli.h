@@ -2,11 +2,13 @@
 //
 //   ecotraj dynamics --robot NAME|PATH [--actuators FILE] --q a,b,... [--v ...] [--a ...] [--json]
 //   ecotraj solve --robot NAME|PATH --q0 ... --qf ... --tf T [--json] [--out traj.csv] [--rate HZ]
-//                 [--segments N] [--degree D] [--max-iterations K]
+//                 [--segments N] [--degree D] [--knot-grading G] [--max-iterations K]
+//   ecotraj dataset --robot NAME|PATH [--config FILE] --out DIR [--threads K] [--shard i/N]
+//                   [--merge DIR,...] [--sets grid,inside,outside]
 //
 // Exit status: 0 on success, 1 when the input is refused (bad robot, wrong sizes, NaN, ...) or a
 // run fails, 2 for command-line usage errors, 3 when a solve did not converge or its
-// verification failed (the result is still printed, marked as not optimal). Errors go to `err`
+// verification failed (for `dataset`: when any trajectory failed; it is listed in meta.json) (the result is still printed, marked as not optimal). Errors go to `err`
 // as one line naming the problem.
 #pragma once
 

@@ -22,5 +22,6 @@ class Command {
 
 std::unique_ptr<Command> AddDynamicsCommand(CLI::App& root);
 std::unique_ptr<Command> AddSolveCommand(CLI::App& root);
+std::unique_ptr<Command> AddDatasetCommand(CLI::App& root);
 
 }  // namespace ecotraj::cli

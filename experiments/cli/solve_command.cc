@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "dynamics/robot_loader.h"
-#include "experiments/cli/atomic_file.h"
+#include "ocp/atomic_file.h"
 #include "experiments/cli/commands.h"
 #include "experiments/cli/parse.h"
 #include "experiments/cli/trajectory_csv.h"
@@ -31,6 +31,9 @@ class SolveCommand : public Command {
     app_->add_option("--segments", options_.segments, "B-spline segments (resolution)")
         ->capture_default_str();
     app_->add_option("--degree", options_.degree, "B-spline degree")->capture_default_str();
+    app_->add_option("--knot-grading", options_.knot_grading,
+                     "in [0, 1): shrink the end segments by 1 - grading")
+        ->capture_default_str();
     app_->add_option("--max-iterations", options_.max_iterations, "solver iteration budget")
         ->capture_default_str();
     app_->add_option("--rate", rate_hz_, "sample rate of --out (Hz)")->capture_default_str();
@@ -51,7 +54,7 @@ class SolveCommand : public Command {
     const ocp::OracleSolution s = oracle.Solve(task);
     const ocp::Verification& ver = s.verification;
     if (!out_csv_.empty()) {
-      WriteFileAtomically(out_csv_, TrajectoryCsv(robot.model, *s.trajectory, rate_hz_));
+      ocp::WriteFileAtomically(out_csv_, TrajectoryCsv(robot.model, *s.trajectory, rate_hz_));
     }
     if (json_) {
       nlohmann::ordered_json j;
@@ -67,7 +70,9 @@ class SolveCommand : public Command {
       j["energy_parts_j"] = {{"joule", s.energy.joule_j},
                              {"mechanical", s.energy.mechanical_j},
                              {"friction", s.energy.friction_j}};
-      j["resolution"] = {{"degree", options_.degree}, {"segments", options_.segments}};
+      j["resolution"] = {{"degree", options_.degree},
+                         {"segments", options_.segments},
+                         {"knot_grading", options_.knot_grading}};
       j["verification"] = {{"integrated", ver.integrated},
                            {"terminal_position_error", ver.terminal_position_error},
                            {"terminal_velocity_error", ver.terminal_velocity_error},

@@ -1,4 +1,4 @@
-#include "experiments/cli/atomic_file.h"
+#include "ocp/atomic_file.h"
 
 #include <unistd.h>
 
@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <stdexcept>
 
-namespace ecotraj::cli {
+namespace ecotraj::ocp {
 
 void WriteFileAtomically(const std::string& path, const std::string& content) {
   namespace fs = std::filesystem;
@@ -37,4 +37,4 @@ void WriteFileAtomically(const std::string& path, const std::string& content) {
   }
 }
 
-}  // namespace ecotraj::cli
+}  // namespace ecotraj::ocp

@@ -1,0 +1,149 @@
+// ecotraj dataset: residual datasets from a grid config (ocp/dataset.h), with the evaluation sets.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iomanip>
+#include <ostream>
+#include <sstream>
+#include <thread>
+
+#include "dynamics/robot_loader.h"
+#include "experiments/cli/commands.h"
+#include "experiments/cli/parse.h"
+#include "ocp/dataset.h"
+
+namespace ecotraj::cli {
+namespace {
+
+// A progress bar with ETA on a terminal, a plain line every 10% otherwise.
+class Progress {
+ public:
+  Progress(std::ostream& err, std::string label)
+      : err_(err),
+        label_(std::move(label)),
+        tty_(::isatty(2)),
+        start_(std::chrono::steady_clock::now()) {}
+  void operator()(int done, int total) {
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const double eta = done > 0 ? elapsed * (total - done) / done : 0.0;
+    if (tty_) {
+      const int width = 30, filled = total > 0 ? width * done / total : width;
+      err_ << "\r" << label_ << " [" << std::string(filled, '#') << std::string(width - filled, '.')
+           << "] " << done << "/" << total << "  ETA " << std::fixed << std::setprecision(0) << eta
+           << " s   " << std::flush;
+      if (done == total) err_ << "\n";
+    } else {
+      const int decile = total > 0 ? 10 * done / total : 10;
+      if (decile > last_decile_ || done == total) {
+        last_decile_ = decile;
+        err_ << label_ << ": " << done << "/" << total << " trajectories, " << std::fixed
+             << std::setprecision(1) << elapsed << " s elapsed, ETA " << eta << " s\n";
+      }
+    }
+  }
+
+ private:
+  std::ostream& err_;
+  std::string label_;
+  bool tty_;
+  std::chrono::steady_clock::time_point start_;
+  int last_decile_ = 0;
+};
+
+class DatasetCommand : public Command {
+ public:
+  explicit DatasetCommand(CLI::App& root) {
+    app_ = root.add_subcommand("dataset",
+                               "Generate the residual dataset of a grid config and its "
+                               "evaluation sets (oracle + SUNDIALS verification)");
+    app_->add_option("--robot", robot_, "shipped robot name or path to a URDF")->required();
+    app_->add_option("--actuators", actuators_, "actuator file (default: beside the URDF)");
+    app_->add_option("--config", config_,
+                     "dataset config (default: experiments/datasets/ROBOT.json)");
+    app_->add_option("--out", out_, "output directory")->required();
+    app_->add_option("--threads", threads_, "worker threads")->capture_default_str();
+    app_->add_option("--shard", shard_, "compute only slice i of N (i/N, 0-based)");
+    app_->add_option("--merge", merge_, "comma-separated shard directories to merge into --out");
+    app_->add_option("--sets", sets_, "comma-separated: grid, inside, outside")
+        ->capture_default_str();
+  }
+  CLI::App* app() const override { return app_; }
+
+  int Run(std::ostream& out, std::ostream& err) const override {
+    const dynamics::Robot robot = dynamics::LoadRobot(robot_, actuators_);
+    const std::string config_path =
+        config_.empty()
+            ? std::string(ECOTRAJ_SOURCE_DIR) + "/experiments/datasets/" + robot.name + ".json"
+            : config_;
+    const ocp::DatasetConfig config = ocp::ReadDatasetConfig(config_path);
+    ocp::GenerateOptions options;
+    if (threads_ < 1) throw InputError("--threads must be >= 1");
+    options.threads = threads_;
+    if (!shard_.empty()) {
+      int i = -1, n = -1;
+      char tail = 0;
+      if (std::sscanf(shard_.c_str(), "%d/%d%c", &i, &n, &tail) != 2 || n < 1 || i < 0 || i >= n) {
+        throw InputError("--shard '" + shard_ + "' must be i/N with 0 <= i < N");
+      }
+      options.shard_index = i;
+      options.shard_count = n;
+    }
+    std::vector<std::string> sets;
+    std::stringstream ss(sets_);
+    for (std::string s; std::getline(ss, s, ',');) {
+      if (s != "grid" && s != "inside" && s != "outside") {
+        throw InputError("--sets: unknown set '" + s + "' (grid, inside, outside)");
+      }
+      sets.push_back(s);
+    }
+    int exit_code = 0;
+    for (const std::string& set : sets) {
+      const std::string dir = set == "grid" ? out_ : (std::filesystem::path(out_) / set).string();
+      ocp::GridExpansion tasks;
+      if (set == "grid") {
+        tasks = ocp::ExpandGrid(config, robot);
+      } else {
+        const ocp::EvaluationSetConfig& e = set == "inside" ? config.inside : config.outside;
+        if (e.count == 0) continue;
+        tasks = ocp::DrawEvaluationSet(config, robot, e);
+      }
+      if (!merge_.empty()) {
+        std::vector<std::string> shards;
+        std::stringstream ms(merge_);
+        for (std::string d; std::getline(ms, d, ',');) {
+          shards.push_back(set == "grid" ? d : (std::filesystem::path(d) / set).string());
+        }
+        ocp::MergeShards(shards, dir);
+      }
+      Progress progress(err, config.system + " " + set);
+      options.progress = [&progress](int done, int total) { progress(done, total); };
+      const ocp::DatasetSummary s = ocp::GenerateDataset(config, robot, tasks, dir, options);
+      out << config.system << " " << set << ": " << s.trajectories << " trajectories, " << s.samples
+          << " samples, " << s.failed << " failed, " << tasks.skipped.size() << " poses skipped; "
+          << s.computed << " solved in this run in " << std::fixed << std::setprecision(1)
+          << s.wall_time_s << " s; "
+          << (s.complete ? "files written to " + dir : std::string("partial (shard)")) << "\n";
+      if (s.failed > 0) exit_code = 3;
+    }
+    return exit_code;
+  }
+
+ private:
+  CLI::App* app_ = nullptr;
+  std::string robot_, actuators_, config_, out_, shard_, merge_;
+  std::string sets_ = "grid,inside,outside";
+  int threads_ = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+};
+
+}  // namespace
+
+std::unique_ptr<Command> AddDatasetCommand(CLI::App& root) {
+  return std::make_unique<DatasetCommand>(root);
+}
+
+}  // namespace ecotraj::cli
