@@ -8,6 +8,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <cmath>
 #include <vector>
 
 #include "dynamics/model.h"
@@ -72,6 +73,13 @@ struct DataTpl {
   std::vector<Vector6> S;               ///< joint motion axis (unit twist)
   std::vector<Matrix3> local_rotation;  ///< Rnea: rotation from the parent's frame into frame i
 
+  // Cached from the model at construction (make a new Data after changing the model's geometry or
+  // inertias): body inertias about their joint origin, and the joint axes when they are
+  // coordinate axes (the usual URDF case, taken by a faster path).
+  std::vector<SpatialInertiaTpl<double>> local_inertia;
+  std::vector<int> axis_index;    ///< k when the axis is +-e_k, else -1
+  std::vector<double> axis_sign;  ///< +1 or -1 for a coordinate axis
+
   // Inverse dynamics. Rnea leaves v, a and f in joint frame i (local frames); the world-frame
   // pass of ComputeRneaDerivatives and ForwardDynamics leaves them in the root frame.
   std::vector<Vector6> v;      ///< spatial velocity of body i
@@ -104,6 +112,24 @@ DataTpl<T>::DataTpl(const Model& model) : nv(model.nv()) {
   translation.assign(n, Vector3::Zero());
   S.assign(n, Vector6::Zero());
   local_rotation.assign(n, Matrix3::Identity());
+  local_inertia.resize(n);
+  axis_index.assign(n, -1);
+  axis_sign.assign(n, 1.0);
+  for (size_t i = 0; i < n; ++i) {
+    const BodyInertia& b = model.bodies[i];
+    local_inertia[i].mass = b.mass;
+    local_inertia[i].h = b.mass * b.com;
+    local_inertia[i].rotational =
+        b.inertia +
+        b.mass * (b.com.squaredNorm() * Eigen::Matrix3d::Identity() - b.com * b.com.transpose());
+    const Eigen::Vector3d& axis = model.joint_axis[i];
+    for (int k = 0; k < 3; ++k) {
+      if (axis((k + 1) % 3) == 0.0 && axis((k + 2) % 3) == 0.0 && std::abs(axis(k)) == 1.0) {
+        axis_index[i] = k;
+        axis_sign[i] = axis(k) > 0.0 ? 1.0 : -1.0;
+      }
+    }
+  }
   v.assign(n, Vector6::Zero());
   a.assign(n, Vector6::Zero());
   S_dot.assign(n, Vector6::Zero());

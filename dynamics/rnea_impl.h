@@ -160,6 +160,7 @@ void RneaLocal(const Model& model, DataTpl<T>& data, ConstRefVector<T> q, ConstR
   for (int i = 0; i < n; ++i) {
     const Eigen::Isometry3d& x = model.joint_placement[i];
     const Eigen::Vector3d& axis = model.joint_axis[i];
+    const int k = data.axis_index[i];
     const Mat3<T> e = RotateAboutAxis<T>(x.linear().cast<T>(), axis, q(i)).transpose();
     const Vec3<T> r = x.translation().cast<T>();
     auto transform = [&](const Vec6<T>& m) {
@@ -168,25 +169,32 @@ void RneaLocal(const Model& model, DataTpl<T>& data, ConstRefVector<T> q, ConstR
       out.template tail<3>().noalias() = e * (m.template tail<3>() - r.cross(m.template head<3>()));
       return out;
     };
-    const Vec3<T> axis_t = axis.cast<T>();
     Vec6<T>& vi = data.v[i];
-    vi = transform(v_parent);
-    vi.template head<3>() += axis_t * v(i);
-    // v_i x S_i with S_i = [axis; 0].
-    Vec6<T> vxs;
-    vxs.template head<3>() = vi.template head<3>().cross(axis_t);
-    vxs.template tail<3>() = vi.template tail<3>().cross(axis_t);
     Vec6<T>& ai = data.a[i];
-    ai = transform(a_parent) + vxs * v(i);
-    if (a) ai.template head<3>() += axis_t * (*a)(i);
-    // Local inertia about the joint origin.
-    const BodyInertia& b = model.bodies[i];
+    vi = transform(v_parent);
+    ai = transform(a_parent);
+    if (k >= 0) {
+      // S_i = [s e_k; 0]: v_i += S q', a_i += (v_i x S) q' + S q''.
+      const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+      const T sv = T(data.axis_sign[i]) * v(i);
+      vi(k) += sv;
+      ai(k1) += vi(k2) * sv;
+      ai(k2) -= vi(k1) * sv;
+      ai(3 + k1) += vi(3 + k2) * sv;
+      ai(3 + k2) -= vi(3 + k1) * sv;
+      if (a) ai(k) += T(data.axis_sign[i]) * (*a)(i);
+    } else {
+      const Vec3<T> axis_t = axis.cast<T>();
+      vi.template head<3>() += axis_t * v(i);
+      ai.template head<3>() += vi.template head<3>().cross(axis_t) * v(i);
+      ai.template tail<3>() += vi.template tail<3>().cross(axis_t) * v(i);
+      if (a) ai.template head<3>() += axis_t * (*a)(i);
+    }
+    const SpatialInertiaTpl<double>& in = data.local_inertia[i];
     SpatialInertiaTpl<T> inertia;
-    inertia.mass = T(b.mass);
-    inertia.h = (b.mass * b.com).cast<T>();
-    inertia.rotational = (b.inertia + b.mass * (b.com.squaredNorm() * Eigen::Matrix3d::Identity() -
-                                                b.com * b.com.transpose()))
-                             .cast<T>();
+    inertia.mass = T(in.mass);
+    inertia.h = in.h.cast<T>();
+    inertia.rotational = in.rotational.cast<T>();
     data.f[i] = inertia.Apply(ai) + CrossForce<T>(vi, inertia.Apply(vi));
     data.local_rotation[i] = e;  // reused by the backward pass
     v_parent = vi;
@@ -196,8 +204,10 @@ void RneaLocal(const Model& model, DataTpl<T>& data, ConstRefVector<T> q, ConstR
     const Actuator& act = model.actuators[i];
     const T qdd = a ? (*a)(i) : T(0);
     const Vec6<T>& fi = data.f[i];
-    data.tau_rigid_body(i) =
-        fi.template head<3>().dot(model.joint_axis[i].cast<T>()) + T(act.reflected_inertia) * qdd;
+    const T along_axis = data.axis_index[i] >= 0
+                             ? T(data.axis_sign[i]) * fi(data.axis_index[i])
+                             : T(fi.template head<3>().dot(model.joint_axis[i].cast<T>()));
+    data.tau_rigid_body(i) = along_axis + T(act.reflected_inertia) * qdd;
     data.tau_friction(i) = act.FrictionTorque(v(i));
     data.tau(i) = data.tau_rigid_body(i) + data.tau_friction(i);
     if (i > 0) {

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -391,6 +392,16 @@ bool ReadPartial(const std::string& dir, int index, int n, TrajectoryResult* r,
       for (std::string line; std::getline(in, line);) {
         if (static_cast<size_t>(std::count(line.begin(), line.end(), ',')) + 1 != columns) {
           throw DatasetError("has a row with the wrong number of columns");
+        }
+        // Every field is a finite number.
+        const char* p = line.c_str();
+        for (size_t c = 0; c < columns; ++c) {
+          char* end = nullptr;
+          const double x = std::strtod(p, &end);
+          if (end == p || !std::isfinite(x) || (*end != ',' && *end != '\0')) {
+            throw DatasetError("has a field that is not a finite number");
+          }
+          p = *end == ',' ? end + 1 : end;
         }
       }
       r->samples = expected;
@@ -867,13 +878,21 @@ void MergeShards(const std::vector<std::string>& shard_dirs, const std::string& 
   if (!fs::is_directory(target)) throw DatasetError("cannot create '" + target.string() + "'");
   std::string manifest;
   for (const std::string& shard : shard_dirs) {
+    const fs::path m = fs::path(shard) / kPartialDir / "manifest.json";
+    if (!fs::exists(m)) throw DatasetError("'" + shard + "' holds no partial run (no manifest)");
+    const std::string text = ReadText(m.string(), "manifest");
+    if (manifest.empty()) manifest = text;
+    if (text != manifest) throw DatasetError("shard '" + shard + "' is of another dataset");
+  }
+  if (fs::exists(target / "manifest.json") &&
+      ReadText((target / "manifest.json").string(), "manifest") != manifest) {
+    throw DatasetError("'" + out_dir + "' holds a partial run of another dataset than the shards");
+  }
+  for (const std::string& shard : shard_dirs) {
     const fs::path source = fs::path(shard) / kPartialDir;
     if (!fs::is_directory(source)) {
       throw DatasetError("'" + shard + "' holds no partial run (no " + kPartialDir + "/)");
     }
-    const std::string m = ReadText((source / "manifest.json").string(), "manifest");
-    if (manifest.empty()) manifest = m;
-    if (m != manifest) throw DatasetError("shard '" + shard + "' is of another dataset");
     for (const auto& entry : fs::directory_iterator(source)) {
       const std::string name = entry.path().filename().string();
       if (name.rfind("traj_", 0) != 0) continue;

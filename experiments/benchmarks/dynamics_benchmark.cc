@@ -101,6 +101,17 @@ void BM_Rnea(benchmark::State& state, const char* name) {
   Loop(state, name, call);
 }
 
+// The same computation as KDL's RNE: rigid-body torques only (friction switched off).
+void BM_RneaRigidBody(benchmark::State& state, const char* name) {
+  Setup s(name);
+  for (Actuator& act : s.robot.model.actuators) act = Actuator{};
+  Data data(s.robot.model);
+  const auto call = [&](int k) -> auto& {
+    return Rnea(s.robot.model, data, s.q[k], s.v[k], s.a[k]);
+  };
+  Loop(state, name, call);
+}
+
 void BM_RneaDerivatives(benchmark::State& state, const char* name) {
   const Setup s(name);
   Data data(s.robot.model);
@@ -165,6 +176,7 @@ void BM_KdlForwardDynamics(benchmark::State& state, const char* name) {
   BENCHMARK_CAPTURE(fn, scara, "scara")
 
 ECOTRAJ_BENCHMARK_ROBOTS(BM_Rnea);
+ECOTRAJ_BENCHMARK_ROBOTS(BM_RneaRigidBody);
 ECOTRAJ_BENCHMARK_ROBOTS(BM_RneaDerivatives);
 ECOTRAJ_BENCHMARK_ROBOTS(BM_ForwardDynamics);
 ECOTRAJ_BENCHMARK_ROBOTS(BM_MassMatrix);
