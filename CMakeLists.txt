@@ -54,6 +54,7 @@ set(ECOTRAJ_MODELS_DIR "${PROJECT_SOURCE_DIR}/dynamics/models")
 
 add_subdirectory(dynamics)
 add_subdirectory(ocp)
+add_subdirectory(learning)
 
 if(BUILD_TESTING)
   enable_testing()

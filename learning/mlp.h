@@ -1,0 +1,59 @@
+// A fully connected tanh network with a linear output layer, on a flat parameter vector (so
+// Ceres can optimise it directly).
+//
+// Layer l maps h_{l-1} (in_l values) to z_l = W_l h_{l-1} + b_l, h_l = tanh(z_l) for hidden
+// layers and y = z_L for the output. Parameters, layer by layer: W_l (out_l x in_l, column-major),
+// then b_l (out_l). Batched evaluation takes inputs as columns (d x N); a Workspace keeps the
+// activations for the backward pass, so repeated evaluations allocate nothing once sized.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace ecotraj::learning {
+
+class Mlp {
+ public:
+  /// sizes = {inputs, hidden..., outputs}; at least {inputs, outputs}.
+  explicit Mlp(std::vector<int> sizes);
+
+  const std::vector<int>& sizes() const { return sizes_; }
+  int inputs() const { return sizes_.front(); }
+  int outputs() const { return sizes_.back(); }
+  int num_parameters() const { return num_parameters_; }
+  /// Indices of the weight entries (not biases) in the parameter vector, for weight decay.
+  const std::vector<int>& weight_indices() const { return weight_indices_; }
+
+  /// Glorot-uniform weights, zero biases, from a seed.
+  Eigen::VectorXd InitialParameters(unsigned seed) const;
+
+  struct Workspace {
+    std::vector<Eigen::MatrixXd> h;  ///< h[0] = inputs, h[l] = layer l's output
+    std::vector<Eigen::MatrixXd> delta;
+  };
+
+  /// Y = network(X) for the columns of X (inputs x N); Y is outputs x N.
+  void Forward(const Eigen::Ref<const Eigen::VectorXd>& params, const Eigen::MatrixXd& x,
+               Workspace* ws, Eigen::MatrixXd* y) const;
+
+  /// After Forward on the same workspace: gradient += d(sum of dl_dy . Y)/d params, i.e. the
+  /// parameter gradient of any loss whose derivative with respect to Y is dl_dy (outputs x N).
+  void Backward(const Eigen::Ref<const Eigen::VectorXd>& params, const Eigen::MatrixXd& dl_dy,
+                Workspace* ws, Eigen::Ref<Eigen::VectorXd> gradient) const;
+
+  /// One input x: outputs y and their first and second derivatives with respect to input
+  /// `input` (forward-mode), e.g. the normalised time xi.
+  void ForwardWithInputDerivatives(const Eigen::Ref<const Eigen::VectorXd>& params,
+                                   const Eigen::Ref<const Eigen::VectorXd>& x, int input,
+                                   Eigen::Ref<Eigen::VectorXd> y, Eigen::Ref<Eigen::VectorXd> dy,
+                                   Eigen::Ref<Eigen::VectorXd> ddy) const;
+
+ private:
+  std::vector<int> sizes_;
+  std::vector<int> weight_offset_, bias_offset_;
+  std::vector<int> weight_indices_;
+  int num_parameters_ = 0;
+};
+
+}  // namespace ecotraj::learning

@@ -1,0 +1,194 @@
+#include "learning/nn_trainer.h"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <ceres/gradient_problem.h>
+#include <ceres/gradient_problem_solver.h>
+#include <ceres/iteration_callback.h>
+
+#include "ocp/prior.h"
+
+namespace ecotraj::learning {
+namespace {
+
+// Normalised inputs (columns), targets and per-sample multipliers of a dataset for a network.
+struct Batch {
+  Eigen::MatrixXd x;   // d x N
+  Eigen::MatrixXd t;   // n x N
+  Eigen::RowVectorXd m;  // 1 x N
+};
+
+Batch MakeBatch(const ResidualNetwork& net, const ResidualDataset& data) {
+  Batch b;
+  b.x = ((data.inputs.rowwise() - net.input.shift.transpose()).array().rowwise() /
+         net.input.scale.transpose().array())
+            .transpose();
+  const Eigen::MatrixXd& target = net.kind() == TargetKind::kResidual ? data.residual : data.q;
+  b.t = ((target.rowwise() - net.output.shift.transpose()).array().rowwise() /
+         net.output.scale.transpose().array())
+            .transpose();
+  b.m.resize(data.size());
+  for (int k = 0; k < data.size(); ++k) {
+    b.m(k) = net.kind() == TargetKind::kResidual ? ocp::BoundaryScaling(data.inputs(k, 0)).value
+                                                 : 1.0;
+  }
+  return b;
+}
+
+// Data term (mean squared error in normalised units) and, optionally, its gradient.
+double DataLoss(const Mlp& mlp, const Batch& b, const double* params, Mlp::Workspace* ws,
+                Eigen::MatrixXd* y, double* gradient) {
+  const Eigen::Map<const Eigen::VectorXd> p(params, mlp.num_parameters());
+  mlp.Forward(p, b.x, ws, y);
+  const double count = static_cast<double>(b.t.size());
+  Eigen::MatrixXd e = (y->array().rowwise() * b.m.array()).matrix() - b.t;
+  const double loss = e.squaredNorm() / count;
+  if (gradient) {
+    Eigen::Map<Eigen::VectorXd> g(gradient, mlp.num_parameters());
+    // dL/dy = 2/count * m * e.
+    e.array().rowwise() *= b.m.array();
+    e *= 2.0 / count;
+    mlp.Backward(p, e, ws, g);
+  }
+  return loss;
+}
+
+class Objective : public ceres::FirstOrderFunction {
+ public:
+  Objective(const Mlp& mlp, const Batch& batch, double weight_decay)
+      : mlp_(mlp), batch_(batch), decay_(weight_decay) {}
+  bool Evaluate(const double* params, double* cost, double* gradient) const override {
+    if (gradient) std::fill(gradient, gradient + mlp_.num_parameters(), 0.0);
+    *cost = DataLoss(mlp_, batch_, params, &ws_, &y_, gradient);
+    const std::vector<int>& w = mlp_.weight_indices();
+    double sq = 0.0;
+    for (int j : w) sq += params[j] * params[j];
+    *cost += 0.5 * decay_ * sq / w.size();
+    if (gradient) {
+      for (int j : w) gradient[j] += decay_ * params[j] / w.size();
+    }
+    return std::isfinite(*cost);
+  }
+  int NumParameters() const override { return mlp_.num_parameters(); }
+
+ private:
+  const Mlp& mlp_;
+  const Batch& batch_;
+  double decay_;
+  mutable Mlp::Workspace ws_;
+  mutable Eigen::MatrixXd y_;
+};
+
+class EarlyStopping : public ceres::IterationCallback {
+ public:
+  EarlyStopping(const Mlp& mlp, const Batch& test, const double* params, int patience,
+                NnTrainReport* report)
+      : mlp_(mlp), test_(test), params_(params), patience_(patience), report_(report) {
+    best_ = Eigen::Map<const Eigen::VectorXd>(params, mlp.num_parameters());
+  }
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
+    report_->train_loss.push_back(summary.cost);
+    if (test_.t.size() == 0) {
+      best_ = Eigen::Map<const Eigen::VectorXd>(params_, mlp_.num_parameters());
+      report_->best_iteration = summary.iteration;
+      return ceres::SOLVER_CONTINUE;
+    }
+    const double test_loss = DataLoss(mlp_, test_, params_, &ws_, &y_, nullptr);
+    report_->test_loss.push_back(test_loss);
+    if (test_loss < best_loss_) {
+      best_loss_ = test_loss;
+      best_ = Eigen::Map<const Eigen::VectorXd>(params_, mlp_.num_parameters());
+      report_->best_iteration = summary.iteration;
+      since_best_ = 0;
+    } else if (patience_ > 0 && ++since_best_ >= patience_) {
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+  const Eigen::VectorXd& best() const { return best_; }
+
+ private:
+  const Mlp& mlp_;
+  const Batch& test_;
+  const double* params_;
+  int patience_;
+  NnTrainReport* report_;
+  Eigen::VectorXd best_;
+  double best_loss_ = std::numeric_limits<double>::infinity();
+  int since_best_ = 0;
+  Mlp::Workspace ws_;
+  Eigen::MatrixXd y_;
+};
+
+double Rmse(const ResidualNetwork& net, const ResidualDataset& data) {
+  if (data.size() == 0) return 0.0;
+  const Eigen::MatrixXd& target = net.kind() == TargetKind::kResidual ? data.residual : data.q;
+  return std::sqrt((net.PredictBatch(data.inputs) - target).squaredNorm() / target.size());
+}
+
+}  // namespace
+
+double NetworkLoss(const ResidualNetwork& network, const ResidualDataset& data,
+                   double weight_decay, const Eigen::VectorXd& parameters,
+                   Eigen::VectorXd* gradient) {
+  const Batch batch = MakeBatch(network, data);
+  const Objective objective(network.mlp(), batch, weight_decay);
+  double cost = 0.0;
+  if (gradient) gradient->resize(parameters.size());
+  objective.Evaluate(parameters.data(), &cost, gradient ? gradient->data() : nullptr);
+  return cost;
+}
+
+NnTrainReport TrainNetwork(ResidualNetwork* network, const ResidualDataset& train,
+                           const ResidualDataset& test, const NnTrainOptions& options) {
+  if (train.size() == 0) throw std::invalid_argument("TrainNetwork: empty training set");
+  if (train.nv != network->nv() || (test.size() > 0 && test.nv != network->nv())) {
+    throw std::invalid_argument("TrainNetwork: the data has " + std::to_string(train.nv) +
+                                " joints, the network " + std::to_string(network->nv()));
+  }
+  if (!(options.weight_decay >= 0.0) || options.max_iterations < 1 || options.patience < 0 ||
+      options.lbfgs_rank < 1) {
+    throw std::invalid_argument("TrainNetwork: invalid options");
+  }
+  const auto start = std::chrono::steady_clock::now();
+  if (!options.fine_tune) {
+    network->input = Normalizer::Fit(train.inputs, false);
+    if (network->kind() == TargetKind::kResidual) {
+      network->output = Normalizer::Fit(train.residual, true);
+    } else {
+      network->output = Normalizer::Fit(train.q, false);
+    }
+    network->parameters = network->mlp().InitialParameters(options.seed);
+  }
+  const Batch train_batch = MakeBatch(*network, train);
+  const Batch test_batch =
+      test.size() > 0 ? MakeBatch(*network, test) : Batch{Eigen::MatrixXd(), Eigen::MatrixXd(), {}};
+  NnTrainReport report;
+  Eigen::VectorXd params = network->parameters;
+  EarlyStopping stopping(network->mlp(), test_batch, params.data(), options.patience, &report);
+  ceres::GradientProblem problem(new Objective(network->mlp(), train_batch, options.weight_decay));
+  ceres::GradientProblemSolver::Options solver_options;
+  solver_options.line_search_direction_type = ceres::LBFGS;
+  solver_options.max_lbfgs_rank = options.lbfgs_rank;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.function_tolerance = 1e-12;
+  solver_options.gradient_tolerance = 1e-12;
+  solver_options.parameter_tolerance = 1e-14;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.update_state_every_iteration = true;
+  solver_options.callbacks.push_back(&stopping);
+  ceres::GradientProblemSolver::Summary summary;
+  ceres::Solve(solver_options, problem, params.data(), &summary);
+  network->parameters = stopping.best();
+  report.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  report.message = summary.message;
+  report.train_rmse = Rmse(*network, train);
+  report.test_rmse = Rmse(*network, test);
+  report.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+}  // namespace ecotraj::learning

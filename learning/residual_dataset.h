@@ -1,0 +1,46 @@
+// Loading a residual dataset (ocp/dataset.h files) for training, and splitting it.
+//
+// Inputs x = (xi, q0_1..q0_n, qf_1..qf_n, tf) per sample (d = 2n + 2 columns); targets: the
+// residual r = q* - prior (residual models) or the optimal q* itself (naive models).
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace ecotraj::learning {
+
+class LearningDataError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ResidualDataset {
+  int nv = 0;                         ///< joints
+  std::string system, robot;          ///< from meta.json
+  std::string hash;                   ///< FNV-1a hash of samples.csv (identifies the data)
+  Eigen::MatrixXd inputs;             ///< N x (2n + 2): xi, q0, qf, tf
+  Eigen::MatrixXd residual;           ///< N x n
+  Eigen::MatrixXd q;                  ///< N x n: the optimum
+  std::vector<int> trajectory;        ///< N: the `traj` column
+
+  int size() const { return static_cast<int>(inputs.rows()); }
+  /// Rows `rows` of this dataset (same metadata).
+  ResidualDataset Subset(const std::vector<int>& rows) const;
+};
+
+/// Reads DIR/samples.csv and DIR/meta.json; validates the header, sizes and finiteness.
+ResidualDataset LoadResidualDataset(const std::string& dir);
+
+/// Seeded split into train and test row indices: by sample (`test_fraction` of the rows, the
+/// paper's 80/20 split), or by trajectory (whole trajectories go to test), so the test error
+/// measures generalisation to new tasks.
+struct Split {
+  std::vector<int> train, test;
+};
+Split SplitBySample(int rows, double test_fraction, unsigned seed);
+Split SplitByTrajectory(const std::vector<int>& trajectory, double test_fraction, unsigned seed);
+
+}  // namespace ecotraj::learning
