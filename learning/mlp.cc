@@ -10,7 +10,8 @@ Mlp::Mlp(std::vector<int> sizes) : sizes_(std::move(sizes)) {
   assert(sizes_.size() >= 2);
   for (size_t l = 1; l < sizes_.size(); ++l) {
     weight_offset_.push_back(num_parameters_);
-    for (int k = 0; k < sizes_[l] * sizes_[l - 1]; ++k) weight_indices_.push_back(num_parameters_ + k);
+    for (int k = 0; k < sizes_[l] * sizes_[l - 1]; ++k)
+      weight_indices_.push_back(num_parameters_ + k);
     num_parameters_ += sizes_[l] * sizes_[l - 1];
     bias_offset_.push_back(num_parameters_);
     num_parameters_ += sizes_[l];
@@ -72,8 +73,7 @@ void Mlp::Backward(const Eigen::Ref<const Eigen::VectorXd>& params, const Eigen:
 
 void Mlp::ForwardWithInputDerivatives(const Eigen::Ref<const Eigen::VectorXd>& params,
                                       const Eigen::Ref<const Eigen::VectorXd>& x, int input,
-                                      Eigen::Ref<Eigen::VectorXd> y,
-                                      Eigen::Ref<Eigen::VectorXd> dy,
+                                      Eigen::Ref<Eigen::VectorXd> y, Eigen::Ref<Eigen::VectorXd> dy,
                                       Eigen::Ref<Eigen::VectorXd> ddy) const {
   const int layers = static_cast<int>(sizes_.size()) - 1;
   Eigen::VectorXd h = x, dh = Eigen::VectorXd::Zero(x.size()), ddh = dh;

@@ -7,9 +7,8 @@
 // activations for the backward pass, so repeated evaluations allocate nothing once sized.
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 namespace ecotraj::learning {
 

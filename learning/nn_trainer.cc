@@ -1,13 +1,13 @@
 #include "learning/nn_trainer.h"
 
+#include <ceres/gradient_problem.h>
+#include <ceres/gradient_problem_solver.h>
+#include <ceres/iteration_callback.h>
+
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
-
-#include <ceres/gradient_problem.h>
-#include <ceres/gradient_problem_solver.h>
-#include <ceres/iteration_callback.h>
 
 #include "ocp/prior.h"
 
@@ -16,8 +16,8 @@ namespace {
 
 // Normalised inputs (columns), targets and per-sample multipliers of a dataset for a network.
 struct Batch {
-  Eigen::MatrixXd x;   // d x N
-  Eigen::MatrixXd t;   // n x N
+  Eigen::MatrixXd x;     // d x N
+  Eigen::MatrixXd t;     // n x N
   Eigen::RowVectorXd m;  // 1 x N
 };
 
@@ -32,8 +32,8 @@ Batch MakeBatch(const ResidualNetwork& net, const ResidualDataset& data) {
             .transpose();
   b.m.resize(data.size());
   for (int k = 0; k < data.size(); ++k) {
-    b.m(k) = net.kind() == TargetKind::kResidual ? ocp::BoundaryScaling(data.inputs(k, 0)).value
-                                                 : 1.0;
+    b.m(k) =
+        net.kind() == TargetKind::kResidual ? ocp::BoundaryScaling(data.inputs(k, 0)).value : 1.0;
   }
   return b;
 }
@@ -131,9 +131,8 @@ double Rmse(const ResidualNetwork& net, const ResidualDataset& data) {
 
 }  // namespace
 
-double NetworkLoss(const ResidualNetwork& network, const ResidualDataset& data,
-                   double weight_decay, const Eigen::VectorXd& parameters,
-                   Eigen::VectorXd* gradient) {
+double NetworkLoss(const ResidualNetwork& network, const ResidualDataset& data, double weight_decay,
+                   const Eigen::VectorXd& parameters, Eigen::VectorXd* gradient) {
   const Batch batch = MakeBatch(network, data);
   const Objective objective(network.mlp(), batch, weight_decay);
   double cost = 0.0;

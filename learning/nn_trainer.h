@@ -35,7 +35,7 @@ struct NnTrainReport {
   double train_rmse = 0.0;  ///< of the prediction (rad), best parameters
   double test_rmse = 0.0;
   double time_s = 0.0;
-  std::string message;      ///< Ceres' termination message
+  std::string message;  ///< Ceres' termination message
 };
 
 /// Trains `network` on `train`, early-stopping on `test` (may be empty: no early stopping).
@@ -44,8 +44,7 @@ NnTrainReport TrainNetwork(ResidualNetwork* network, const ResidualDataset& trai
                            const ResidualDataset& test, const NnTrainOptions& options);
 
 /// The data term and its gradient for given parameters (exposed for gradient tests).
-double NetworkLoss(const ResidualNetwork& network, const ResidualDataset& data,
-                   double weight_decay, const Eigen::VectorXd& parameters,
-                   Eigen::VectorXd* gradient);
+double NetworkLoss(const ResidualNetwork& network, const ResidualDataset& data, double weight_decay,
+                   const Eigen::VectorXd& parameters, Eigen::VectorXd* gradient);
 
 }  // namespace ecotraj::learning

@@ -4,11 +4,10 @@
 // residual r = q* - prior (residual models) or the optimal q* itself (naive models).
 #pragma once
 
+#include <Eigen/Core>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace ecotraj::learning {
 
@@ -18,13 +17,13 @@ class LearningDataError : public std::runtime_error {
 };
 
 struct ResidualDataset {
-  int nv = 0;                         ///< joints
-  std::string system, robot;          ///< from meta.json
-  std::string hash;                   ///< FNV-1a hash of samples.csv (identifies the data)
-  Eigen::MatrixXd inputs;             ///< N x (2n + 2): xi, q0, qf, tf
-  Eigen::MatrixXd residual;           ///< N x n
-  Eigen::MatrixXd q;                  ///< N x n: the optimum
-  std::vector<int> trajectory;        ///< N: the `traj` column
+  int nv = 0;                   ///< joints
+  std::string system, robot;    ///< from meta.json
+  std::string hash;             ///< FNV-1a hash of samples.csv (identifies the data)
+  Eigen::MatrixXd inputs;       ///< N x (2n + 2): xi, q0, qf, tf
+  Eigen::MatrixXd residual;     ///< N x n
+  Eigen::MatrixXd q;            ///< N x n: the optimum
+  std::vector<int> trajectory;  ///< N: the `traj` column
 
   int size() const { return static_cast<int>(inputs.rows()); }
   /// Rows `rows` of this dataset (same metadata).

@@ -9,10 +9,9 @@
 // Derivatives with respect to xi are exact (forward mode through the network).
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "learning/mlp.h"
 

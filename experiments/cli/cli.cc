@@ -4,9 +4,11 @@
 #include <ostream>
 
 #include "dynamics/urdf_chain.h"
-#include "ocp/dataset.h"
 #include "experiments/cli/commands.h"
 #include "experiments/cli/parse.h"
+#include "learning/nn_ensemble.h"
+#include "learning/residual_dataset.h"
+#include "ocp/dataset.h"
 
 namespace ecotraj::cli {
 
@@ -18,6 +20,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   commands.push_back(AddDynamicsCommand(app));
   commands.push_back(AddSolveCommand(app));
   commands.push_back(AddDatasetCommand(app));
+  commands.push_back(AddTrainCommand(app));
 
   std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 consumes from the back
   try {
@@ -31,6 +34,12 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     try {
       return command->Run(out, err);
     } catch (const InputError& e) {
+      err << "error: " << e.what() << "\n";
+      return 1;
+    } catch (const learning::LearningDataError& e) {
+      err << "error: " << e.what() << "\n";
+      return 1;
+    } catch (const learning::ModelFileError& e) {
       err << "error: " << e.what() << "\n";
       return 1;
     } catch (const ocp::DatasetError& e) {

@@ -23,5 +23,6 @@ class Command {
 std::unique_ptr<Command> AddDynamicsCommand(CLI::App& root);
 std::unique_ptr<Command> AddSolveCommand(CLI::App& root);
 std::unique_ptr<Command> AddDatasetCommand(CLI::App& root);
+std::unique_ptr<Command> AddTrainCommand(CLI::App& root);
 
 }  // namespace ecotraj::cli

@@ -7,10 +7,10 @@
 #include <sstream>
 
 #include "dynamics/robot_loader.h"
-#include "ocp/atomic_file.h"
 #include "experiments/cli/commands.h"
 #include "experiments/cli/parse.h"
 #include "experiments/cli/trajectory_csv.h"
+#include "ocp/atomic_file.h"
 #include "ocp/min_energy_problem.h"
 #include "ocp/verifier.h"
 

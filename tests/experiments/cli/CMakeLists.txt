@@ -1,2 +1,3 @@
 ecotraj_add_test(dynamics_command_test SOURCES dynamics_command_test.cc
                  LIBS ecotraj::cli ecotraj::dynamics nlohmann_json::nlohmann_json)
+ecotraj_add_test(dataset_command_test SOURCES dataset_command_test.cc LIBS ecotraj::cli)

@@ -1,0 +1,127 @@
+// ecotraj train: fit a residual regressor (learning/) to a dataset (ocp/dataset.h files).
+#include <CLI/CLI.hpp>
+#include <iomanip>
+#include <ostream>
+#include <sstream>
+#include <thread>
+
+#include "experiments/cli/commands.h"
+#include "experiments/cli/parse.h"
+#include "learning/nn_ensemble.h"
+
+namespace ecotraj::cli {
+namespace {
+
+// The paper's NN settings per system (Table II): hidden layers, weight decay, ensemble size.
+struct NnDefaults {
+  std::vector<int> hidden;
+  double weight_decay;
+  int members;
+};
+NnDefaults DefaultsFor(const std::string& system) {
+  if (system == "scara") return {{50, 50}, 1e-3, 10};
+  if (system == "ur5e") return {{100, 100}, 1e-1, 6};
+  return {{50, 50}, 1e-2, 10};  // pendulum and any other system
+}
+
+class TrainCommand : public Command {
+ public:
+  explicit TrainCommand(CLI::App& root) {
+    app_ = root.add_subcommand("train", "Train a residual regressor on a dataset");
+    app_->add_option("--robot", robot_, "robot name the dataset was made for")->required();
+    app_->add_option("--data", data_, "dataset directory (samples.csv + meta.json)")->required();
+    app_->add_option("--model", model_, "nn | naive-nn (gp | naive-gp: not available yet)")
+        ->required();
+    app_->add_option("--out", out_, "model file to write")->required();
+    app_->add_option("--members", members_, "ensemble size (default: the paper's per system)");
+    app_->add_option("--hidden", hidden_, "hidden layer sizes, e.g. 50,50 (default: per system)");
+    app_->add_option("--weight-decay", weight_decay_, "weight decay (default: per system)");
+    app_->add_option("--max-iterations", options_.max_iterations, "L-BFGS iterations per member")
+        ->capture_default_str();
+    app_->add_option("--patience", options_.patience, "early-stopping patience (0: off)")
+        ->capture_default_str();
+    app_->add_option("--split", split_, "sample (the paper's 80/20) | trajectory")
+        ->capture_default_str();
+    app_->add_option("--seed", options_.seed, "seed of the split and the first member")
+        ->capture_default_str();
+    app_->add_option("--threads", threads_, "members trained in parallel")->capture_default_str();
+  }
+  CLI::App* app() const override { return app_; }
+
+  int Run(std::ostream& out, std::ostream&) const override {
+    learning::TargetKind kind;
+    if (model_ == "nn") {
+      kind = learning::TargetKind::kResidual;
+    } else if (model_ == "naive-nn") {
+      kind = learning::TargetKind::kNaive;
+    } else if (model_ == "gp" || model_ == "naive-gp") {
+      throw InputError("--model " + model_ + ": the SVGP regressors are not available yet");
+    } else {
+      throw InputError("--model '" + model_ + "' is not one of nn, naive-nn, gp, naive-gp");
+    }
+    const learning::ResidualDataset data = learning::LoadResidualDataset(data_);
+    if (data.robot != robot_) {
+      throw InputError("the dataset in '" + data_ + "' is for the " + data.robot + ", not the " +
+                       robot_);
+    }
+    NnDefaults d = DefaultsFor(data.system);
+    if (!hidden_.empty()) {
+      d.hidden.clear();
+      const Eigen::VectorXd h = ParseVector(hidden_, "--hidden");
+      for (int k = 0; k < h.size(); ++k) {
+        if (h(k) < 1 || h(k) != std::floor(h(k)))
+          throw InputError("--hidden sizes must be integers >= 1");
+        d.hidden.push_back(static_cast<int>(h(k)));
+      }
+    }
+    if (members_ > 0) d.members = members_;
+    if (weight_decay_ >= 0) d.weight_decay = weight_decay_;
+    if (threads_ < 1) throw InputError("--threads must be >= 1");
+    learning::NnTrainOptions options = options_;
+    options.weight_decay = d.weight_decay;
+    learning::Split split;
+    if (split_ == "sample") {
+      split = learning::SplitBySample(data.size(), 0.2, options.seed);
+    } else if (split_ == "trajectory") {
+      split = learning::SplitByTrajectory(data.trajectory, 0.2, options.seed);
+    } else {
+      throw InputError("--split '" + split_ + "' is not sample or trajectory");
+    }
+    const learning::ResidualDataset train = data.Subset(split.train),
+                                    test = data.Subset(split.test);
+    learning::NnEnsemble ensemble;
+    const learning::EnsembleTrainReport report = learning::TrainEnsemble(
+        &ensemble, kind, d.hidden, d.members, train, test, options, threads_);
+    learning::SaveEnsemble(ensemble, out_);
+    const Eigen::MatrixXd& target =
+        kind == learning::TargetKind::kResidual ? data.residual : data.q;
+    const double spread =
+        std::sqrt((target.rowwise() - target.colwise().mean()).squaredNorm() / target.size());
+    out << std::setprecision(4) << data.system << " " << model_ << ": " << d.members
+        << " members, hidden";
+    for (int h : d.hidden) out << " " << h;
+    out << ", weight decay " << d.weight_decay << ", " << train.size() << " train / " << test.size()
+        << " test samples (" << split_ << " split)\n"
+        << "  ensemble-mean RMSE: train " << report.train_rmse << " rad, test " << report.test_rmse
+        << " rad (" << 100.0 * report.test_rmse / spread << " % of the target's spread " << spread
+        << " rad)\n  training time " << std::fixed << std::setprecision(1) << report.time_s
+        << " s on " << threads_ << " threads; model written to " << out_ << "\n";
+    return 0;
+  }
+
+ private:
+  CLI::App* app_ = nullptr;
+  std::string robot_, data_, model_, out_, hidden_, split_ = "sample";
+  int members_ = 0;
+  double weight_decay_ = -1.0;
+  learning::NnTrainOptions options_;
+  int threads_ = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+};
+
+}  // namespace
+
+std::unique_ptr<Command> AddTrainCommand(CLI::App& root) {
+  return std::make_unique<TrainCommand>(root);
+}
+
+}  // namespace ecotraj::cli

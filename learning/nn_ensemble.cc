@@ -1,0 +1,200 @@
+#include "learning/nn_ensemble.h"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "ocp/atomic_file.h"
+#include "ocp/dataset.h"
+
+namespace ecotraj::learning {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+Json ToJson(const Eigen::VectorXd& x) { return std::vector<double>(x.data(), x.data() + x.size()); }
+
+Eigen::VectorXd FromJson(const Json& j, int size, const std::string& what) {
+  if (!j.is_array() || static_cast<int>(j.size()) != size) {
+    throw ModelFileError(what + " must have " + std::to_string(size) + " numbers");
+  }
+  Eigen::VectorXd x(size);
+  for (int k = 0; k < size; ++k) {
+    if (!j[k].is_number() || !std::isfinite(j[k].get<double>())) {
+      throw ModelFileError(what + " entry " + std::to_string(k) + " is not a finite number");
+    }
+    x(k) = j[k].get<double>();
+  }
+  return x;
+}
+
+Json Payload(const NnEnsemble& e) {
+  Json j;
+  const ResidualNetwork& first = e.members.front();
+  j["kind"] = "nn-ensemble";
+  j["target"] = TargetKindName(first.kind());
+  j["robot"] = e.robot;
+  j["nv"] = first.nv();
+  std::vector<int> hidden(first.mlp().sizes().begin() + 1, first.mlp().sizes().end() - 1);
+  j["hidden"] = hidden;
+  j["input_normalizer"] = {{"shift", ToJson(first.input.shift)},
+                           {"scale", ToJson(first.input.scale)}};
+  j["output_normalizer"] = {{"shift", ToJson(first.output.shift)},
+                            {"scale", ToJson(first.output.scale)}};
+  j["data_hash"] = e.data_hash;
+  j["training"] = {{"optimizer", "ceres L-BFGS (GradientProblemSolver), full batch"},
+                   {"weight_decay", e.training.weight_decay},
+                   {"max_iterations", e.training.max_iterations},
+                   {"patience", e.training.patience},
+                   {"seed", e.training.seed}};
+  Json members = Json::array();
+  for (const ResidualNetwork& m : e.members) members.push_back(ToJson(m.parameters));
+  j["members"] = members;
+  return j;
+}
+
+}  // namespace
+
+void NnEnsemble::Predict(double xi, const Eigen::VectorXd& q0, const Eigen::VectorXd& qf, double tf,
+                         Eigen::VectorXd* mean, Eigen::VectorXd* std_dev) const {
+  const int n = nv();
+  Eigen::MatrixXd all(n, members.size());
+  Eigen::VectorXd y(n), dy(n), ddy(n);
+  for (size_t k = 0; k < members.size(); ++k) {
+    members[k].Predict(xi, q0, qf, tf, y, dy, ddy);
+    all.col(k) = y;
+  }
+  *mean = all.rowwise().mean();
+  *std_dev = ((all.colwise() - *mean).array().square().rowwise().sum() /
+              std::max<double>(1.0, members.size() - 1.0))
+                 .sqrt()
+                 .matrix();
+}
+
+EnsembleTrainReport TrainEnsemble(NnEnsemble* ensemble, TargetKind kind,
+                                  const std::vector<int>& hidden, int members,
+                                  const ResidualDataset& train, const ResidualDataset& test,
+                                  const NnTrainOptions& options, int threads) {
+  if (members < 1 || threads < 1)
+    throw std::invalid_argument("TrainEnsemble: members, threads >= 1");
+  const auto start = std::chrono::steady_clock::now();
+  ensemble->robot = train.robot;
+  ensemble->data_hash = train.hash;
+  ensemble->training = options;
+  ensemble->members.assign(members, ResidualNetwork(kind, train.nv, hidden));
+  EnsembleTrainReport report;
+  report.members.resize(members);
+  std::atomic<int> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto worker = [&] {
+    for (int k = next++; k < members; k = next++) {
+      try {
+        NnTrainOptions o = options;
+        o.seed = options.seed + k;
+        report.members[k] = TrainNetwork(&ensemble->members[k], train, test, o);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < std::min(threads, members); ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  auto rmse = [&](const ResidualDataset& d) {
+    if (d.size() == 0) return 0.0;
+    Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(d.size(), d.nv);
+    for (const ResidualNetwork& m : ensemble->members) mean += m.PredictBatch(d.inputs);
+    mean /= members;
+    const Eigen::MatrixXd& target = kind == TargetKind::kResidual ? d.residual : d.q;
+    return std::sqrt((mean - target).squaredNorm() / target.size());
+  };
+  report.train_rmse = rmse(train);
+  report.test_rmse = rmse(test);
+  report.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+void SaveEnsemble(const NnEnsemble& ensemble, const std::string& path) {
+  if (ensemble.members.empty()) throw std::runtime_error("SaveEnsemble: no member");
+  const Json payload = Payload(ensemble);
+  Json file;
+  file["format"] = "ecotraj-model";
+  file["version"] = 1;
+  file["checksum"] = ocp::HashBytes(payload.dump());
+  file["model"] = payload;
+  ocp::WriteFileAtomically(path, file.dump(1) + "\n");
+}
+
+NnEnsemble LoadEnsemble(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ModelFileError("cannot open model file '" + path + "'");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  const std::string where = "model file '" + path + "'";
+  Json file;
+  try {
+    file = Json::parse(buffer.str());
+  } catch (const Json::parse_error& e) {
+    throw ModelFileError(where + " is not valid JSON (truncated?): " + e.what());
+  }
+  try {
+    if (file.value("format", "") != "ecotraj-model")
+      throw ModelFileError("\"format\" is not ecotraj-model");
+    if (file.value("version", 0) != 1)
+      throw ModelFileError("unsupported version (this build reads 1)");
+    const Json& m = file.at("model");
+    if (file.at("checksum").get<std::string>() != ocp::HashBytes(m.dump())) {
+      throw ModelFileError("checksum mismatch: the file was modified after it was written");
+    }
+    if (m.at("kind") != "nn-ensemble") throw ModelFileError("kind is not nn-ensemble");
+    const std::string target = m.at("target");
+    if (target != "residual" && target != "naive") throw ModelFileError("unknown target");
+    const TargetKind kind = target == "residual" ? TargetKind::kResidual : TargetKind::kNaive;
+    const int nv = m.at("nv");
+    if (nv < 1) throw ModelFileError("nv must be >= 1");
+    const std::vector<int> hidden = m.at("hidden").get<std::vector<int>>();
+    for (int h : hidden) {
+      if (h < 1) throw ModelFileError("hidden layer sizes must be >= 1");
+    }
+    NnEnsemble e;
+    e.robot = m.at("robot");
+    e.data_hash = m.at("data_hash");
+    e.training.weight_decay = m.at("training").at("weight_decay");
+    e.training.max_iterations = m.at("training").at("max_iterations");
+    e.training.patience = m.at("training").at("patience");
+    e.training.seed = m.at("training").at("seed");
+    ResidualNetwork proto(kind, nv, hidden);
+    const int d = 2 * nv + 2;
+    proto.input.shift = FromJson(m.at("input_normalizer").at("shift"), d, "input shift");
+    proto.input.scale = FromJson(m.at("input_normalizer").at("scale"), d, "input scale");
+    proto.output.shift = FromJson(m.at("output_normalizer").at("shift"), nv, "output shift");
+    proto.output.scale = FromJson(m.at("output_normalizer").at("scale"), nv, "output scale");
+    if ((proto.input.scale.array() <= 0).any() || (proto.output.scale.array() <= 0).any()) {
+      throw ModelFileError("normaliser scales must be > 0");
+    }
+    const Json& members = m.at("members");
+    if (!members.is_array() || members.empty()) throw ModelFileError("no member");
+    for (size_t k = 0; k < members.size(); ++k) {
+      ResidualNetwork net = proto;
+      net.parameters = FromJson(members[k], proto.mlp().num_parameters(),
+                                "member " + std::to_string(k) + " parameters");
+      e.members.push_back(net);
+    }
+    return e;
+  } catch (const ModelFileError& e) {
+    throw ModelFileError(where + ": " + e.what());
+  } catch (const std::exception& e) {
+    throw ModelFileError(where + " is missing a field or has a wrong type: " + e.what());
+  }
+}
+
+}  // namespace ecotraj::learning
