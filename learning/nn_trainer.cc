@@ -148,6 +148,27 @@ NnTrainReport TrainNetwork(ResidualNetwork* network, const ResidualDataset& trai
     throw std::invalid_argument("TrainNetwork: the data has " + std::to_string(train.nv) +
                                 " joints, the network " + std::to_string(network->nv()));
   }
+  auto check_data = [&](const ResidualDataset& d, const char* which) {
+    const int n = network->nv();
+    if (d.size() == 0) return;
+    if (d.inputs.cols() != 2 * n + 2 || d.residual.rows() != d.inputs.rows() ||
+        d.residual.cols() != n || d.q.rows() != d.inputs.rows() || d.q.cols() != n) {
+      throw std::invalid_argument(std::string("TrainNetwork: the ") + which +
+                                  " set's matrices do not have N x " + std::to_string(2 * n + 2) +
+                                  " inputs and N x " + std::to_string(n) + " targets");
+    }
+  };
+  check_data(train, "training");
+  check_data(test, "test");
+  if (options.fine_tune && (network->parameters.size() != network->mlp().num_parameters() ||
+                            network->input.shift.size() != 2 * network->nv() + 2 ||
+                            network->input.scale.size() != 2 * network->nv() + 2 ||
+                            network->output.shift.size() != network->nv() ||
+                            network->output.scale.size() != network->nv())) {
+    throw std::invalid_argument(
+        "TrainNetwork: fine-tuning needs parameters and normalisers of "
+        "the network's sizes");
+  }
   if (!(options.weight_decay >= 0.0) || options.max_iterations < 1 || options.patience < 0 ||
       options.lbfgs_rank < 1) {
     throw std::invalid_argument("TrainNetwork: invalid options");

@@ -1,0 +1,156 @@
+// NN ensembles: parallel training is deterministic, mean/std are those of the members, and model
+// files round-trip exactly and refuse truncation or edits.
+#include "learning/nn_ensemble.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "ocp/prior.h"
+
+namespace ecotraj::learning {
+namespace {
+
+// A synthetic residual dataset: r = s(xi) * 0.2 * sin(2 pi xi) * (qf - q0), nv = 2.
+ResidualDataset Synthetic(int tasks, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const int per = 21, n = 2;
+  ResidualDataset d;
+  d.nv = n;
+  d.system = "synthetic";
+  d.robot = "synthetic";
+  d.hash = "0";
+  d.inputs.resize(tasks * per, 2 * n + 2);
+  d.residual.resize(tasks * per, n);
+  d.q.resize(tasks * per, n);
+  for (int t = 0; t < tasks; ++t) {
+    Eigen::VectorXd q0(n), qf(n);
+    for (int i = 0; i < n; ++i) q0(i) = u(rng), qf(i) = u(rng);
+    const double tf = 1.0 + 0.5 * (u(rng) + 1.0);
+    for (int k = 0; k < per; ++k) {
+      const int row = t * per + k;
+      const double xi = k / (per - 1.0);
+      d.inputs(row, 0) = xi;
+      d.inputs.row(row).segment(1, n) = q0.transpose();
+      d.inputs.row(row).segment(1 + n, n) = qf.transpose();
+      d.inputs(row, 2 * n + 1) = tf;
+      const Eigen::VectorXd r =
+          ocp::BoundaryScaling(xi).value * 0.2 * std::sin(2 * M_PI * xi) * (qf - q0);
+      d.residual.row(row) = r.transpose();
+      d.q.row(row) = (q0 + ocp::CubicBlend(xi).value * (qf - q0) + r).transpose();
+      d.trajectory.push_back(t);
+    }
+  }
+  return d;
+}
+
+NnEnsemble TrainSmall(int threads, EnsembleTrainReport* report = nullptr) {
+  const ResidualDataset data = Synthetic(12, 5);
+  const Split split = SplitByTrajectory(data.trajectory, 0.25, 3);
+  NnTrainOptions options;
+  options.weight_decay = 1e-4;
+  options.max_iterations = 150;
+  options.seed = 11;
+  NnEnsemble e;
+  const EnsembleTrainReport r =
+      TrainEnsemble(&e, TargetKind::kResidual, {8, 8}, 3, data.Subset(split.train),
+                    data.Subset(split.test), options, threads);
+  if (report) *report = r;
+  return e;
+}
+
+std::string TempPath(const std::string& name) {
+  return (std::filesystem::temp_directory_path() /
+          ("ecotraj_ens_" + std::to_string(::getpid()) + "_" + name))
+      .string();
+}
+
+TEST(NnEnsemble, ParallelTrainingIsDeterministicAndMembersDiffer) {
+  const NnEnsemble a = TrainSmall(1), b = TrainSmall(2);
+  ASSERT_EQ(a.members.size(), 3u);
+  for (size_t k = 0; k < a.members.size(); ++k) {
+    EXPECT_EQ(a.members[k].parameters, b.members[k].parameters) << "member " << k;
+  }
+  EXPECT_GT((a.members[0].parameters - a.members[1].parameters).norm(), 1e-3);
+}
+
+TEST(NnEnsemble, MeanAndStdAreThoseOfTheMembers) {
+  const NnEnsemble e = TrainSmall(2);
+  Eigen::VectorXd q0(2), qf(2), mean, std_dev, y(2), dy(2), ddy(2);
+  q0 << 0.1, -0.3;
+  qf << 0.5, 0.2;
+  e.Predict(0.4, q0, qf, 1.3, &mean, &std_dev);
+  Eigen::MatrixXd all(2, 3);
+  for (int k = 0; k < 3; ++k) {
+    e.members[k].Predict(0.4, q0, qf, 1.3, y, dy, ddy);
+    all.col(k) = y;
+  }
+  const Eigen::VectorXd m = all.rowwise().mean();
+  EXPECT_LE((mean - m).cwiseAbs().maxCoeff(), 1e-15);
+  for (int i = 0; i < 2; ++i) {
+    const double var = (all.row(i).array() - m(i)).square().sum() / 2.0;
+    EXPECT_NEAR(std_dev(i), std::sqrt(var), 1e-15);
+  }
+  // The uncertainty vanishes with the residual at the boundaries.
+  e.Predict(0.0, q0, qf, 1.3, &mean, &std_dev);
+  EXPECT_EQ(std_dev.cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(NnEnsemble, SaveLoadGivesIdenticalPredictions) {
+  const NnEnsemble e = TrainSmall(2);
+  const std::string path = TempPath("model.json");
+  SaveEnsemble(e, path);
+  const NnEnsemble loaded = LoadEnsemble(path);
+  ASSERT_EQ(loaded.members.size(), e.members.size());
+  const ResidualDataset probe = Synthetic(3, 99);
+  for (size_t k = 0; k < e.members.size(); ++k) {
+    EXPECT_EQ(loaded.members[k].parameters, e.members[k].parameters);
+    EXPECT_EQ(loaded.members[k].PredictBatch(probe.inputs),
+              e.members[k].PredictBatch(probe.inputs));
+  }
+  std::filesystem::remove(path);
+}
+
+void ExpectRefused(const std::string& text, const std::string& needle) {
+  const std::string path = TempPath("bad.json");
+  std::ofstream(path) << text;
+  try {
+    LoadEnsemble(path);
+    FAIL() << "accepted; expected an error mentioning '" << needle << "'";
+  } catch (const ModelFileError& err) {
+    EXPECT_NE(std::string(err.what()).find(needle), std::string::npos) << err.what();
+    EXPECT_NE(std::string(err.what()).find(path), std::string::npos) << err.what();
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(NnEnsemble, TruncatedOrEditedFilesAreRefused) {
+  const NnEnsemble e = TrainSmall(2);
+  const std::string path = TempPath("good.json");
+  SaveEnsemble(e, path);
+  std::ifstream in(path);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string good = buffer.str();
+  std::filesystem::remove(path);
+  ExpectRefused(good.substr(0, good.size() / 2), "not valid JSON");
+  // Edit one parameter digit: the checksum no longer matches.
+  std::string edited = good;
+  const size_t members = edited.find("\"members\"");
+  ASSERT_NE(members, std::string::npos);
+  const size_t digit = edited.find_first_of("123456789", members);
+  edited[digit] = edited[digit] == '9' ? '8' : edited[digit] + 1;
+  ExpectRefused(edited, "checksum");
+  std::string format = good;
+  format.replace(format.find("ecotraj-model"), 13, "something-els");
+  ExpectRefused(format, "format");
+  EXPECT_THROW(LoadEnsemble(TempPath("does_not_exist.json")), ModelFileError);
+}
+
+}  // namespace
+}  // namespace ecotraj::learning
