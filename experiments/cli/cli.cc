@@ -3,12 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <ostream>
 
-#include "dynamics/urdf_chain.h"
 #include "experiments/cli/commands.h"
-#include "experiments/cli/parse.h"
-#include "learning/nn_ensemble.h"
-#include "learning/residual_dataset.h"
-#include "ocp/dataset.h"
 
 namespace ecotraj::cli {
 
@@ -33,22 +28,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     if (!command->app()->parsed()) continue;
     try {
       return command->Run(out, err);
-    } catch (const InputError& e) {
-      err << "error: " << e.what() << "\n";
-      return 1;
-    } catch (const learning::LearningDataError& e) {
-      err << "error: " << e.what() << "\n";
-      return 1;
-    } catch (const learning::ModelFileError& e) {
-      err << "error: " << e.what() << "\n";
-      return 1;
-    } catch (const ocp::DatasetError& e) {
-      err << "error: " << e.what() << "\n";
-      return 1;
-    } catch (const dynamics::RobotDescriptionError& e) {
-      err << "error: " << e.what() << "\n";
-      return 1;
     } catch (const std::exception& e) {
+      // Refused input (InputError, RobotDescriptionError, DatasetError, LearningDataError,
+      // ModelFileError, std::invalid_argument) and failed runs: one line naming the problem.
       err << "error: " << e.what() << "\n";
       return 1;
     }

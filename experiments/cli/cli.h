@@ -10,8 +10,9 @@
 //
 // Exit status: 0 on success, 1 when the input is refused (bad robot, wrong sizes, NaN, ...) or a
 // run fails, 2 for command-line usage errors, 3 when a solve did not converge or its
-// verification failed (for `dataset`: when any trajectory failed; it is listed in meta.json) (the result is still printed, marked as not optimal). Errors go to `err`
-// as one line naming the problem.
+// verification failed (for `dataset`: when any trajectory failed; it is listed in meta.json) (the
+// result is still printed, marked as not optimal). Errors go to `err` as one line naming the
+// problem.
 #pragma once
 
 #include <iosfwd>

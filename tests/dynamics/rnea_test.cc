@@ -1,6 +1,5 @@
 // Inverse dynamics, mass matrix, forward dynamics and kinematics against KDL and closed forms.
 #include "dynamics/rnea.h"
-#include "dynamics/rnea_derivatives.h"
 
 #include <gtest/gtest.h>
 
@@ -11,6 +10,7 @@
 #include <new>
 
 #include "dynamics/power.h"
+#include "dynamics/rnea_derivatives.h"
 #include "dynamics/robot_loader.h"
 #include "tests/dynamics/test_states.h"
 

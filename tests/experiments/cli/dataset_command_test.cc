@@ -7,21 +7,13 @@
 #include <fstream>
 #include <sstream>
 
-#include "experiments/cli/cli.h"
+#include "tests/experiments/cli/run_cli.h"
 
 namespace ecotraj::cli {
 namespace {
 
-struct Result {
-  int code;
-  std::string out, err;
-};
-
-Result RunCli(const std::vector<std::string>& args) {
-  std::ostringstream out, err;
-  const int code = Run(args, out, err);
-  return {code, out.str(), err.str()};
-}
+using testing::RunCli;
+using Result = testing::CliResult;
 
 class CliDataset : public ::testing::Test {
  protected:

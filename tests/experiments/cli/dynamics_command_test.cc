@@ -9,21 +9,13 @@
 #include "dynamics/power.h"
 #include "dynamics/rnea.h"
 #include "dynamics/robot_loader.h"
-#include "experiments/cli/cli.h"
+#include "tests/experiments/cli/run_cli.h"
 
 namespace ecotraj::cli {
 namespace {
 
-struct Result {
-  int code;
-  std::string out, err;
-};
-
-Result RunCli(const std::vector<std::string>& args) {
-  std::ostringstream out, err;
-  const int code = Run(args, out, err);
-  return {code, out.str(), err.str()};
-}
+using testing::RunCli;
+using Result = testing::CliResult;
 
 TEST(DynamicsCommand, JsonMatchesLibrary) {
   const Result r = RunCli({"dynamics", "--robot", "ur5e", "--q", "0.1,-1.2,1.3,-0.4,0.5,0.6", "--v",
