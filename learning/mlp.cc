@@ -42,7 +42,8 @@ void Mlp::Forward(const Eigen::Ref<const Eigen::VectorXd>& params, const Eigen::
     h.resize(sizes_[l], x.cols());
     h.noalias() = w * ws->h[l - 1];
     h.colwise() += b;
-    if (l < layers) h = h.array().tanh();
+    // tanh through the vectorised exp: 1 - 2 / (1 + e^{2z}) (exact limits +-1 for large |z|).
+    if (l < layers) h = 1.0 - 2.0 / (1.0 + (2.0 * h.array()).exp());
   }
   *y = ws->h[layers];
 }
