@@ -7,6 +7,7 @@
 //                   [--merge DIR,...] [--sets grid,inside,outside]
 //   ecotraj train --robot NAME --data DIR --model nn|naive-nn --out FILE [--members M]
 //                 [--hidden 50,50] [--weight-decay W] [--split sample|trajectory] [--threads K]
+//                 [--curves FILE]
 //
 // Exit status: 0 on success, 1 when the input is refused (bad robot, wrong sizes, NaN, ...) or a
 // run fails, 2 for command-line usage errors, 3 when a solve did not converge or its

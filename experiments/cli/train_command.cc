@@ -8,6 +8,7 @@
 #include "experiments/cli/commands.h"
 #include "experiments/cli/parse.h"
 #include "learning/nn_ensemble.h"
+#include "ocp/atomic_file.h"
 
 namespace ecotraj::cli {
 namespace {
@@ -45,6 +46,8 @@ class TrainCommand : public Command {
     app_->add_option("--seed", options_.seed, "seed of the split and the first member")
         ->capture_default_str();
     app_->add_option("--threads", threads_, "members trained in parallel")->capture_default_str();
+    app_->add_option("--curves", curves_,
+                     "write the loss curves as CSV (member,iteration,train_loss,test_loss)");
   }
   CLI::App* app() const override { return app_; }
 
@@ -93,6 +96,19 @@ class TrainCommand : public Command {
     const learning::EnsembleTrainReport report = learning::TrainEnsemble(
         &ensemble, kind, d.hidden, d.members, train, test, options, threads_);
     learning::SaveEnsemble(ensemble, out_);
+    if (!curves_.empty()) {
+      std::ostringstream csv;
+      csv.precision(17);
+      csv << "member,iteration,train_loss,test_loss\n";
+      for (size_t m = 0; m < report.members.size(); ++m) {
+        const learning::NnTrainReport& r = report.members[m];
+        for (size_t k = 0; k < r.train_loss.size(); ++k) {
+          csv << m << "," << k << "," << r.train_loss[k] << ","
+              << (k < r.test_loss.size() ? r.test_loss[k] : 0.0) << "\n";
+        }
+      }
+      ocp::WriteFileAtomically(curves_, csv.str());
+    }
     const Eigen::MatrixXd& target =
         kind == learning::TargetKind::kResidual ? data.residual : data.q;
     const double spread =
@@ -111,7 +127,7 @@ class TrainCommand : public Command {
 
  private:
   CLI::App* app_ = nullptr;
-  std::string robot_, data_, model_, out_, hidden_, split_ = "sample";
+  std::string robot_, data_, model_, out_, hidden_, curves_, split_ = "sample";
   int members_ = 0;
   double weight_decay_ = -1.0;
   learning::NnTrainOptions options_;

@@ -45,10 +45,18 @@ TEST_F(CliDataset, GeneratesAndTrains) {
   EXPECT_TRUE(std::filesystem::exists(dir_ / "data" / "outside" / "meta.json"));
   const std::string model = (dir_ / "nn.json").string();
   const Result t = RunCli({"train", "--robot", "pendulum", "--data", out, "--model", "nn", "--out",
-                           model, "--members", "2", "--hidden", "8,8", "--max-iterations", "30"});
+                           model, "--members", "2", "--hidden", "8,8", "--max-iterations", "30",
+                           "--curves", (dir_ / "curves.csv").string()});
   ASSERT_EQ(t.code, 0) << t.err;
   EXPECT_NE(t.out.find("2 members, hidden 8 8"), std::string::npos) << t.out;
   EXPECT_TRUE(std::filesystem::exists(model));
+  std::ifstream curves(dir_ / "curves.csv");
+  std::string header, line;
+  std::getline(curves, header);
+  EXPECT_EQ(header, "member,iteration,train_loss,test_loss");
+  int rows = 0;
+  while (std::getline(curves, line)) ++rows;
+  EXPECT_GE(rows, 2 * 2);  // both members, at least the initial point and one iteration
 }
 
 TEST_F(CliDataset, RefusesBadInput) {
