@@ -9,13 +9,16 @@
 // 2. Energy identity: for rest-to-rest motion int v.u dt = V(qf) - V(q0) + int v.tau_friction dt,
 //    so E = int (u^T R u + f_v v^2 + f_c v tanh(v/eps)) dt + const, a sum of squares. Residuals
 //    per Gauss node k (weight w_k, s) and joint i:
-//        sqrt(w_k r_i) u_i,   sqrt(w_k f_v,i) v_i,   sqrt(w_k f_c,i) phi(v_i),
-//    with phi(v) = sign(v) sqrt(v tanh(v/eps)), smooth (phi^2 = v tanh(v/eps)).
+//        sqrt(w_k r_i) u_i,   sqrt(w_k f_v,i) v_i,   sqrt(w_k f_c,i) (psi_0(v_i), psi_1(v_i)),
+//    with psi_0^2 + psi_1^2 = v tanh(v/eps) - sigma_i v + const (collocation_cost.h: the shift by
+//    the sign sigma_i of the joint's motion integrates to a constant and gives Levenberg-Marquardt
+//    a Gauss-Newton model close to the true curvature).
 // Jacobians are analytic: d u / d c_j = dtau/dq N_j + dtau/dv N_j'/tf + M N_j''/tf^2, from
 // dynamics/rnea_derivatives.h. Each node touches degree+1 coefficient columns, so the Jacobian is
 // block-banded; Ceres' Levenberg-Marquardt solves it with SPARSE_NORMAL_CHOLESKY (SuiteSparse)
-// or, for small problems, dense Cholesky. The reported energy is always EvaluateEnergy's signed
-// integral of P, never the solver's cost.
+// or, for small problems (<= 40 unknowns), dense Cholesky. Every solution is also re-simulated by
+// the CVODES verifier (verifier.h) unless OracleOptions::verify is false. The reported energy is
+// always EvaluateEnergy's signed integral of P, never the solver's cost.
 #pragma once
 
 #include <cmath>

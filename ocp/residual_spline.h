@@ -1,9 +1,9 @@
 // The oracle's trajectory parameterisation: cubic prior + boundary-preserving B-spline residual,
 //     q(t) = p(t) + r(xi),   r(xi) = sum_j c_j N_j(xi),   xi = t / tf,
-// with N_j the clamped uniform B-spline basis of bspline.h and the coefficient columns
-// c_0 = c_1 = c_{K-2} = c_{K-1} = 0, so q(0) = q0, q(tf) = qf, v(0) = v(tf) = 0 for any free
-// coefficients c_2..c_{K-3} (K - 4 free columns of n values each). Resolution = (degree,
-// segments, knot grading); zero coefficients give the prior itself.
+// with N_j the clamped B-spline basis of bspline.h (uniform or end-graded knots) and the
+// coefficient columns c_0 = c_1 = c_{K-2} = c_{K-1} = 0, so q(0) = q0, q(tf) = qf, v(0) = v(tf) = 0
+// for any free coefficients c_2..c_{K-3} (K - 4 free columns of n values each). Resolution =
+// (degree, segments, knot grading); zero coefficients give the prior itself.
 #pragma once
 
 #include <Eigen/Core>
