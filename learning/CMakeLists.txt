@@ -4,6 +4,7 @@ add_library(ecotraj_learning
   nn_trainer.cc
   residual_dataset.cc
   residual_network.cc
+  svgp.cc
 )
 add_library(ecotraj::learning ALIAS ecotraj_learning)
 target_include_directories(ecotraj_learning PUBLIC ${PROJECT_SOURCE_DIR})

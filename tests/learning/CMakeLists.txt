@@ -4,3 +4,4 @@ ecotraj_add_test(residual_network_test SOURCES residual_network_test.cc LIBS ${_
 ecotraj_add_test(nn_trainer_test SOURCES nn_trainer_test.cc LIBS ${_libs})
 ecotraj_add_test(residual_dataset_test SOURCES residual_dataset_test.cc LIBS ${_libs})
 ecotraj_add_test(nn_ensemble_test SOURCES nn_ensemble_test.cc LIBS ${_libs})
+ecotraj_add_test(svgp_test SOURCES svgp_test.cc LIBS ${_libs})

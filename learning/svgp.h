@@ -1,0 +1,101 @@
+// Sparse variational GP regression of one output with the boundary kernel of the paper:
+//     k(x1, x2) = s(xi1) s(xi2) sf^2 exp(-1/2 sum_j ((x~1_j - x~2_j) / l_j)^2),
+// x~ the normalised inputs (xi, q0, qf, tf), s(xi) = xi^2 (1 - xi)^2 on the raw xi, ARD
+// lengthscales l_j. Since k(x, .) = 0 and dk(x, .)/dxi = 0 at xi = 0 and 1, the posterior mean,
+// variance and samples, and the mean's xi-derivative, vanish there for any data (the paper's
+// appendix).
+//
+// Inference: Titsias' collapsed bound with M inducing inputs Z and a Gaussian likelihood of
+// variance sn^2; the optimal q(u) is used in closed form (no variational parameters to fit):
+//     Sigma = Kmm + sn^-2 Kmn Knm,   mean(x) = sn^-2 k_xm Sigma^-1 Kmn y,
+//     var(x) = k_xx - k_xm Kmm^-1 k_mx + k_xm Sigma^-1 k_mx.
+// With Z equal to the training inputs this is the exact GP posterior. The hyperparameters
+// (log l_j, log sf^2, log sn^2) maximise the collapsed bound
+//     F = log N(y | 0, Qnn + sn^2 I) - tr(Knn - Qnn) / (2 sn^2),   Qnn = Knm Kmm^-1 Kmn,
+// with Ceres (GradientProblemSolver, L-BFGS, central-difference gradient); Z stays fixed.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <cmath>
+#include <string>
+
+#include "learning/residual_network.h"
+
+namespace ecotraj::learning {
+
+struct GpHyperparameters {
+  Eigen::VectorXd log_lengthscales;  ///< d, in normalised input units
+  double log_signal_variance = 0.0;
+  double log_noise_variance = std::log(1e-4);
+};
+
+class BoundaryKernel {
+ public:
+  BoundaryKernel(const Normalizer& input, const GpHyperparameters& h);
+  /// k(x1, x2) for raw inputs (rows of the dataset's input matrix).
+  double operator()(const Eigen::Ref<const Eigen::RowVectorXd>& x1,
+                    const Eigen::Ref<const Eigen::RowVectorXd>& x2) const;
+  /// k(x, z) and its first two derivatives with respect to x's xi.
+  void WithXiDerivatives(const Eigen::Ref<const Eigen::RowVectorXd>& x,
+                         const Eigen::Ref<const Eigen::RowVectorXd>& z, double* k, double* dk,
+                         double* ddk) const;
+  /// Matrix K(A, B) for raw inputs (rows).
+  Eigen::MatrixXd Matrix(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) const;
+
+ private:
+  Normalizer input_;
+  Eigen::ArrayXd inv_l2_;  // 1 / l_j^2
+  double sf2_;
+};
+
+class Svgp {
+ public:
+  /// Fits q(u) for the given hyperparameters. x: N x d raw inputs, y: N targets, z: M x d.
+  void Fit(const Normalizer& input, const Eigen::MatrixXd& x, const Eigen::VectorXd& y,
+           const Eigen::MatrixXd& z, const GpHyperparameters& h);
+
+  double mean(const Eigen::Ref<const Eigen::RowVectorXd>& x) const;
+  double variance(const Eigen::Ref<const Eigen::RowVectorXd>& x) const;
+  /// The mean and its first two xi-derivatives (exact, through derivative kernels).
+  void MeanWithXiDerivatives(const Eigen::Ref<const Eigen::RowVectorXd>& x, double* m, double* dm,
+                             double* ddm) const;
+  /// Joint posterior covariance over the rows of x.
+  Eigen::MatrixXd Covariance(const Eigen::MatrixXd& x) const;
+  /// `count` posterior samples over the rows of x (columns of the result), seeded. Points of zero
+  /// variance (xi = 0, 1) get exactly the mean.
+  Eigen::MatrixXd Samples(const Eigen::MatrixXd& x, int count, unsigned seed) const;
+
+  /// The collapsed bound F at the fitted hyperparameters.
+  double bound() const { return bound_; }
+  const GpHyperparameters& hyperparameters() const { return h_; }
+  const Eigen::MatrixXd& inducing() const { return z_; }
+
+ private:
+  Eigen::RowVectorXd KernelRow(const Eigen::Ref<const Eigen::RowVectorXd>& x) const;
+
+  Normalizer input_;
+  GpHyperparameters h_;
+  Eigen::MatrixXd z_;
+  Eigen::VectorXd alpha_;  // sn^-2 Sigma^-1 Kmn y
+  Eigen::LLT<Eigen::MatrixXd> kmm_llt_, sigma_llt_;
+  double bound_ = 0.0;
+};
+
+/// Collapsed bound F for hyperparameters (used by the fit and its tests).
+double CollapsedBound(const Normalizer& input, const Eigen::MatrixXd& x, const Eigen::VectorXd& y,
+                      const Eigen::MatrixXd& z, const GpHyperparameters& h);
+
+struct GpFitReport {
+  int iterations = 0;
+  double initial_bound = 0.0, final_bound = 0.0, time_s = 0.0;
+  std::string message;
+};
+
+/// Maximises the collapsed bound over the hyperparameters with Ceres, starting from `h`, then
+/// fits q(u). Z fixed.
+GpFitReport FitGpHyperparameters(const Normalizer& input, const Eigen::MatrixXd& x,
+                                 const Eigen::VectorXd& y, const Eigen::MatrixXd& z,
+                                 GpHyperparameters* h, Svgp* gp, int max_iterations = 100);
+
+}  // namespace ecotraj::learning
