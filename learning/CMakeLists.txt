@@ -4,6 +4,7 @@ add_library(ecotraj_learning
   nn_trainer.cc
   residual_dataset.cc
   residual_network.cc
+  gp_regressor.cc
   svgp.cc
 )
 add_library(ecotraj::learning ALIAS ecotraj_learning)

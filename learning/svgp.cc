@@ -30,12 +30,14 @@ Eigen::LLT<Eigen::MatrixXd> KmmCholesky(const Eigen::MatrixXd& kmm, double /*sf2
 BoundaryKernel::BoundaryKernel(const Normalizer& input, const GpHyperparameters& h)
     : input_(input),
       inv_l2_((-2.0 * h.log_lengthscales.array()).exp()),
-      sf2_(std::exp(h.log_signal_variance)) {}
+      sf2_(std::exp(h.log_signal_variance)),
+      boundary_(h.boundary_scaling) {}
 
 double BoundaryKernel::operator()(const Eigen::Ref<const Eigen::RowVectorXd>& x1,
                                   const Eigen::Ref<const Eigen::RowVectorXd>& x2) const {
   const Eigen::ArrayXd d = (x1 - x2).transpose().array() / input_.scale.array();
   const double g = std::exp(-0.5 * (d.square() * inv_l2_).sum());
+  if (!boundary_) return sf2_ * g;
   return ocp::BoundaryScaling(x1(0)).value * ocp::BoundaryScaling(x2(0)).value * sf2_ * g;
 }
 
@@ -48,8 +50,9 @@ void BoundaryKernel::WithXiDerivatives(const Eigen::Ref<const Eigen::RowVectorXd
   const double s0 = input_.scale(0);
   const double a = -d(0) * inv_l2_(0) / s0, da = -inv_l2_(0) / (s0 * s0);
   const double g1 = g * a, g2 = g * (a * a + da);
-  const ocp::Derivatives2 sx = ocp::BoundaryScaling(x(0));
-  const double c = sf2_ * ocp::BoundaryScaling(z(0)).value;
+  const ocp::Derivatives2 sx =
+      boundary_ ? ocp::BoundaryScaling(x(0)) : ocp::Derivatives2{1.0, 0.0, 0.0};
+  const double c = sf2_ * (boundary_ ? ocp::BoundaryScaling(z(0)).value : 1.0);
   *k = c * sx.value * g;
   *dk = c * (sx.d1 * g + sx.value * g1);
   *ddk = c * (sx.d2 * g + 2.0 * sx.d1 * g1 + sx.value * g2);
@@ -170,13 +173,14 @@ namespace {
 class NegativeBound : public ceres::FirstOrderFunction {
  public:
   NegativeBound(const Normalizer& input, const Eigen::MatrixXd& x, const Eigen::VectorXd& y,
-                const Eigen::MatrixXd& z)
-      : input_(input), x_(x), y_(y), z_(z), d_(static_cast<int>(x.cols())) {}
+                const Eigen::MatrixXd& z, bool boundary)
+      : input_(input), x_(x), y_(y), z_(z), d_(static_cast<int>(x.cols())), boundary_(boundary) {}
   double Value(const double* p) const {
     GpHyperparameters h;
     h.log_lengthscales = Eigen::Map<const Eigen::VectorXd>(p, d_);
     h.log_signal_variance = p[d_];
     h.log_noise_variance = p[d_ + 1];
+    h.boundary_scaling = boundary_;
     return -CollapsedBound(input_, x_, y_, z_, h) / x_.rows();
   }
   bool Evaluate(const double* p, double* cost, double* gradient) const override {
@@ -204,6 +208,7 @@ class NegativeBound : public ceres::FirstOrderFunction {
   const Eigen::VectorXd& y_;
   const Eigen::MatrixXd& z_;
   int d_;
+  bool boundary_;
 };
 
 }  // namespace
@@ -219,7 +224,7 @@ GpFitReport FitGpHyperparameters(const Normalizer& input, const Eigen::MatrixXd&
   p[d + 1] = h->log_noise_variance;
   GpFitReport report;
   report.initial_bound = CollapsedBound(input, x, y, z, *h);
-  ceres::GradientProblem problem(new NegativeBound(input, x, y, z));
+  ceres::GradientProblem problem(new NegativeBound(input, x, y, z, h->boundary_scaling));
   ceres::GradientProblemSolver::Options options;
   options.line_search_direction_type = ceres::LBFGS;
   options.max_num_iterations = max_iterations;

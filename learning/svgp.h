@@ -28,6 +28,8 @@ struct GpHyperparameters {
   Eigen::VectorXd log_lengthscales;  ///< d, in normalised input units
   double log_signal_variance = 0.0;
   double log_noise_variance = std::log(1e-4);
+  /// Not fitted: false drops s(xi1) s(xi2) (the plain RBF kernel of the naive ablation model).
+  bool boundary_scaling = true;
 };
 
 class BoundaryKernel {
@@ -47,6 +49,7 @@ class BoundaryKernel {
   Normalizer input_;
   Eigen::ArrayXd inv_l2_;  // 1 / l_j^2
   double sf2_;
+  bool boundary_;
 };
 
 class Svgp {

@@ -1,0 +1,84 @@
+// The GP regressor: the boundary property of its mean and standard deviation for every joint,
+// its absence in the naive variant, and a fit to a synthetic residual.
+#include "learning/gp_regressor.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "ocp/prior.h"
+
+namespace ecotraj::learning {
+namespace {
+
+// r = s(xi) * 0.2 sin(2 pi xi) (qf - q0), nv = 2, 21 samples per task.
+ResidualDataset Synthetic(int tasks, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const int per = 21, n = 2;
+  ResidualDataset d;
+  d.nv = n;
+  d.system = d.robot = "synthetic";
+  d.inputs.resize(tasks * per, 2 * n + 2);
+  d.residual.resize(tasks * per, n);
+  d.q.resize(tasks * per, n);
+  for (int t = 0; t < tasks; ++t) {
+    Eigen::VectorXd q0(n), qf(n);
+    for (int i = 0; i < n; ++i) q0(i) = u(rng), qf(i) = u(rng);
+    const double tf = 1.25 + 0.25 * u(rng);
+    for (int k = 0; k < per; ++k) {
+      const int row = t * per + k;
+      const double xi = k / (per - 1.0);
+      d.inputs.row(row) << xi, q0.transpose(), qf.transpose(), tf;
+      const Eigen::VectorXd r =
+          ocp::BoundaryScaling(xi).value * 0.2 * std::sin(2 * M_PI * xi) * (qf - q0);
+      d.residual.row(row) = r.transpose();
+      d.q.row(row) = (q0 + ocp::CubicBlend(xi).value * (qf - q0) + r).transpose();
+      d.trajectory.push_back(t);
+    }
+  }
+  return d;
+}
+
+TEST(GpRegressor, ResidualModelVanishesAtTheBoundariesAndFits) {
+  const ResidualDataset train = Synthetic(12, 1), test = Synthetic(4, 2);
+  GpRegressor gp;
+  GpTrainOptions options;
+  options.inducing = 60;
+  options.max_iterations = 40;
+  const GpTrainReport r = TrainGp(&gp, TargetKind::kResidual, train, test, options);
+  ASSERT_EQ(gp.nv(), 2);
+  const double spread = std::sqrt(test.residual.squaredNorm() / test.residual.size());
+  EXPECT_LT(r.test_rmse, 0.2 * spread) << "test RMSE " << r.test_rmse << " spread " << spread;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);  // also far outside the data
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Vector2d q0(u(rng), u(rng)), qf(u(rng), u(rng));
+    const double tf = 0.5 + std::abs(u(rng));
+    for (double xi : {0.0, 1.0}) {
+      Eigen::VectorXd mean, std_dev;
+      gp.Predict(xi, q0, qf, tf, &mean, &std_dev);
+      EXPECT_LE(mean.cwiseAbs().maxCoeff(), 1e-12);
+      EXPECT_LE(std_dev.cwiseAbs().maxCoeff(), 1e-6);  // sqrt of a variance <= 1e-12
+    }
+    Eigen::VectorXd mean, std_dev;
+    gp.Predict(0.5, q0, qf, tf, &mean, &std_dev);
+    EXPECT_GT(std_dev.minCoeff(), 0.0);
+  }
+}
+
+TEST(GpRegressor, NaiveModelDoesNotVanishAtTheBoundaries) {
+  const ResidualDataset train = Synthetic(8, 5);
+  GpRegressor gp;
+  GpTrainOptions options;
+  options.inducing = 40;
+  options.max_iterations = 20;
+  TrainGp(&gp, TargetKind::kNaive, train, ResidualDataset{}, options);
+  Eigen::VectorXd mean, std_dev;
+  gp.Predict(0.0, Eigen::Vector2d(0.3, -0.2), Eigen::Vector2d(-0.5, 0.4), 1.3, &mean, &std_dev);
+  EXPECT_GT(std_dev.maxCoeff(), 1e-6);  // uncertain about q(0): no structural guarantee
+}
+
+}  // namespace
+}  // namespace ecotraj::learning
