@@ -39,4 +39,11 @@ struct GpTrainReport {
 GpTrainReport TrainGp(GpRegressor* gp, TargetKind kind, const ResidualDataset& train,
                       const ResidualDataset& test, const GpTrainOptions& options);
 
+/// Model files ("format": "ecotraj-model", kind "svgp"): kind, target, robot, normalisers, per
+/// joint the hyperparameters, inducing inputs, alpha and the two factored matrices, the data
+/// hash, and a checksum. Writes atomically.
+void SaveGp(const GpRegressor& gp, const std::string& path);
+/// Throws ModelFileError (nn_ensemble.h) naming the file and the problem.
+GpRegressor LoadGp(const std::string& path);
+
 }  // namespace ecotraj::learning

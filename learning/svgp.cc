@@ -19,10 +19,14 @@ constexpr double kJitter = 1e-8;
 
 // Kmm's Cholesky with a jitter of kJitter times its largest diagonal entry (inducing points near
 // xi = 0 or 1 have almost zero prior variance under the boundary kernel).
-Eigen::LLT<Eigen::MatrixXd> KmmCholesky(const Eigen::MatrixXd& kmm, double /*sf2*/) {
+Eigen::MatrixXd Jittered(const Eigen::MatrixXd& kmm) {
   Eigen::MatrixXd k = kmm;
   k.diagonal().array() += kJitter * std::max(kmm.diagonal().maxCoeff(), 1e-300);
-  return Eigen::LLT<Eigen::MatrixXd>(k);
+  return k;
+}
+
+Eigen::LLT<Eigen::MatrixXd> KmmCholesky(const Eigen::MatrixXd& kmm, double /*sf2*/) {
+  return Eigen::LLT<Eigen::MatrixXd>(Jittered(kmm));
 }
 
 }  // namespace
@@ -96,14 +100,30 @@ void Svgp::Fit(const Normalizer& input, const Eigen::MatrixXd& x, const Eigen::V
   z_ = z;
   const BoundaryKernel kernel(input, h);
   const double sn = std::exp(0.5 * h.log_noise_variance);
-  kmm_llt_ = KmmCholesky(kernel.Matrix(z, z), std::exp(h.log_signal_variance));
+  kmm_ = Jittered(kernel.Matrix(z, z));
+  kmm_llt_.compute(kmm_);
   const Eigen::MatrixXd a = kmm_llt_.matrixL().solve(kernel.Matrix(z, x)) / sn;
-  Eigen::MatrixXd b = Eigen::MatrixXd::Identity(z.rows(), z.rows());
-  b.noalias() += a * a.transpose();
-  sigma_llt_.compute(b);
+  b_ = Eigen::MatrixXd::Identity(z.rows(), z.rows());
+  b_.noalias() += a * a.transpose();
+  sigma_llt_.compute(b_);
   // alpha = sn^-2 Sigma^-1 Kmn y with Sigma = L B L^T: alpha = L^-T B^-1 A y / sn.
   alpha_ = kmm_llt_.matrixU().solve(sigma_llt_.solve(a * y)) / sn;
   bound_ = CollapsedBound(input, x, y, z, h);
+}
+
+SvgpState Svgp::State() const { return {h_, z_, alpha_, kmm_, b_, bound_}; }
+
+bool Svgp::SetState(const Normalizer& input, const SvgpState& state) {
+  input_ = input;
+  h_ = state.hyperparameters;
+  z_ = state.inducing;
+  alpha_ = state.alpha;
+  kmm_ = state.kmm;
+  b_ = state.b;
+  bound_ = state.bound;
+  kmm_llt_.compute(kmm_);
+  sigma_llt_.compute(b_);
+  return kmm_llt_.info() == Eigen::Success && sigma_llt_.info() == Eigen::Success;
 }
 
 Eigen::RowVectorXd Svgp::KernelRow(const Eigen::Ref<const Eigen::RowVectorXd>& x) const {

@@ -52,8 +52,22 @@ class BoundaryKernel {
   bool boundary_;
 };
 
+/// Everything a fitted Svgp needs to predict (for model files).
+struct SvgpState {
+  GpHyperparameters hyperparameters;
+  Eigen::MatrixXd inducing;  ///< M x d raw inputs
+  Eigen::VectorXd alpha;     ///< sn^-2 Sigma^-1 Kmn y
+  Eigen::MatrixXd kmm;       ///< Kmm with its jitter
+  Eigen::MatrixXd b;         ///< I + sn^-2 L^-1 Kmn Knm L^-T, Kmm = L L^T
+  double bound = 0.0;
+};
+
 class Svgp {
  public:
+  SvgpState State() const;
+  /// Restores a fitted GP; false when the stored matrices are not positive definite.
+  bool SetState(const Normalizer& input, const SvgpState& state);
+
   /// Fits q(u) for the given hyperparameters. x: N x d raw inputs, y: N targets, z: M x d.
   void Fit(const Normalizer& input, const Eigen::MatrixXd& x, const Eigen::VectorXd& y,
            const Eigen::MatrixXd& z, const GpHyperparameters& h);
@@ -81,6 +95,7 @@ class Svgp {
   GpHyperparameters h_;
   Eigen::MatrixXd z_;
   Eigen::VectorXd alpha_;  // sn^-2 Sigma^-1 Kmn y
+  Eigen::MatrixXd kmm_, b_;  // jittered Kmm and B = I + A A^T (model files)
   Eigen::LLT<Eigen::MatrixXd> kmm_llt_, sigma_llt_;
   double bound_ = 0.0;
 };

@@ -5,7 +5,7 @@
 //                 [--segments N] [--degree D] [--knot-grading G] [--max-iterations K]
 //   ecotraj dataset --robot NAME|PATH [--config FILE] --out DIR [--threads K] [--shard i/N]
 //                   [--merge DIR,...] [--sets grid,inside,outside]
-//   ecotraj train --robot NAME --data DIR --model nn|naive-nn --out FILE [--members M]
+//   ecotraj train --robot NAME --data DIR --model nn|naive-nn|gp|naive-gp --out FILE [--members M]
 //                 [--hidden 50,50] [--weight-decay W] [--split sample|trajectory] [--threads K]
 //                 [--curves FILE]
 //

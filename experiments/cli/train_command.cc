@@ -7,6 +7,7 @@
 
 #include "experiments/cli/commands.h"
 #include "experiments/cli/parse.h"
+#include "learning/gp_regressor.h"
 #include "learning/nn_ensemble.h"
 #include "ocp/atomic_file.h"
 
@@ -31,8 +32,9 @@ class TrainCommand : public Command {
     app_ = root.add_subcommand("train", "Train a residual regressor on a dataset");
     app_->add_option("--robot", robot_, "robot name the dataset was made for")->required();
     app_->add_option("--data", data_, "dataset directory (samples.csv + meta.json)")->required();
-    app_->add_option("--model", model_, "nn | naive-nn (gp | naive-gp: not available yet)")
-        ->required();
+    app_->add_option("--model", model_, "nn | naive-nn | gp | naive-gp")->required();
+    app_->add_option("--inducing", gp_options_.inducing, "GP inducing points")
+        ->capture_default_str();
     app_->add_option("--out", out_, "model file to write")->required();
     app_->add_option("--members", members_, "ensemble size (default: the paper's per system)");
     app_->add_option("--hidden", hidden_, "hidden layer sizes, e.g. 50,50 (default: per system)");
@@ -52,16 +54,13 @@ class TrainCommand : public Command {
   CLI::App* app() const override { return app_; }
 
   int Run(std::ostream& out, std::ostream&) const override {
-    learning::TargetKind kind;
-    if (model_ == "nn") {
-      kind = learning::TargetKind::kResidual;
-    } else if (model_ == "naive-nn") {
-      kind = learning::TargetKind::kNaive;
-    } else if (model_ == "gp" || model_ == "naive-gp") {
-      throw InputError("--model " + model_ + ": the SVGP regressors are not available yet");
-    } else {
+    if (model_ != "nn" && model_ != "naive-nn" && model_ != "gp" && model_ != "naive-gp") {
       throw InputError("--model '" + model_ + "' is not one of nn, naive-nn, gp, naive-gp");
     }
+    const bool gp = model_ == "gp" || model_ == "naive-gp";
+    const learning::TargetKind kind = (model_ == "nn" || model_ == "gp")
+                                          ? learning::TargetKind::kResidual
+                                          : learning::TargetKind::kNaive;
     const learning::ResidualDataset data = learning::LoadResidualDataset(data_);
     if (data.robot != robot_) {
       throw InputError("the dataset in '" + data_ + "' is for the " + data.robot + ", not the " +
@@ -92,6 +91,27 @@ class TrainCommand : public Command {
     }
     const learning::ResidualDataset train = data.Subset(split.train),
                                     test = data.Subset(split.test);
+    const Eigen::MatrixXd& target =
+        kind == learning::TargetKind::kResidual ? data.residual : data.q;
+    const double spread =
+        std::sqrt((target.rowwise() - target.colwise().mean()).squaredNorm() / target.size());
+    if (gp) {
+      learning::GpRegressor regressor;
+      learning::GpTrainOptions gp_options = gp_options_;
+      gp_options.seed = options.seed;
+      gp_options.max_iterations = std::min(options_.max_iterations, 1000);
+      const learning::GpTrainReport report =
+          learning::TrainGp(&regressor, kind, train, test, gp_options);
+      learning::SaveGp(regressor, out_);
+      out << std::setprecision(4) << data.system << " " << model_ << ": one sparse GP per joint, "
+          << std::min<int>(gp_options.inducing, train.size()) << " inducing points, "
+          << train.size() << " train / " << test.size() << " test samples (" << split_
+          << " split)\n  mean RMSE: train " << report.train_rmse << " rad, test "
+          << report.test_rmse << " rad (" << 100.0 * report.test_rmse / spread
+          << " % of the target's spread " << spread << " rad)\n  training time " << std::fixed
+          << std::setprecision(1) << report.time_s << " s; model written to " << out_ << "\n";
+      return 0;
+    }
     learning::NnEnsemble ensemble;
     const learning::EnsembleTrainReport report = learning::TrainEnsemble(
         &ensemble, kind, d.hidden, d.members, train, test, options, threads_);
@@ -109,10 +129,6 @@ class TrainCommand : public Command {
       }
       ocp::WriteFileAtomically(curves_, csv.str());
     }
-    const Eigen::MatrixXd& target =
-        kind == learning::TargetKind::kResidual ? data.residual : data.q;
-    const double spread =
-        std::sqrt((target.rowwise() - target.colwise().mean()).squaredNorm() / target.size());
     out << std::setprecision(4) << data.system << " " << model_ << ": " << d.members
         << " members, hidden";
     for (int h : d.hidden) out << " " << h;
@@ -131,6 +147,7 @@ class TrainCommand : public Command {
   int members_ = 0;
   double weight_decay_ = -1.0;
   learning::NnTrainOptions options_;
+  learning::GpTrainOptions gp_options_;
   int threads_ = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 };
 

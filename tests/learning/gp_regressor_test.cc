@@ -3,10 +3,15 @@
 #include "learning/gp_regressor.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <random>
+#include <sstream>
 
+#include "learning/nn_ensemble.h"
 #include "ocp/prior.h"
 
 namespace ecotraj::learning {
@@ -78,6 +83,40 @@ TEST(GpRegressor, NaiveModelDoesNotVanishAtTheBoundaries) {
   Eigen::VectorXd mean, std_dev;
   gp.Predict(0.0, Eigen::Vector2d(0.3, -0.2), Eigen::Vector2d(-0.5, 0.4), 1.3, &mean, &std_dev);
   EXPECT_GT(std_dev.maxCoeff(), 1e-6);  // uncertain about q(0): no structural guarantee
+}
+
+TEST(GpRegressor, SaveLoadGivesIdenticalPredictionsAndRefusesEdits) {
+  const ResidualDataset train = Synthetic(6, 9);
+  GpRegressor gp;
+  GpTrainOptions options;
+  options.inducing = 30;
+  options.max_iterations = 10;
+  TrainGp(&gp, TargetKind::kResidual, train, ResidualDataset{}, options);
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("ecotraj_gp_" + std::to_string(::getpid()) + ".json"))
+                               .string();
+  SaveGp(gp, path);
+  const GpRegressor loaded = LoadGp(path);
+  for (double xi : {0.0, 0.2, 0.5, 0.9}) {
+    Eigen::VectorXd m1, s1, m2, s2;
+    gp.Predict(xi, Eigen::Vector2d(0.1, 0.4), Eigen::Vector2d(-0.3, 0.2), 1.2, &m1, &s1);
+    loaded.Predict(xi, Eigen::Vector2d(0.1, 0.4), Eigen::Vector2d(-0.3, 0.2), 1.2, &m2, &s2);
+    EXPECT_EQ(m1, m2);
+    EXPECT_EQ(s1, s2);
+  }
+  std::ifstream in(path);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  std::string text = buffer.str();
+  const size_t alpha = text.find("\"alpha\"");
+  ASSERT_NE(alpha, std::string::npos);
+  const size_t digit = text.find_first_of("123456789", alpha);
+  text[digit] = text[digit] == '9' ? '8' : text[digit] + 1;
+  std::ofstream(path) << text;
+  EXPECT_THROW(LoadGp(path), ModelFileError);
+  std::ofstream(path) << buffer.str().substr(0, 100);
+  EXPECT_THROW(LoadGp(path), ModelFileError);
+  std::filesystem::remove(path);
 }
 
 }  // namespace

@@ -50,6 +50,11 @@ TEST_F(CliDataset, GeneratesAndTrains) {
   ASSERT_EQ(t.code, 0) << t.err;
   EXPECT_NE(t.out.find("2 members, hidden 8 8"), std::string::npos) << t.out;
   EXPECT_TRUE(std::filesystem::exists(model));
+  const Result g =
+      RunCli({"train", "--robot", "pendulum", "--data", out, "--model", "gp", "--out",
+              (dir_ / "gp.json").string(), "--inducing", "20", "--max-iterations", "10"});
+  ASSERT_EQ(g.code, 0) << g.err;
+  EXPECT_NE(g.out.find("one sparse GP per joint, 20 inducing points"), std::string::npos) << g.out;
   std::ifstream curves(dir_ / "curves.csv");
   std::string header, line;
   std::getline(curves, header);
