@@ -63,9 +63,22 @@ void BoundaryKernel::WithXiDerivatives(const Eigen::Ref<const Eigen::RowVectorXd
 }
 
 Eigen::MatrixXd BoundaryKernel::Matrix(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) const {
-  Eigen::MatrixXd k(a.rows(), b.rows());
-  for (int i = 0; i < a.rows(); ++i) {
-    for (int j = 0; j < b.rows(); ++j) k(i, j) = (*this)(a.row(i), b.row(j));
+  // Scaled inputs u = x / (scale l): the exponent is -1/2 |u_a - u_b|^2, expanded as
+  // |u_a|^2 + |u_b|^2 - 2 u_a . u_b (one matrix product; clamped at 0 against rounding).
+  const Eigen::RowVectorXd w =
+      (input_.scale.array() * inv_l2_.rsqrt()).inverse().matrix().transpose();
+  const Eigen::MatrixXd ua = a.array().rowwise() * w.array();
+  const Eigen::MatrixXd ub = b.array().rowwise() * w.array();
+  Eigen::MatrixXd d2 = -2.0 * ua * ub.transpose();
+  d2.colwise() += ua.rowwise().squaredNorm();
+  d2.rowwise() += ub.rowwise().squaredNorm().transpose();
+  Eigen::MatrixXd k = sf2_ * (-0.5 * d2.array().max(0.0)).exp();
+  if (boundary_) {
+    Eigen::VectorXd sa(a.rows()), sb(b.rows());
+    for (int i = 0; i < a.rows(); ++i) sa(i) = ocp::BoundaryScaling(a(i, 0)).value;
+    for (int j = 0; j < b.rows(); ++j) sb(j) = ocp::BoundaryScaling(b(j, 0)).value;
+    k.array().colwise() *= sa.array();
+    k.array().rowwise() *= sb.transpose().array();
   }
   return k;
 }
@@ -88,7 +101,7 @@ double CollapsedBound(const Normalizer& input, const Eigen::MatrixXd& x, const E
   for (int i = 0; i < m; ++i) log_det += 2.0 * std::log(lb.matrixLLT()(i, i));
   const double quad = y.squaredNorm() / sn2 - c.squaredNorm();
   double trace = 0.0;
-  for (int i = 0; i < n; ++i) trace += kernel(x.row(i), x.row(i));
+  for (int i = 0; i < n; ++i) trace += kernel(x.row(i), x.row(i));  // k(x, x) = sf^2 s(xi)^2
   trace -= sn2 * a.squaredNorm();
   return -0.5 * n * std::log(2.0 * M_PI) - 0.5 * log_det - 0.5 * quad - 0.5 * trace / sn2;
 }
