@@ -94,7 +94,7 @@ class Svgp {
   Normalizer input_;
   GpHyperparameters h_;
   Eigen::MatrixXd z_;
-  Eigen::VectorXd alpha_;  // sn^-2 Sigma^-1 Kmn y
+  Eigen::VectorXd alpha_;    // sn^-2 Sigma^-1 Kmn y
   Eigen::MatrixXd kmm_, b_;  // jittered Kmm and B = I + A A^T (model files)
   Eigen::LLT<Eigen::MatrixXd> kmm_llt_, sigma_llt_;
   double bound_ = 0.0;
