@@ -1,5 +1,6 @@
 add_library(ecotraj_learning
   mlp.cc
+  model_file.cc
   nn_ensemble.cc
   nn_trainer.cc
   residual_dataset.cc

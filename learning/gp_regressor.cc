@@ -3,16 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <fstream>
-#include <nlohmann/json.hpp>
 #include <numeric>
 #include <random>
-#include <sstream>
 #include <stdexcept>
 
-#include "learning/nn_ensemble.h"
-#include "ocp/atomic_file.h"
-#include "ocp/dataset.h"
+#include "learning/model_file.h"
 
 namespace ecotraj::learning {
 
@@ -93,35 +88,11 @@ GpTrainReport TrainGp(GpRegressor* gp, TargetKind kind, const ResidualDataset& t
 namespace ecotraj::learning {
 namespace {
 
-using Json = nlohmann::ordered_json;
-
-Json Vec(const Eigen::VectorXd& x) { return std::vector<double>(x.data(), x.data() + x.size()); }
-Json Mat(const Eigen::MatrixXd& m) {
-  Json rows = Json::array();
-  for (int r = 0; r < m.rows(); ++r) rows.push_back(Vec(m.row(r).transpose()));
-  return rows;
-}
-Eigen::VectorXd ToVec(const Json& j, int size, const std::string& what) {
-  if (!j.is_array() || static_cast<int>(j.size()) != size) {
-    throw ModelFileError(what + " must have " + std::to_string(size) + " numbers");
-  }
-  Eigen::VectorXd x(size);
-  for (int k = 0; k < size; ++k) {
-    if (!j[k].is_number() || !std::isfinite(j[k].get<double>())) {
-      throw ModelFileError(what + " has a non-finite entry");
-    }
-    x(k) = j[k].get<double>();
-  }
-  return x;
-}
-Eigen::MatrixXd ToMat(const Json& j, int rows, int cols, const std::string& what) {
-  if (!j.is_array() || static_cast<int>(j.size()) != rows) {
-    throw ModelFileError(what + " must have " + std::to_string(rows) + " rows");
-  }
-  Eigen::MatrixXd m(rows, cols);
-  for (int r = 0; r < rows; ++r) m.row(r) = ToVec(j[r], cols, what).transpose();
-  return m;
-}
+using Json = model_file::Json;
+using model_file::FromMatrix;
+using model_file::FromVector;
+using model_file::ToMatrix;
+using model_file::ToVector;
 
 }  // namespace
 
@@ -132,52 +103,31 @@ void SaveGp(const GpRegressor& gp, const std::string& path) {
   m["robot"] = gp.robot;
   m["nv"] = gp.nv();
   m["data_hash"] = gp.data_hash;
-  m["input_normalizer"] = {{"shift", Vec(gp.input.shift)}, {"scale", Vec(gp.input.scale)}};
-  m["output_normalizer"] = {{"shift", Vec(gp.output.shift)}, {"scale", Vec(gp.output.scale)}};
+  m["input_normalizer"] = {{"shift", FromVector(gp.input.shift)},
+                           {"scale", FromVector(gp.input.scale)}};
+  m["output_normalizer"] = {{"shift", FromVector(gp.output.shift)},
+                            {"scale", FromVector(gp.output.scale)}};
   Json joints = Json::array();
   for (const Svgp& j : gp.joints) {
     const SvgpState s = j.State();
-    joints.push_back({{"log_lengthscales", Vec(s.hyperparameters.log_lengthscales)},
+    joints.push_back({{"log_lengthscales", FromVector(s.hyperparameters.log_lengthscales)},
                       {"log_signal_variance", s.hyperparameters.log_signal_variance},
                       {"log_noise_variance", s.hyperparameters.log_noise_variance},
                       {"boundary_scaling", s.hyperparameters.boundary_scaling},
                       {"bound", s.bound},
-                      {"inducing", Mat(s.inducing)},
-                      {"alpha", Vec(s.alpha)},
-                      {"kmm", Mat(s.kmm)},
-                      {"b", Mat(s.b)}});
+                      {"inducing", FromMatrix(s.inducing)},
+                      {"alpha", FromVector(s.alpha)},
+                      {"kmm", FromMatrix(s.kmm)},
+                      {"b", FromMatrix(s.b)}});
   }
   m["joints"] = joints;
-  Json file;
-  file["format"] = "ecotraj-model";
-  file["version"] = 1;
-  file["checksum"] = ocp::HashBytes(m.dump());
-  file["model"] = m;
-  ocp::WriteFileAtomically(path, file.dump() + "\n");
+  model_file::Write(path, m, -1);
 }
 
 GpRegressor LoadGp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ModelFileError("cannot open model file '" + path + "'");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
+  const Json m = model_file::Read(path, "svgp");
   const std::string where = "model file '" + path + "'";
-  Json file;
   try {
-    file = Json::parse(buffer.str());
-  } catch (const Json::parse_error& e) {
-    throw ModelFileError(where + " is not valid JSON (truncated?): " + e.what());
-  }
-  try {
-    if (file.value("format", "") != "ecotraj-model")
-      throw ModelFileError("\"format\" is not ecotraj-model");
-    if (file.value("version", 0) != 1)
-      throw ModelFileError("unsupported version (this build reads 1)");
-    const Json& m = file.at("model");
-    if (file.at("checksum").get<std::string>() != ocp::HashBytes(m.dump())) {
-      throw ModelFileError("checksum mismatch: the file was modified after it was written");
-    }
-    if (m.at("kind") != "svgp") throw ModelFileError("kind is not svgp");
     GpRegressor gp;
     const std::string target = m.at("target");
     if (target != "residual" && target != "naive") throw ModelFileError("unknown target");
@@ -187,10 +137,10 @@ GpRegressor LoadGp(const std::string& path) {
     const int nv = m.at("nv");
     const int d = 2 * nv + 2;
     if (nv < 1) throw ModelFileError("nv must be >= 1");
-    gp.input.shift = ToVec(m.at("input_normalizer").at("shift"), d, "input shift");
-    gp.input.scale = ToVec(m.at("input_normalizer").at("scale"), d, "input scale");
-    gp.output.shift = ToVec(m.at("output_normalizer").at("shift"), nv, "output shift");
-    gp.output.scale = ToVec(m.at("output_normalizer").at("scale"), nv, "output scale");
+    gp.input.shift = ToVector(m.at("input_normalizer").at("shift"), d, "input shift");
+    gp.input.scale = ToVector(m.at("input_normalizer").at("scale"), d, "input scale");
+    gp.output.shift = ToVector(m.at("output_normalizer").at("shift"), nv, "output shift");
+    gp.output.scale = ToVector(m.at("output_normalizer").at("scale"), nv, "output scale");
     const Json& joints = m.at("joints");
     if (!joints.is_array() || static_cast<int>(joints.size()) != nv) {
       throw ModelFileError("joints must have " + std::to_string(nv) + " entries");
@@ -198,17 +148,17 @@ GpRegressor LoadGp(const std::string& path) {
     for (int i = 0; i < nv; ++i) {
       const Json& j = joints[i];
       SvgpState s;
-      s.hyperparameters.log_lengthscales = ToVec(j.at("log_lengthscales"), d, "lengthscales");
+      s.hyperparameters.log_lengthscales = ToVector(j.at("log_lengthscales"), d, "lengthscales");
       s.hyperparameters.log_signal_variance = j.at("log_signal_variance");
       s.hyperparameters.log_noise_variance = j.at("log_noise_variance");
       s.hyperparameters.boundary_scaling = j.at("boundary_scaling");
       s.bound = j.at("bound");
       const int mi = static_cast<int>(j.at("inducing").size());
       if (mi < 1) throw ModelFileError("no inducing point");
-      s.inducing = ToMat(j.at("inducing"), mi, d, "inducing");
-      s.alpha = ToVec(j.at("alpha"), mi, "alpha");
-      s.kmm = ToMat(j.at("kmm"), mi, mi, "kmm");
-      s.b = ToMat(j.at("b"), mi, mi, "b");
+      s.inducing = ToMatrix(j.at("inducing"), mi, d, "inducing");
+      s.alpha = ToVector(j.at("alpha"), mi, "alpha");
+      s.kmm = ToMatrix(j.at("kmm"), mi, mi, "kmm");
+      s.b = ToMatrix(j.at("b"), mi, mi, "b");
       Svgp svgp;
       if (!svgp.SetState(gp.input, s))
         throw ModelFileError("joint matrices are not positive definite");

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "learning/model_file_error.h"
 #include "learning/residual_dataset.h"
 #include "learning/residual_network.h"
 #include "learning/svgp.h"
@@ -43,7 +44,7 @@ GpTrainReport TrainGp(GpRegressor* gp, TargetKind kind, const ResidualDataset& t
 /// joint the hyperparameters, inducing inputs, alpha and the two factored matrices, the data
 /// hash, and a checksum. Writes atomically.
 void SaveGp(const GpRegressor& gp, const std::string& path);
-/// Throws ModelFileError (nn_ensemble.h) naming the file and the problem.
+/// Throws ModelFileError naming the file and the problem.
 GpRegressor LoadGp(const std::string& path);
 
 }  // namespace ecotraj::learning

@@ -3,35 +3,17 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <mutex>
-#include <nlohmann/json.hpp>
-#include <sstream>
 #include <thread>
 
-#include "ocp/atomic_file.h"
-#include "ocp/dataset.h"
+#include "learning/model_file.h"
 
 namespace ecotraj::learning {
 namespace {
 
-using Json = nlohmann::ordered_json;
-
-Json ToJson(const Eigen::VectorXd& x) { return std::vector<double>(x.data(), x.data() + x.size()); }
-
-Eigen::VectorXd FromJson(const Json& j, int size, const std::string& what) {
-  if (!j.is_array() || static_cast<int>(j.size()) != size) {
-    throw ModelFileError(what + " must have " + std::to_string(size) + " numbers");
-  }
-  Eigen::VectorXd x(size);
-  for (int k = 0; k < size; ++k) {
-    if (!j[k].is_number() || !std::isfinite(j[k].get<double>())) {
-      throw ModelFileError(what + " entry " + std::to_string(k) + " is not a finite number");
-    }
-    x(k) = j[k].get<double>();
-  }
-  return x;
-}
+using Json = model_file::Json;
+using model_file::FromVector;
+using model_file::ToVector;
 
 Json Payload(const NnEnsemble& e) {
   Json j;
@@ -42,10 +24,10 @@ Json Payload(const NnEnsemble& e) {
   j["nv"] = first.nv();
   std::vector<int> hidden(first.mlp().sizes().begin() + 1, first.mlp().sizes().end() - 1);
   j["hidden"] = hidden;
-  j["input_normalizer"] = {{"shift", ToJson(first.input.shift)},
-                           {"scale", ToJson(first.input.scale)}};
-  j["output_normalizer"] = {{"shift", ToJson(first.output.shift)},
-                            {"scale", ToJson(first.output.scale)}};
+  j["input_normalizer"] = {{"shift", FromVector(first.input.shift)},
+                           {"scale", FromVector(first.input.scale)}};
+  j["output_normalizer"] = {{"shift", FromVector(first.output.shift)},
+                            {"scale", FromVector(first.output.scale)}};
   j["data_hash"] = e.data_hash;
   j["training"] = {{"optimizer", "ceres L-BFGS (GradientProblemSolver), full batch"},
                    {"weight_decay", e.training.weight_decay},
@@ -53,7 +35,7 @@ Json Payload(const NnEnsemble& e) {
                    {"patience", e.training.patience},
                    {"seed", e.training.seed}};
   Json members = Json::array();
-  for (const ResidualNetwork& m : e.members) members.push_back(ToJson(m.parameters));
+  for (const ResidualNetwork& m : e.members) members.push_back(FromVector(m.parameters));
   j["members"] = members;
   return j;
 }
@@ -125,37 +107,13 @@ EnsembleTrainReport TrainEnsemble(NnEnsemble* ensemble, TargetKind kind,
 
 void SaveEnsemble(const NnEnsemble& ensemble, const std::string& path) {
   if (ensemble.members.empty()) throw std::runtime_error("SaveEnsemble: no member");
-  const Json payload = Payload(ensemble);
-  Json file;
-  file["format"] = "ecotraj-model";
-  file["version"] = 1;
-  file["checksum"] = ocp::HashBytes(payload.dump());
-  file["model"] = payload;
-  ocp::WriteFileAtomically(path, file.dump(1) + "\n");
+  model_file::Write(path, Payload(ensemble), 1);
 }
 
 NnEnsemble LoadEnsemble(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ModelFileError("cannot open model file '" + path + "'");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
+  const Json m = model_file::Read(path, "nn-ensemble");
   const std::string where = "model file '" + path + "'";
-  Json file;
   try {
-    file = Json::parse(buffer.str());
-  } catch (const Json::parse_error& e) {
-    throw ModelFileError(where + " is not valid JSON (truncated?): " + e.what());
-  }
-  try {
-    if (file.value("format", "") != "ecotraj-model")
-      throw ModelFileError("\"format\" is not ecotraj-model");
-    if (file.value("version", 0) != 1)
-      throw ModelFileError("unsupported version (this build reads 1)");
-    const Json& m = file.at("model");
-    if (file.at("checksum").get<std::string>() != ocp::HashBytes(m.dump())) {
-      throw ModelFileError("checksum mismatch: the file was modified after it was written");
-    }
-    if (m.at("kind") != "nn-ensemble") throw ModelFileError("kind is not nn-ensemble");
     const std::string target = m.at("target");
     if (target != "residual" && target != "naive") throw ModelFileError("unknown target");
     const TargetKind kind = target == "residual" ? TargetKind::kResidual : TargetKind::kNaive;
@@ -174,10 +132,10 @@ NnEnsemble LoadEnsemble(const std::string& path) {
     e.training.seed = m.at("training").at("seed");
     ResidualNetwork proto(kind, nv, hidden);
     const int d = 2 * nv + 2;
-    proto.input.shift = FromJson(m.at("input_normalizer").at("shift"), d, "input shift");
-    proto.input.scale = FromJson(m.at("input_normalizer").at("scale"), d, "input scale");
-    proto.output.shift = FromJson(m.at("output_normalizer").at("shift"), nv, "output shift");
-    proto.output.scale = FromJson(m.at("output_normalizer").at("scale"), nv, "output scale");
+    proto.input.shift = ToVector(m.at("input_normalizer").at("shift"), d, "input shift");
+    proto.input.scale = ToVector(m.at("input_normalizer").at("scale"), d, "input scale");
+    proto.output.shift = ToVector(m.at("output_normalizer").at("shift"), nv, "output shift");
+    proto.output.scale = ToVector(m.at("output_normalizer").at("scale"), nv, "output scale");
     if ((proto.input.scale.array() <= 0).any() || (proto.output.scale.array() <= 0).any()) {
       throw ModelFileError("normaliser scales must be > 0");
     }
@@ -185,7 +143,7 @@ NnEnsemble LoadEnsemble(const std::string& path) {
     if (!members.is_array() || members.empty()) throw ModelFileError("no member");
     for (size_t k = 0; k < members.size(); ++k) {
       ResidualNetwork net = proto;
-      net.parameters = FromJson(members[k], proto.mlp().num_parameters(),
+      net.parameters = ToVector(members[k], proto.mlp().num_parameters(),
                                 "member " + std::to_string(k) + " parameters");
       e.members.push_back(net);
     }

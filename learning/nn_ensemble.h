@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "learning/model_file_error.h"
 #include "learning/nn_trainer.h"
 #include "learning/residual_network.h"
 
@@ -45,10 +46,5 @@ EnsembleTrainReport TrainEnsemble(NnEnsemble* ensemble, TargetKind kind,
 void SaveEnsemble(const NnEnsemble& ensemble, const std::string& path);
 /// Throws ModelFileError naming the file and the problem.
 NnEnsemble LoadEnsemble(const std::string& path);
-
-class ModelFileError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 }  // namespace ecotraj::learning

@@ -1,0 +1,86 @@
+#include "learning/model_file.h"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "ocp/atomic_file.h"
+#include "ocp/dataset.h"
+
+namespace ecotraj::learning::model_file {
+
+void Write(const std::string& path, const Json& model, int indent) {
+  Json file;
+  file["format"] = "ecotraj-model";
+  file["version"] = 1;
+  file["checksum"] = ocp::HashBytes(model.dump());
+  file["model"] = model;
+  ocp::WriteFileAtomically(path, file.dump(indent) + "\n");
+}
+
+Json Read(const std::string& path, const std::string& kind) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ModelFileError("cannot open model file '" + path + "'");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  const std::string where = "model file '" + path + "'";
+  Json file;
+  try {
+    file = Json::parse(buffer.str());
+  } catch (const Json::parse_error& e) {
+    throw ModelFileError(where + " is not valid JSON (truncated?): " + e.what());
+  }
+  try {
+    if (file.value("format", "") != "ecotraj-model") {
+      throw ModelFileError("\"format\" is not ecotraj-model");
+    }
+    if (file.value("version", 0) != 1) {
+      throw ModelFileError("unsupported version (this build reads 1)");
+    }
+    const Json& m = file.at("model");
+    if (file.at("checksum").get<std::string>() != ocp::HashBytes(m.dump())) {
+      throw ModelFileError("checksum mismatch: the file was modified after it was written");
+    }
+    if (m.at("kind") != kind) throw ModelFileError("kind is not " + kind);
+    return m;
+  } catch (const ModelFileError& e) {
+    throw ModelFileError(where + ": " + e.what());
+  } catch (const std::exception& e) {
+    throw ModelFileError(where + " is missing a field or has a wrong type: " + e.what());
+  }
+}
+
+Json FromVector(const Eigen::VectorXd& x) {
+  return std::vector<double>(x.data(), x.data() + x.size());
+}
+
+Json FromMatrix(const Eigen::MatrixXd& m) {
+  Json rows = Json::array();
+  for (int r = 0; r < m.rows(); ++r) rows.push_back(FromVector(m.row(r).transpose()));
+  return rows;
+}
+
+Eigen::VectorXd ToVector(const Json& j, int size, const std::string& what) {
+  if (!j.is_array() || static_cast<int>(j.size()) != size) {
+    throw ModelFileError(what + " must have " + std::to_string(size) + " numbers");
+  }
+  Eigen::VectorXd x(size);
+  for (int k = 0; k < size; ++k) {
+    if (!j[k].is_number() || !std::isfinite(j[k].get<double>())) {
+      throw ModelFileError(what + " entry " + std::to_string(k) + " is not a finite number");
+    }
+    x(k) = j[k].get<double>();
+  }
+  return x;
+}
+
+Eigen::MatrixXd ToMatrix(const Json& j, int rows, int cols, const std::string& what) {
+  if (!j.is_array() || static_cast<int>(j.size()) != rows) {
+    throw ModelFileError(what + " must have " + std::to_string(rows) + " rows");
+  }
+  Eigen::MatrixXd m(rows, cols);
+  for (int r = 0; r < rows; ++r) m.row(r) = ToVector(j[r], cols, what).transpose();
+  return m;
+}
+
+}  // namespace ecotraj::learning::model_file
