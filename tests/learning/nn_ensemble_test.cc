@@ -10,43 +10,13 @@
 #include <random>
 #include <sstream>
 
-#include "ocp/prior.h"
+#include "tests/learning/synthetic_residuals.h"
 
 namespace ecotraj::learning {
 namespace {
 
-// A synthetic residual dataset: r = s(xi) * 0.2 * sin(2 pi xi) * (qf - q0), nv = 2.
 ResidualDataset Synthetic(int tasks, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  const int per = 21, n = 2;
-  ResidualDataset d;
-  d.nv = n;
-  d.system = "synthetic";
-  d.robot = "synthetic";
-  d.hash = "0";
-  d.inputs.resize(tasks * per, 2 * n + 2);
-  d.residual.resize(tasks * per, n);
-  d.q.resize(tasks * per, n);
-  for (int t = 0; t < tasks; ++t) {
-    Eigen::VectorXd q0(n), qf(n);
-    for (int i = 0; i < n; ++i) q0(i) = u(rng), qf(i) = u(rng);
-    const double tf = 1.0 + 0.5 * (u(rng) + 1.0);
-    for (int k = 0; k < per; ++k) {
-      const int row = t * per + k;
-      const double xi = k / (per - 1.0);
-      d.inputs(row, 0) = xi;
-      d.inputs.row(row).segment(1, n) = q0.transpose();
-      d.inputs.row(row).segment(1 + n, n) = qf.transpose();
-      d.inputs(row, 2 * n + 1) = tf;
-      const Eigen::VectorXd r =
-          ocp::BoundaryScaling(xi).value * 0.2 * std::sin(2 * M_PI * xi) * (qf - q0);
-      d.residual.row(row) = r.transpose();
-      d.q.row(row) = (q0 + ocp::CubicBlend(xi).value * (qf - q0) + r).transpose();
-      d.trajectory.push_back(t);
-    }
-  }
-  return d;
+  return testing::SyntheticResiduals(tasks, seed);
 }
 
 NnEnsemble TrainSmall(int threads, EnsembleTrainReport* report = nullptr) {
