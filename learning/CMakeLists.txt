@@ -7,6 +7,7 @@ add_library(ecotraj_learning
   residual_network.cc
   gp_regressor.cc
   svgp.cc
+  planner.cc
 )
 add_library(ecotraj::learning ALIAS ecotraj_learning)
 target_include_directories(ecotraj_learning PUBLIC ${PROJECT_SOURCE_DIR})

@@ -10,7 +10,7 @@
 namespace ecotraj::ocp {
 namespace {
 
-constexpr int kGaussPoints = 8;
+constexpr int kGaussPoints = kEnergyGaussPoints;
 
 struct GaussRule {
   std::vector<double> nodes, weights;
@@ -43,22 +43,40 @@ EnergyReport EvaluateEnergyFixed(const dynamics::Model& model, const Trajectory&
         const double w = rule.weights[g] * h;
         trajectory.Evaluate(t, q, v, a);
         dynamics::Rnea(model, data, q, v, a);
-        double joule = 0.0, mech = 0.0, fric = 0.0;
-        for (int i = 0; i < n; ++i) {
-          const double u = data.tau(i);
-          joule += model.actuators[i].r * u * u;
-          mech += v(i) * u;
-          fric += v(i) * data.tau_friction(i);
-        }
-        report.joule_j += w * joule;
-        report.mechanical_j += w * mech;
-        report.friction_j += w * fric;
-        report.peak_power_w = std::max(report.peak_power_w, std::abs(joule + mech));
+        AccumulatePower(model, w, v, data.tau, data.tau_friction, &report);
       }
     }
   }
   report.energy_j = report.joule_j + report.mechanical_j;
   return report;
+}
+
+void EnergyQuadrature(double t0, double t1, int intervals, Eigen::Ref<Eigen::VectorXd> t,
+                      Eigen::Ref<Eigen::VectorXd> w) {
+  const GaussRule& rule = Rule();
+  const double h = (t1 - t0) / intervals;
+  for (int k = 0; k < intervals; ++k) {
+    for (int g = 0; g < kGaussPoints; ++g) {
+      t(k * kGaussPoints + g) = t0 + (k + rule.nodes[g]) * h;
+      w(k * kGaussPoints + g) = rule.weights[g] * h;
+    }
+  }
+}
+
+void AccumulatePower(const dynamics::Model& model, double w,
+                     const Eigen::Ref<const Eigen::VectorXd>& v,
+                     const Eigen::Ref<const Eigen::VectorXd>& u,
+                     const Eigen::Ref<const Eigen::VectorXd>& tau_friction, EnergyReport* report) {
+  double joule = 0.0, mech = 0.0, fric = 0.0;
+  for (int i = 0; i < v.size(); ++i) {
+    joule += model.actuators[i].r * u(i) * u(i);
+    mech += v(i) * u(i);
+    fric += v(i) * tau_friction(i);
+  }
+  report->joule_j += w * joule;
+  report->mechanical_j += w * mech;
+  report->friction_j += w * fric;
+  report->peak_power_w = std::max(report->peak_power_w, std::abs(joule + mech));
 }
 
 EnergyReport EvaluateEnergy(const dynamics::Model& model, const Trajectory& trajectory,

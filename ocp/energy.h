@@ -38,4 +38,20 @@ EnergyReport EvaluateEnergy(const dynamics::Model& model, const Trajectory& traj
 EnergyReport EvaluateEnergyFixed(const dynamics::Model& model, const Trajectory& trajectory,
                                  int intervals);
 
+/// The rule EvaluateEnergyFixed applies on one smooth piece [t0, t1]: `intervals` uniform
+/// intervals of 8 Gauss-Legendre nodes each. Writes the 8 * intervals nodes and weights to
+/// `t` and `w` (which must have that many entries); allocates nothing.
+void EnergyQuadrature(double t0, double t1, int intervals, Eigen::Ref<Eigen::VectorXd> t,
+                      Eigen::Ref<Eigen::VectorXd> w);
+constexpr int kEnergyGaussPoints = 8;
+
+/// Adds one quadrature node to `report`: weight w, joint velocities v and the torques u (with
+/// friction, as dynamics::Rnea returns them) and their friction part. The power is
+/// sum r_i u_i^2 + v_i u_i; peak_power_w is updated. energy_j is not touched (it is
+/// joule_j + mechanical_j once all nodes are in). Allocates nothing.
+void AccumulatePower(const dynamics::Model& model, double w,
+                     const Eigen::Ref<const Eigen::VectorXd>& v,
+                     const Eigen::Ref<const Eigen::VectorXd>& u,
+                     const Eigen::Ref<const Eigen::VectorXd>& tau_friction, EnergyReport* report);
+
 }  // namespace ecotraj::ocp

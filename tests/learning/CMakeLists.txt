@@ -6,3 +6,5 @@ ecotraj_add_test(residual_dataset_test SOURCES residual_dataset_test.cc LIBS ${_
 ecotraj_add_test(nn_ensemble_test SOURCES nn_ensemble_test.cc LIBS ${_libs})
 ecotraj_add_test(svgp_test SOURCES svgp_test.cc LIBS ${_libs})
 ecotraj_add_test(gp_regressor_test SOURCES gp_regressor_test.cc LIBS ${_libs})
+ecotraj_add_test(planner_test SOURCES planner_test.cc LIBS ${_libs})
+ecotraj_add_test(planner_alloc_test SOURCES planner_alloc_test.cc LIBS ${_libs})

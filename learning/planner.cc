@@ -1,0 +1,638 @@
+#include "learning/planner.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <sstream>
+
+#include "dynamics/data.h"
+#include "dynamics/rnea.h"
+#include "ocp/energy.h"
+#include "ocp/prior.h"
+
+namespace ecotraj::learning {
+
+// Evaluates every candidate of a regressor at a batch of xi values of one task: the prediction
+// (residual or q) and its first two xi-derivatives, into per-candidate n x capacity slots.
+class CandidatePredictor {
+ public:
+  virtual ~CandidatePredictor() = default;
+  virtual int num_candidates() const = 0;
+  virtual std::string CandidateName(int c) const = 0;
+  /// Per-task constants (the task part of the inputs). q0, qf of the model's size.
+  virtual void SetTask(const ocp::Task& task) = 0;
+  /// All candidates at xi[0..count).
+  virtual void EvaluateAll(const double* xi, int count) = 0;
+  /// Candidate c at xi[0..count) into slot c (other slots may be overwritten).
+  virtual void EvaluateOne(int c, const double* xi, int count) = 0;
+  /// Standard deviation (n x count) at the points of the last EvaluateAll.
+  virtual void StdDev(int count, Eigen::Ref<Eigen::MatrixXd> std_dev) = 0;
+
+  std::vector<Eigen::MatrixXd> y, dy, ddy;  // per candidate: n x capacity
+
+ protected:
+  void Allocate(int candidates, int n, int capacity) {
+    y.assign(candidates, Eigen::MatrixXd::Zero(n, capacity));
+    dy = y;
+    ddy = y;
+  }
+};
+
+namespace {
+
+// tanh through exp (vectorised by Eigen), in place.
+template <typename Block>
+void TanhInPlace(Block&& z) {
+  z = 1.0 - 2.0 / ((2.0 * z.array()).exp() + 1.0);
+}
+
+class EnsemblePredictor final : public CandidatePredictor {
+ public:
+  EnsemblePredictor(const NnEnsemble& e, int capacity)
+      : kind_(e.members.front().kind()), n_(e.nv()), capacity_(capacity) {
+    for (const ResidualNetwork& net : e.members) {
+      Member m;
+      m.sizes = net.mlp().sizes();
+      m.params = net.parameters;
+      m.input = net.input;
+      m.output = net.output;
+      m.c1.resize(m.sizes[1]);
+      members_.push_back(std::move(m));
+    }
+    const std::vector<int>& sizes = members_.front().sizes;
+    for (size_t l = 1; l < sizes.size(); ++l) {
+      act_.push_back(Eigen::MatrixXd::Zero(sizes[l], 3 * capacity));
+    }
+    Allocate(num_candidates(), n_, capacity);
+  }
+
+  int num_candidates() const override { return static_cast<int>(members_.size()) + 1; }
+  std::string CandidateName(int c) const override {
+    return c == 0 ? "mean" : "member " + std::to_string(c);
+  }
+
+  void SetTask(const ocp::Task& task) override {
+    for (Member& m : members_) {
+      // c1 = W1[:, 1:] x~_rest + b1, the task part of the first layer.
+      const int h1 = m.sizes[1], d = m.sizes[0];
+      const Eigen::Map<const Eigen::MatrixXd> w1(m.params.data(), h1, d);
+      m.c1 = Eigen::Map<const Eigen::VectorXd>(m.params.data() + h1 * d, h1);
+      for (int j = 1; j < d; ++j) {
+        const double raw = j <= n_ ? task.q0(j - 1) : j <= 2 * n_ ? task.qf(j - 1 - n_) : task.tf;
+        m.c1 += w1.col(j) * ((raw - m.input.shift(j)) / m.input.scale(j));
+      }
+    }
+  }
+
+  void EvaluateAll(const double* xi, int count) override {
+    for (int k = 0; k < static_cast<int>(members_.size()); ++k) EvaluateMember(k, xi, count);
+    const double inv = 1.0 / static_cast<double>(members_.size());
+    y[0].leftCols(count).setZero();
+    dy[0].leftCols(count).setZero();
+    ddy[0].leftCols(count).setZero();
+    for (int k = 1; k <= static_cast<int>(members_.size()); ++k) {
+      y[0].leftCols(count) += inv * y[k].leftCols(count);
+      dy[0].leftCols(count) += inv * dy[k].leftCols(count);
+      ddy[0].leftCols(count) += inv * ddy[k].leftCols(count);
+    }
+  }
+
+  void EvaluateOne(int c, const double* xi, int count) override {
+    if (c == 0) {
+      EvaluateAll(xi, count);
+    } else {
+      EvaluateMember(c - 1, xi, count);
+    }
+  }
+
+  void StdDev(int count, Eigen::Ref<Eigen::MatrixXd> std_dev) override {
+    const int m = static_cast<int>(members_.size());
+    std_dev.leftCols(count).setZero();
+    if (m < 2) return;
+    for (int k = 1; k <= m; ++k) {
+      std_dev.leftCols(count) +=
+          (y[k].leftCols(count) - y[0].leftCols(count)).array().square().matrix();
+    }
+    std_dev.leftCols(count) = (std_dev.leftCols(count) / (m - 1.0)).array().sqrt().matrix();
+  }
+
+ private:
+  struct Member {
+    std::vector<int> sizes;
+    Eigen::VectorXd params;
+    Normalizer input, output;
+    Eigen::VectorXd c1;
+  };
+
+  // Forward mode in xi through the network, all points at once: each layer's activations are
+  // [h, dh/dxi, d2h/dxi2] side by side (3 count columns), so every layer is one matrix product.
+  void EvaluateMember(int k, const double* xi, int count) {
+    const Member& m = members_[k];
+    const int layers = static_cast<int>(m.sizes.size()) - 1;
+    const int d = m.sizes[0];
+    int offset = 0;
+    // Layer 1: z = c1 + w_xi xi~, dz/dxi = w_xi / scale_0 (constant), d2z/dxi2 = 0.
+    {
+      const int h1 = m.sizes[1];
+      const Eigen::Map<const Eigen::MatrixXd> w1(m.params.data(), h1, d);
+      const double k0 = 1.0 / m.input.scale(0);
+      Eigen::MatrixXd& a = act_[0];
+      for (int g = 0; g < count; ++g) {
+        a.col(g) = m.c1 + w1.col(0) * ((xi[g] - m.input.shift(0)) * k0);
+      }
+      offset += h1 * d + h1;
+      if (layers == 1) {
+        for (int g = 0; g < count; ++g) {
+          a.col(count + g) = w1.col(0) * k0;
+          a.col(2 * count + g).setZero();
+        }
+      } else {
+        TanhInPlace(a.leftCols(count));
+        for (int g = 0; g < count; ++g) {
+          const auto h = a.col(g).array();
+          a.col(count + g) = ((1.0 - h.square()) * (w1.col(0).array() * k0)).matrix();
+          a.col(2 * count + g) =
+              (-2.0 * h * (1.0 - h.square()) * (w1.col(0).array() * k0).square()).matrix();
+        }
+      }
+    }
+    for (int l = 2; l <= layers; ++l) {
+      const int rows = m.sizes[l], cols = m.sizes[l - 1];
+      const Eigen::Map<const Eigen::MatrixXd> w(m.params.data() + offset, rows, cols);
+      const Eigen::Map<const Eigen::VectorXd> b(m.params.data() + offset + rows * cols, rows);
+      offset += rows * cols + rows;
+      Eigen::MatrixXd& out = act_[l - 1];
+      out.leftCols(3 * count).noalias() = w * act_[l - 2].leftCols(3 * count);
+      out.leftCols(count).colwise() += b;
+      if (l == layers) break;
+      TanhInPlace(out.leftCols(count));
+      auto h = out.leftCols(count).array();
+      auto dz = out.middleCols(count, count).array();
+      auto ddz = out.middleCols(2 * count, count).array();
+      ddz = (1.0 - h.square()) * ddz - 2.0 * h * (1.0 - h.square()) * dz.square();
+      dz = (1.0 - h.square()) * dz;
+    }
+    const Eigen::MatrixXd& o = act_[layers - 1];
+    Eigen::MatrixXd& yk = y[k + 1];
+    Eigen::MatrixXd& dyk = dy[k + 1];
+    Eigen::MatrixXd& ddyk = ddy[k + 1];
+    const auto sigma = m.output.scale.array();
+    for (int g = 0; g < count; ++g) {
+      const auto so = sigma * o.col(g).array();
+      const auto sdo = sigma * o.col(count + g).array();
+      const auto sddo = sigma * o.col(2 * count + g).array();
+      if (kind_ == TargetKind::kNaive) {
+        yk.col(g) = m.output.shift + so.matrix();
+        dyk.col(g) = sdo.matrix();
+        ddyk.col(g) = sddo.matrix();
+      } else {
+        const ocp::Derivatives2 s = ocp::BoundaryScaling(xi[g]);
+        yk.col(g) = (s.value * so).matrix();
+        dyk.col(g) = (s.d1 * so + s.value * sdo).matrix();
+        ddyk.col(g) = (s.d2 * so + 2.0 * s.d1 * sdo + s.value * sddo).matrix();
+      }
+    }
+  }
+
+  TargetKind kind_;
+  int n_, capacity_;
+  std::vector<Member> members_;
+  std::vector<Eigen::MatrixXd> act_;  // per layer: size_l x 3 capacity
+};
+
+class GpPredictor final : public CandidatePredictor {
+ public:
+  GpPredictor(const GpRegressor& gp, int samples, unsigned seed, int capacity)
+      : n_(gp.nv()), samples_(samples), output_(gp.output) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> normal;
+    for (const Svgp& svgp : gp.joints) {
+      const SvgpState s = svgp.State();
+      Joint j;
+      const GpHyperparameters& h = s.hyperparameters;
+      j.boundary = h.boundary_scaling;
+      j.sf2 = std::exp(h.log_signal_variance);
+      const int d = static_cast<int>(h.log_lengthscales.size());
+      j.w = (gp.input.scale.array() * h.log_lengthscales.array().exp()).inverse();
+      j.u = s.inducing.array().rowwise() * j.w.transpose();
+      const int mm = static_cast<int>(s.inducing.rows());
+      j.cz.resize(mm);
+      for (int m = 0; m < mm; ++m) {
+        j.cz(m) = j.sf2 * (j.boundary ? ocp::BoundaryScaling(s.inducing(m, 0)).value : 1.0);
+      }
+      // Kmm = L L^T, B = C C^T: Sigma^-1 = L^-T B^-1 L^-1, so W = L^-T C^-T has W W^T =
+      // Sigma^-1 and Kmm^-1 - Sigma^-1 = L^-T (I - B^-1) L^-1.
+      const Eigen::LLT<Eigen::MatrixXd> kmm(s.kmm), b(s.b);
+      Eigen::MatrixXd w_mat = Eigen::MatrixXd::Identity(mm, mm);
+      b.matrixU().solveInPlace(w_mat);    // C^-T
+      kmm.matrixU().solveInPlace(w_mat);  // L^-T C^-T
+      Eigen::MatrixXd binv = b.solve(Eigen::MatrixXd::Identity(mm, mm));
+      Eigen::MatrixXd p = Eigen::MatrixXd::Identity(mm, mm) - binv;
+      kmm.matrixU().solveInPlace(p);                     // L^-T (I - B^-1)
+      kmm.matrixL().solveInPlace<Eigen::OnTheRight>(p);  // ... L^-1
+      j.p = 0.5 * (p + p.transpose());
+      j.aug.resize(mm, samples + 1);
+      j.aug.col(0) = s.alpha;
+      for (int c = 1; c <= samples; ++c) {
+        Eigen::VectorXd eps(mm);
+        for (int m = 0; m < mm; ++m) eps(m) = normal(rng);
+        j.aug.col(c) = s.alpha + w_mat * eps;
+      }
+      j.dist.resize(mm);
+      j.k.resize(capacity, mm);
+      j.dk.resize(capacity, mm);
+      j.ddk.resize(capacity, mm);
+      (void)d;
+      joints_.push_back(std::move(j));
+    }
+    out_.resize(capacity, samples + 1);
+    dout_.resize(capacity, samples + 1);
+    ddout_.resize(capacity, samples + 1);
+    kp_.resize(capacity, joints_.empty() ? 0 : joints_.front().u.rows());
+    Allocate(num_candidates(), n_, capacity);
+  }
+
+  int num_candidates() const override { return samples_ + 1; }
+  std::string CandidateName(int c) const override {
+    return c == 0 ? "mean" : "sample " + std::to_string(c);
+  }
+
+  void SetTask(const ocp::Task& task) override {
+    for (Joint& j : joints_) {
+      // Squared scaled distance over the task inputs (q0, qf, tf) to every inducing point.
+      j.dist.setZero();
+      const int d = static_cast<int>(j.w.size());
+      for (int i = 1; i < d; ++i) {
+        const double raw = i <= n_ ? task.q0(i - 1) : i <= 2 * n_ ? task.qf(i - 1 - n_) : task.tf;
+        j.dist += (j.u.col(i).array() - raw * j.w(i)).square().matrix();
+      }
+    }
+  }
+
+  void EvaluateAll(const double* xi, int count) override { Evaluate(-1, xi, count); }
+  void EvaluateOne(int c, const double* xi, int count) override { Evaluate(c, xi, count); }
+
+  void StdDev(int count, Eigen::Ref<Eigen::MatrixXd> std_dev) override {
+    for (int i = 0; i < n_; ++i) {
+      const Joint& j = joints_[i];
+      kp_.topRows(count).noalias() = j.k.topRows(count) * j.p;
+      for (int g = 0; g < count; ++g) {
+        const double s = j.boundary ? ocp::BoundaryScaling(xi_last_[g]).value : 1.0;
+        const double var = j.sf2 * s * s - kp_.row(g).dot(j.k.row(g));
+        std_dev(i, g) = output_.scale(i) * std::sqrt(std::max(var, 0.0));
+      }
+    }
+  }
+
+ private:
+  struct Joint {
+    bool boundary = true;
+    double sf2 = 1.0;
+    Eigen::ArrayXd w;            // 1 / (input scale * lengthscale), per input column
+    Eigen::MatrixXd u;           // M x d: scaled inducing inputs
+    Eigen::VectorXd cz;          // sf2 s(xi_z)
+    Eigen::MatrixXd aug;         // M x (S + 1): alpha, alpha + W eps_s
+    Eigen::MatrixXd p;           // Kmm^-1 - Sigma^-1
+    Eigen::VectorXd dist;        // per task
+    Eigen::MatrixXd k, dk, ddk;  // capacity x M
+  };
+
+  void Evaluate(int only, const double* xi, int count) {
+    xi_last_ = xi;
+    for (int i = 0; i < n_; ++i) {
+      Joint& j = joints_[i];
+      const int mm = static_cast<int>(j.u.rows());
+      const double w0 = j.w(0);
+      for (int g = 0; g < count; ++g) {
+        const ocp::Derivatives2 s =
+            j.boundary ? ocp::BoundaryScaling(xi[g]) : ocp::Derivatives2{1.0, 0.0, 0.0};
+        const double a = xi[g] * w0;
+        for (int m = 0; m < mm; ++m) {
+          const double diff = a - j.u(m, 0);
+          const double e = j.cz(m) * std::exp(-0.5 * (diff * diff + j.dist(m)));
+          const double gam = -diff * w0;  // d exponent / d xi
+          const double de = e * gam, dde = e * (gam * gam - w0 * w0);
+          j.k(g, m) = s.value * e;
+          j.dk(g, m) = s.d1 * e + s.value * de;
+          j.ddk(g, m) = s.d2 * e + 2.0 * s.d1 * de + s.value * dde;
+        }
+      }
+      const int first = only < 0 ? 0 : only;
+      const int cols = only < 0 ? samples_ + 1 : 1;
+      out_.topLeftCorner(count, cols).noalias() =
+          j.k.topRows(count) * j.aug.middleCols(first, cols);
+      dout_.topLeftCorner(count, cols).noalias() =
+          j.dk.topRows(count) * j.aug.middleCols(first, cols);
+      ddout_.topLeftCorner(count, cols).noalias() =
+          j.ddk.topRows(count) * j.aug.middleCols(first, cols);
+      const double sh = output_.shift(i), sc = output_.scale(i);
+      for (int c = 0; c < cols; ++c) {
+        for (int g = 0; g < count; ++g) {
+          y[first + c](i, g) = sh + sc * out_(g, c);
+          dy[first + c](i, g) = sc * dout_(g, c);
+          ddy[first + c](i, g) = sc * ddout_(g, c);
+        }
+      }
+    }
+  }
+
+  int n_, samples_;
+  Normalizer output_;
+  std::vector<Joint> joints_;
+  Eigen::MatrixXd out_, dout_, ddout_, kp_;
+  const double* xi_last_ = nullptr;
+};
+
+}  // namespace
+
+struct Planner::DynamicsScratch {
+  explicit DynamicsScratch(const dynamics::Model& model)
+      : data(model), q(model.nv()), v(model.nv()), a(model.nv()) {}
+  dynamics::Data data;
+  Eigen::VectorXd q, v, a;
+};
+
+const char* PlanStatusName(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kOk:
+      return "ok";
+    case PlanStatus::kInvalidTask:
+      return "invalid task";
+    case PlanStatus::kModelMismatch:
+      return "model mismatch";
+    case PlanStatus::kNumericalFailure:
+      return "numerical failure";
+  }
+  return "unknown";
+}
+
+bool PlannerOptions::IsValid(std::string* error) const {
+  std::ostringstream os;
+  if (samples < 0)
+    os << "samples = " << samples << " must be >= 0";
+  else if (score_intervals < 1)
+    os << "score_intervals = " << score_intervals << " must be >= 1";
+  else if (!(output_rate_hz >= 0.0) || !std::isfinite(output_rate_hz))
+    os << "output rate " << output_rate_hz << " Hz must be finite and >= 0";
+  else if (!(max_duration_s > 0.0) || !std::isfinite(max_duration_s))
+    os << "max_duration_s = " << max_duration_s << " must be finite and > 0";
+  else if (output_rate_hz * max_duration_s > 1e6)
+    os << "output of " << output_rate_hz * max_duration_s << " points is too large (> 1e6)";
+  else
+    return true;
+  if (error) *error = os.str();
+  return false;
+}
+
+Planner::Planner(const dynamics::Model& model, const NnEnsemble& ensemble,
+                 const PlannerOptions& options)
+    : model_(model), options_(options) {
+  if (ensemble.members.empty()) {
+    message_ = "the ensemble has no members";
+    return;
+  }
+  residual_ = ensemble.members.front().kind() == TargetKind::kResidual;
+  Init(ensemble.robot, ensemble.nv());
+  if (status_ == PlanStatus::kOk) {
+    predictor_ = std::make_unique<EnsemblePredictor>(ensemble, capacity_);
+    result_.energies.resize(predictor_->num_candidates());
+  }
+}
+
+Planner::Planner(const dynamics::Model& model, const GpRegressor& gp, const PlannerOptions& options)
+    : model_(model), options_(options) {
+  if (gp.joints.empty()) {
+    message_ = "the GP has no joints";
+    return;
+  }
+  residual_ = gp.kind == TargetKind::kResidual;
+  Init(gp.robot, gp.nv());
+  if (status_ == PlanStatus::kOk) {
+    predictor_ = std::make_unique<GpPredictor>(gp, options_.samples, options_.seed, capacity_);
+    result_.energies.resize(predictor_->num_candidates());
+  }
+}
+
+Planner::~Planner() = default;
+Planner::Planner(Planner&&) noexcept = default;
+Planner& Planner::operator=(Planner&&) noexcept = default;
+
+void Planner::Init(const std::string& robot, int nv) {
+  std::string why;
+  if (!options_.IsValid(&why)) {
+    message_ = "invalid planner options: " + why;
+    return;
+  }
+  if (robot != model_.name || nv != model_.nv()) {
+    std::ostringstream os;
+    os << "the model was trained for the " << robot << " (" << nv << " joints), not the "
+       << model_.name << " (" << model_.nv() << " joints)";
+    message_ = os.str();
+    return;
+  }
+  const int nodes = ocp::kEnergyGaussPoints * options_.score_intervals;
+  unit_nodes_.resize(nodes);
+  unit_weights_.resize(nodes);
+  ocp::EnergyQuadrature(0.0, 1.0, options_.score_intervals, unit_nodes_, unit_weights_);
+  int output = 0;
+  if (options_.output_rate_hz > 0.0) {
+    output = static_cast<int>(std::ceil(options_.output_rate_hz * options_.max_duration_s)) + 2;
+  }
+  capacity_ = std::max({nodes, output, 2});
+  const int n = model_.nv();
+  pq_.resize(n, capacity_);
+  pv_.resize(n, capacity_);
+  pa_.resize(n, capacity_);
+  xi_.resize(capacity_);
+  dyn_ = std::make_unique<DynamicsScratch>(model_);
+  task_.q0 = Eigen::VectorXd::Zero(n);
+  task_.qf = Eigen::VectorXd::Zero(n);
+  task_.tf = 1.0;
+  result_.node_t.resize(nodes);
+  result_.node_std.resize(n, nodes);
+  result_.t.resize(output);
+  result_.q.resize(n, output);
+  result_.v.resize(n, output);
+  result_.a.resize(n, output);
+  status_ = PlanStatus::kOk;
+}
+
+int Planner::num_candidates() const { return predictor_ ? predictor_->num_candidates() : 0; }
+std::string Planner::CandidateName(int c) const {
+  return predictor_ ? predictor_->CandidateName(c) : "";
+}
+bool Planner::residual() const { return residual_; }
+
+bool Planner::ValidTask(const ocp::Task& task) const {
+  const int n = model_.nv();
+  if (task.q0.size() != n || task.qf.size() != n) return false;
+  if (!std::isfinite(task.tf) || !(task.tf > 0.0)) return false;
+  for (int i = 0; i < n; ++i) {
+    const dynamics::JointLimits& l = model_.limits[i];
+    for (double q : {task.q0(i), task.qf(i)}) {
+      if (!std::isfinite(q) || q < l.lower || q > l.upper) return false;
+    }
+  }
+  if (options_.output_rate_hz > 0.0 && task.tf > options_.max_duration_s) return false;
+  return true;
+}
+
+std::string Planner::DescribeInvalidTask(const ocp::Task& task) const {
+  std::string why;
+  if (!ocp::CheckTask(model_, task, &why)) return why;
+  if (options_.output_rate_hz > 0.0 && task.tf > options_.max_duration_s) {
+    std::ostringstream os;
+    os << "tf = " << task.tf << " s is longer than the planner's output capacity of "
+       << options_.max_duration_s << " s";
+    return os.str();
+  }
+  return "";
+}
+
+void Planner::EvaluateCandidate(int c, const double* t, int count, Eigen::Ref<Eigen::MatrixXd> q,
+                                Eigen::Ref<Eigen::MatrixXd> v,
+                                Eigen::Ref<Eigen::MatrixXd> a) const {
+  const double tf = task_.tf;
+  for (int g = 0; g < count; ++g) xi_(g) = std::min(1.0, std::max(0.0, t[g] / tf));
+  predictor_->EvaluateOne(c, xi_.data(), count);
+  const Eigen::MatrixXd& r = predictor_->y[c];
+  const Eigen::MatrixXd& dr = predictor_->dy[c];
+  const Eigen::MatrixXd& ddr = predictor_->ddy[c];
+  for (int g = 0; g < count; ++g) {
+    if (residual_) {
+      const ocp::Derivatives2 h = ocp::CubicBlend(xi_(g));
+      q.col(g) = task_.q0 + h.value * (task_.qf - task_.q0) + r.col(g);
+      v.col(g) = (h.d1 * (task_.qf - task_.q0) + dr.col(g)) / tf;
+      a.col(g) = (h.d2 * (task_.qf - task_.q0) + ddr.col(g)) / (tf * tf);
+    } else {
+      q.col(g) = r.col(g);
+      v.col(g) = dr.col(g) / tf;
+      a.col(g) = ddr.col(g) / (tf * tf);
+    }
+  }
+}
+
+PlanStatus Planner::Plan(const ocp::Task& task) noexcept {
+  const auto start = std::chrono::steady_clock::now();
+  PlanResult& res = result_;
+  res.best = -1;
+  res.points = 0;
+  if (status_ != PlanStatus::kOk) return res.status = status_;
+  if (!ValidTask(task)) return res.status = PlanStatus::kInvalidTask;
+  task_.q0 = task.q0;
+  task_.qf = task.qf;
+  task_.tf = task.tf;
+  const double tf = task.tf;
+  const int n = model_.nv();
+  const int nodes = static_cast<int>(unit_nodes_.size());
+  const int candidates = predictor_->num_candidates();
+
+  predictor_->SetTask(task_);
+  for (int g = 0; g < nodes; ++g) xi_(g) = unit_nodes_(g);
+  predictor_->EvaluateAll(xi_.data(), nodes);
+  res.node_t = unit_nodes_ * tf;
+
+  // Scores: the prior (c = -1) and every candidate, with the oracle's quadrature rule.
+  DynamicsScratch& s = *dyn_;
+  bool finite = true;
+  res.prior_energy_j = 0.0;
+  for (int c = -1; c < candidates; ++c) {
+    ocp::EnergyReport e;
+    for (int g = 0; g < nodes; ++g) {
+      const ocp::Derivatives2 h = ocp::CubicBlend(unit_nodes_(g));
+      if (c < 0 || residual_) {
+        s.q = task_.q0 + h.value * (task_.qf - task_.q0);
+        s.v = (h.d1 / tf) * (task_.qf - task_.q0);
+        s.a = (h.d2 / (tf * tf)) * (task_.qf - task_.q0);
+      } else {
+        s.q.setZero();
+        s.v.setZero();
+        s.a.setZero();
+      }
+      if (c >= 0) {
+        s.q += predictor_->y[c].col(g);
+        s.v += predictor_->dy[c].col(g) / tf;
+        s.a += predictor_->ddy[c].col(g) / (tf * tf);
+      }
+      dynamics::Rnea(model_, s.data, s.q, s.v, s.a);
+      ocp::AccumulatePower(model_, unit_weights_(g) * tf, s.v, s.data.tau, s.data.tau_friction, &e);
+    }
+    const double energy = e.joule_j + e.mechanical_j;
+    finite = finite && std::isfinite(energy);
+    if (c < 0) {
+      res.prior_energy_j = energy;
+    } else {
+      res.energies(c) = energy;
+    }
+  }
+  if (!finite) return res.status = PlanStatus::kNumericalFailure;
+
+  predictor_->StdDev(nodes, res.node_std);
+  res.uncertainty = std::sqrt(res.node_std.squaredNorm() / (static_cast<double>(n) * nodes));
+
+  Eigen::Index best = 0;
+  res.energies.minCoeff(&best);
+  res.best = static_cast<int>(best);
+  res.energy_j = res.energies(best);
+  res.mean_energy_j = res.energies(0);
+  res.saving = (res.prior_energy_j - res.energy_j) / std::abs(res.prior_energy_j);
+
+  // Boundary conditions of the returned candidate.
+  const double ends[2] = {0.0, tf};
+  EvaluateCandidate(res.best, ends, 2, pq_.leftCols(2), pv_.leftCols(2), pa_.leftCols(2));
+  res.boundary_error = std::max(
+      {(pq_.col(0) - task_.q0).cwiseAbs().maxCoeff(), (pq_.col(1) - task_.qf).cwiseAbs().maxCoeff(),
+       pv_.col(0).cwiseAbs().maxCoeff(), pv_.col(1).cwiseAbs().maxCoeff()});
+
+  if (options_.output_rate_hz > 0.0) {
+    const double rate = options_.output_rate_hz;
+    const int steps = std::max(1, static_cast<int>(std::ceil(tf * rate - 1e-9)));
+    res.points = steps + 1;
+    for (int k = 0; k <= steps; ++k) res.t(k) = k == steps ? tf : k / rate;
+    EvaluateCandidate(res.best, res.t.data(), res.points, res.q.leftCols(res.points),
+                      res.v.leftCols(res.points), res.a.leftCols(res.points));
+  }
+  res.plan_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return res.status = PlanStatus::kOk;
+}
+
+namespace {
+
+class CandidateTrajectoryView final : public ocp::Trajectory {
+ public:
+  CandidateTrajectoryView(const Planner* planner, int candidate)
+      : planner_(planner), candidate_(candidate) {}
+  int nv() const override { return planner_->model().nv(); }
+  double tf() const override { return planner_->task().tf; }
+  void Evaluate(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v,
+                Eigen::Ref<Eigen::VectorXd> a) const override {
+    const int n = nv();
+    planner_->EvaluateCandidate(candidate_, &t, 1, Eigen::Map<Eigen::MatrixXd>(q.data(), n, 1),
+                                Eigen::Map<Eigen::MatrixXd>(v.data(), n, 1),
+                                Eigen::Map<Eigen::MatrixXd>(a.data(), n, 1));
+  }
+
+ private:
+  const Planner* planner_;
+  int candidate_;
+};
+
+}  // namespace
+
+std::unique_ptr<ocp::Trajectory> Planner::CandidateTrajectory(int candidate) const {
+  return std::make_unique<CandidateTrajectoryView>(this, candidate);
+}
+
+ocp::OracleSolution Planner::Refine(const dynamics::Robot& robot,
+                                    const RefineOptions& options) const {
+  ocp::OracleOptions o = options.oracle;
+  o.max_iterations = options.max_iterations;
+  o.max_solver_time_s = options.max_time_s;
+  const ocp::MinEnergyOracle oracle(robot, o);
+  const std::unique_ptr<ocp::Trajectory> warm = CandidateTrajectory(std::max(0, result_.best));
+  return oracle.Solve(task_, *warm);
+}
+
+}  // namespace ecotraj::learning

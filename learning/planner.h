@@ -1,0 +1,156 @@
+// The real-time planner: a learned regressor turns a task into candidate trajectories, each is
+// scored by its energy, and the lowest-energy one is returned with the regressor's uncertainty.
+//
+//   candidates   NN ensemble: the ensemble mean (index 0) and every member (1..M).
+//                GP: the posterior mean (index 0) and `samples` posterior sample functions.
+//   trajectory   residual models: q(t) = p(t) + r(t / tf), p the cubic prior (ocp/prior.h), so
+//                q(0) = q0, q(tf) = qf, v(0) = v(tf) = 0 for every candidate by construction.
+//                Naive models (the ablation) predict q itself and carry no such guarantee.
+//   score        E = int_0^tf sum r_i u_i^2 + v_i u_i dt, u by inverse dynamics, with the rule
+//                of the oracle's energy evaluator (ocp/energy.h): `score_intervals` intervals of
+//                8 Gauss-Legendre nodes over [0, tf]. The cubic prior is scored the same way.
+//   uncertainty  ensemble standard deviation across members, or the GP posterior standard
+//                deviation, at the score nodes (per joint, rad); the scalar summary is the root
+//                mean square over nodes and joints.
+//
+// GP posterior samples are functions of the input, f_s(x) = k(x, Z) (alpha + W eps_s) with
+// W W^T = Sigma^-1 (svgp.h) and eps_s ~ N(0, I) drawn once from `seed` when the planner is
+// built: draws of the inducing outputs from q(u), mapped through the GP's conditional mean. They
+// are exact smooth functions with exact xi-derivatives (through the derivative kernel), vanish
+// with their first derivative at xi = 0 and 1 for the boundary kernel, and their spread is the
+// inducing-point part k_xm Sigma^-1 k_mx of the posterior variance (the conditional part
+// k_xx - Q_xx, which no smooth sample path resolves, is left out; the reported standard
+// deviation includes it).
+//
+// Real time: after construction Plan() allocates nothing, throws nothing, and returns a status
+// for bad input (sizes, NaN, tf <= 0, joints outside their limits, a model for another robot).
+// A Planner is not thread-safe; use one per thread. Refine() (warm-starting the oracle from the
+// best candidate) is outside the real-time path: it runs Ceres and allocates.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dynamics/model.h"
+#include "learning/gp_regressor.h"
+#include "learning/nn_ensemble.h"
+#include "ocp/min_energy_problem.h"
+#include "ocp/task.h"
+#include "ocp/trajectory.h"
+
+namespace ecotraj::learning {
+
+struct PlannerOptions {
+  int samples = 10;            ///< GP posterior samples (ignored for ensembles); >= 0
+  unsigned seed = 1;           ///< draws the GP sample functions
+  int score_intervals = 4;     ///< Gauss intervals (8 nodes each) of the energy score; >= 1
+  double output_rate_hz = 0;   ///< > 0: the best candidate is sampled at this rate into the result
+  double max_duration_s = 30;  ///< output capacity: tasks longer than this are refused when
+                               ///< output_rate_hz > 0 (the buffers are sized from it)
+  bool IsValid(std::string* error) const;
+};
+
+enum class PlanStatus {
+  kOk,
+  kInvalidTask,       ///< sizes, NaN, tf <= 0, a joint outside its limits, or tf too long
+  kModelMismatch,     ///< the model is for another robot or joint count, or options are invalid
+  kNumericalFailure,  ///< a non-finite prediction or energy
+};
+const char* PlanStatusName(PlanStatus status);
+
+struct PlanResult {
+  PlanStatus status = PlanStatus::kModelMismatch;
+  int best = -1;                ///< index of the returned candidate (0 = the mean)
+  Eigen::VectorXd energies;     ///< score of every candidate, J
+  double energy_j = 0.0;        ///< score of the best candidate
+  double mean_energy_j = 0.0;   ///< score of the mean (candidate 0)
+  double prior_energy_j = 0.0;  ///< score of the cubic prior
+  double saving = 0.0;          ///< (prior - best) / |prior|
+  double uncertainty = 0.0;     ///< RMS of the standard deviation over nodes and joints, rad
+  double boundary_error = 0.0;  ///< max of |q(0)-q0|, |q(tf)-qf|, |v(0)|, |v(tf)| (best)
+  double plan_time_s = 0.0;     ///< wall time of Plan()
+  Eigen::VectorXd node_t;       ///< the score nodes, s
+  Eigen::MatrixXd node_std;     ///< n x nodes: standard deviation at the nodes, rad
+  /// With output_rate_hz > 0: `points` samples of the best candidate at t = k / rate (the last
+  /// exactly at tf) in the first `points` entries / columns (n x capacity matrices).
+  int points = 0;
+  Eigen::VectorXd t;
+  Eigen::MatrixXd q, v, a;
+};
+
+/// Options of the refine step (beyond the paper): the oracle warm-started from the best
+/// candidate, stopped by whichever budget is met first.
+struct RefineOptions {
+  int max_iterations = 10;
+  double max_time_s = 1e6;
+  ocp::OracleOptions oracle;  ///< resolution etc.; budgets above override its own
+};
+
+class CandidatePredictor;  // internal (planner.cc)
+
+class Planner {
+ public:
+  /// The model must have been trained for `model` (same robot name and joint count); otherwise
+  /// status() is kModelMismatch and Plan() returns it. Neither constructor throws for that.
+  Planner(const dynamics::Model& model, const NnEnsemble& ensemble,
+          const PlannerOptions& options = {});
+  Planner(const dynamics::Model& model, const GpRegressor& gp, const PlannerOptions& options = {});
+  ~Planner();
+  Planner(Planner&&) noexcept;
+  Planner& operator=(Planner&&) noexcept;
+
+  /// kOk when the planner can plan; otherwise why not (and message()).
+  PlanStatus status() const { return status_; }
+  const std::string& message() const { return message_; }
+
+  /// Plans the task; the result stays valid until the next call. Allocates nothing, never
+  /// throws. On kInvalidTask, DescribeInvalidTask() says what is wrong (that call allocates).
+  PlanStatus Plan(const ocp::Task& task) noexcept;
+  const PlanResult& result() const { return result_; }
+  std::string DescribeInvalidTask(const ocp::Task& task) const;
+
+  int num_candidates() const;
+  /// "mean", "member 3", "sample 7".
+  std::string CandidateName(int candidate) const;
+  bool residual() const;  ///< false for the naive (ablation) models
+  const dynamics::Model& model() const { return model_; }
+  const PlannerOptions& options() const { return options_; }
+
+  /// A candidate of the last planned task as a trajectory (any sample rate), valid until the
+  /// next Plan() and not thread-safe (it uses the planner's buffers).
+  std::unique_ptr<ocp::Trajectory> CandidateTrajectory(int candidate) const;
+  /// The cubic prior of the last planned task.
+  const ocp::Task& task() const { return task_; }
+
+  /// The refine step on the last plan's best candidate (allocates; not real-time).
+  ocp::OracleSolution Refine(const dynamics::Robot& robot, const RefineOptions& options) const;
+
+  /// Evaluates candidate `c` of the last task at times t (n x count outputs). Allocates nothing
+  /// for count up to the planner's capacity; used by CandidateTrajectory.
+  void EvaluateCandidate(int c, const double* t, int count, Eigen::Ref<Eigen::MatrixXd> q,
+                         Eigen::Ref<Eigen::MatrixXd> v, Eigen::Ref<Eigen::MatrixXd> a) const;
+
+ private:
+  void Init(const std::string& robot, int nv);
+  bool ValidTask(const ocp::Task& task) const;
+
+  dynamics::Model model_;
+  PlannerOptions options_;
+  PlanStatus status_ = PlanStatus::kModelMismatch;
+  bool residual_ = true;
+  std::string message_;
+  std::unique_ptr<CandidatePredictor> predictor_;
+  PlanResult result_;
+  ocp::Task task_;
+  // Score rule on [0, 1] and the capacity of the evaluation buffers.
+  Eigen::VectorXd unit_nodes_, unit_weights_;
+  int capacity_ = 0;
+  mutable Eigen::MatrixXd pq_, pv_, pa_;  // n x capacity scratch for one candidate
+  mutable Eigen::VectorXd xi_;
+  struct DynamicsScratch;
+  std::unique_ptr<DynamicsScratch> dyn_;
+};
+
+}  // namespace ecotraj::learning

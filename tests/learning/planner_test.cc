@@ -1,0 +1,368 @@
+#include "learning/planner.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "dynamics/robot_loader.h"
+#include "ocp/energy.h"
+#include "ocp/prior.h"
+#include "ocp/residual_spline.h"
+#include "tests/learning/synthetic_residuals.h"
+
+namespace ecotraj::learning {
+namespace {
+
+// The SCARA (2 joints) with regressors trained briefly on the synthetic residuals, relabelled
+// as SCARA data (q0, qf in [-1, 1] are inside its limits).
+class PlannerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    robot_ = new dynamics::Robot(dynamics::LoadRobot("scara"));
+    ResidualDataset data = testing::SyntheticResiduals(40, 7);
+    data.robot = "scara";
+    const Split split = SplitBySample(data.size(), 0.2, 3);
+    const ResidualDataset train = data.Subset(split.train), test = data.Subset(split.test);
+    NnTrainOptions nn;
+    nn.max_iterations = 150;
+    nn.weight_decay = 1e-2;  // smooth in xi between the 21 samples per task
+    ensemble_ = new NnEnsemble;
+    TrainEnsemble(ensemble_, TargetKind::kResidual, {8, 8}, 3, train, test, nn, 2);
+    naive_ = new NnEnsemble;
+    TrainEnsemble(naive_, TargetKind::kNaive, {8, 8}, 2, train, test, nn, 2);
+    GpTrainOptions gpo;
+    gpo.inducing = 40;
+    gpo.max_iterations = 20;
+    gp_ = new GpRegressor;
+    TrainGp(gp_, TargetKind::kResidual, train, test, gpo);
+  }
+  static void TearDownTestSuite() {
+    delete robot_;
+    delete ensemble_;
+    delete naive_;
+    delete gp_;
+  }
+
+  // Seeded tasks; `spread` widens the range beyond the training box [-1, 1] (SCARA joint 2 is
+  // limited to [-3, 3]).
+  static std::vector<ocp::Task> Tasks(int count, double spread, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(-spread, spread), t(0.5, 3.0);
+    std::vector<ocp::Task> tasks;
+    for (int k = 0; k < count; ++k) {
+      ocp::Task task{Eigen::VectorXd(2), Eigen::VectorXd(2), t(rng)};
+      for (int i = 0; i < 2; ++i) task.q0(i) = u(rng), task.qf(i) = u(rng);
+      tasks.push_back(task);
+    }
+    return tasks;
+  }
+
+  static dynamics::Robot* robot_;
+  static NnEnsemble* ensemble_;
+  static NnEnsemble* naive_;
+  static GpRegressor* gp_;
+};
+dynamics::Robot* PlannerTest::robot_ = nullptr;
+NnEnsemble* PlannerTest::ensemble_ = nullptr;
+NnEnsemble* PlannerTest::naive_ = nullptr;
+GpRegressor* PlannerTest::gp_ = nullptr;
+
+// Largest boundary violation of every candidate of the last plan.
+double WorstCandidateBoundaryError(const Planner& planner) {
+  const ocp::Task& task = planner.task();
+  double worst = 0.0;
+  Eigen::MatrixXd q(2, 2), v(2, 2), a(2, 2);
+  const double ends[2] = {0.0, task.tf};
+  for (int c = 0; c < planner.num_candidates(); ++c) {
+    planner.EvaluateCandidate(c, ends, 2, q, v, a);
+    worst = std::max({worst, (q.col(0) - task.q0).cwiseAbs().maxCoeff(),
+                      (q.col(1) - task.qf).cwiseAbs().maxCoeff(), v.cwiseAbs().maxCoeff()});
+  }
+  return worst;
+}
+
+TEST_F(PlannerTest, BoundaryConditionsHoldForEveryCandidateInsideAndFarOutside) {
+  Planner nn(robot_->model, *ensemble_);
+  PlannerOptions o;
+  o.samples = 5;
+  Planner gp(robot_->model, *gp_, o);
+  ASSERT_EQ(nn.status(), PlanStatus::kOk) << nn.message();
+  ASSERT_EQ(gp.status(), PlanStatus::kOk) << gp.message();
+  for (double spread : {1.0, 3.0}) {
+    for (const ocp::Task& task : Tasks(300, spread, 11)) {
+      for (Planner* p : {&nn, &gp}) {
+        ASSERT_EQ(p->Plan(task), PlanStatus::kOk);
+        EXPECT_LE(p->result().boundary_error, 1e-12);
+        EXPECT_LE(WorstCandidateBoundaryError(*p), 1e-12);
+      }
+    }
+  }
+}
+
+TEST_F(PlannerTest, NaiveModelViolatesTheBoundaryConditions) {
+  Planner naive(robot_->model, *naive_);
+  ASSERT_EQ(naive.status(), PlanStatus::kOk);
+  EXPECT_FALSE(naive.residual());
+  int violated = 0;
+  const std::vector<ocp::Task> tasks = Tasks(50, 1.0, 12);
+  for (const ocp::Task& task : tasks) {
+    ASSERT_EQ(naive.Plan(task), PlanStatus::kOk);
+    if (naive.result().boundary_error > 1e-6) ++violated;
+  }
+  EXPECT_EQ(violated, static_cast<int>(tasks.size()));
+}
+
+TEST_F(PlannerTest, BestIsTheLowestScoreAndNoWorseThanTheMean) {
+  PlannerOptions o;
+  o.samples = 8;
+  Planner gp(robot_->model, *gp_, o);
+  Planner nn(robot_->model, *ensemble_);
+  for (const ocp::Task& task : Tasks(50, 1.0, 13)) {
+    for (Planner* p : {&nn, &gp}) {
+      ASSERT_EQ(p->Plan(task), PlanStatus::kOk);
+      const PlanResult& r = p->result();
+      EXPECT_EQ(r.energies.size(), p->num_candidates());
+      EXPECT_LE(r.energy_j, r.mean_energy_j);
+      EXPECT_DOUBLE_EQ(r.energy_j, r.energies.minCoeff());
+      EXPECT_DOUBLE_EQ(r.energy_j, r.energies(r.best));
+      EXPECT_DOUBLE_EQ(r.saving, (r.prior_energy_j - r.energy_j) / std::abs(r.prior_energy_j));
+    }
+  }
+}
+
+// The score is the oracle's fixed rule (ocp/energy.h) at the planner's resolution, and converges
+// to the adaptive evaluator's energy as the resolution grows.
+TEST_F(PlannerTest, ScoresAreTheEnergyEvaluatorsRule) {
+  for (int intervals : {4, 64}) {
+    PlannerOptions o;
+    o.score_intervals = intervals;
+    Planner nn(robot_->model, *ensemble_, o);
+    Planner gp(robot_->model, *gp_, o);
+    for (const ocp::Task& task : Tasks(10, 1.0, 14)) {
+      for (Planner* p : {&nn, &gp}) {
+        ASSERT_EQ(p->Plan(task), PlanStatus::kOk);
+        const ocp::EnergyReport prior = ocp::EvaluateEnergyFixed(
+            robot_->model, ocp::ResidualSplineTrajectory(task, 5, 1), intervals);
+        EXPECT_NEAR(p->result().prior_energy_j, prior.energy_j, 1e-12 * std::abs(prior.energy_j));
+        for (int c = 0; c < p->num_candidates(); ++c) {
+          const std::unique_ptr<ocp::Trajectory> traj = p->CandidateTrajectory(c);
+          const double fixed = ocp::EvaluateEnergyFixed(robot_->model, *traj, intervals).energy_j;
+          EXPECT_NEAR(p->result().energies(c), fixed, 1e-12 * (std::abs(fixed) + 1e-3));
+          if (intervals == 64) {
+            const ocp::EnergyReport e = ocp::EvaluateEnergy(robot_->model, *traj);
+            ASSERT_TRUE(e.converged);
+            EXPECT_NEAR(p->result().energies(c), e.energy_j, 1e-5 * std::abs(e.energy_j));
+          }
+        }
+      }
+    }
+  }
+}
+
+// Velocity and acceleration are the time derivatives of position (central differences).
+TEST_F(PlannerTest, DerivativesMatchFiniteDifferences) {
+  PlannerOptions o;
+  o.samples = 3;
+  Planner gp(robot_->model, *gp_, o);
+  Planner nn(robot_->model, *ensemble_);
+  Planner naive(robot_->model, *naive_);
+  const double h = 1e-5;
+  for (const ocp::Task& task : Tasks(10, 2.0, 15)) {
+    for (Planner* p : {&nn, &gp, &naive}) {
+      ASSERT_EQ(p->Plan(task), PlanStatus::kOk);
+      for (int c = 0; c < p->num_candidates(); ++c) {
+        for (double xi : {0.13, 0.5, 0.91}) {
+          const double t[3] = {xi * task.tf - h, xi * task.tf, xi * task.tf + h};
+          Eigen::MatrixXd q(2, 3), v(2, 3), a(2, 3);
+          p->EvaluateCandidate(c, t, 3, q, v, a);
+          const Eigen::VectorXd fv = (q.col(2) - q.col(0)) / (2 * h);
+          const Eigen::VectorXd fa = (v.col(2) - v.col(0)) / (2 * h);
+          EXPECT_LE((fv - v.col(1)).cwiseAbs().maxCoeff(), 1e-6 * (1.0 + v.col(1).norm()));
+          EXPECT_LE((fa - a.col(1)).cwiseAbs().maxCoeff(), 1e-5 * (1.0 + a.col(1).norm()));
+        }
+      }
+    }
+  }
+}
+
+TEST_F(PlannerTest, EnsembleCandidatesAreTheMembersAndTheirMean) {
+  Planner nn(robot_->model, *ensemble_);
+  for (const ocp::Task& task : Tasks(5, 1.5, 16)) {
+    ASSERT_EQ(nn.Plan(task), PlanStatus::kOk);
+    const PlanResult& r = nn.result();
+    for (int g = 0; g < r.node_t.size(); g += 7) {
+      const double xi = r.node_t(g) / task.tf;
+      Eigen::VectorXd mean, std_dev;
+      ensemble_->Predict(xi, task.q0, task.qf, task.tf, &mean, &std_dev);
+      EXPECT_LE((r.node_std.col(g) - std_dev).cwiseAbs().maxCoeff(), 1e-12);
+      const ocp::CubicPrior prior(task.q0, task.qf, task.tf);
+      Eigen::VectorXd p(2), pv(2), pa(2);
+      prior.Evaluate(r.node_t(g), p, pv, pa);
+      for (int c = 0; c < nn.num_candidates(); ++c) {
+        Eigen::VectorXd want = mean;
+        if (c > 0) {
+          Eigen::VectorXd dy(2), ddy(2);
+          ensemble_->members[c - 1].Predict(xi, task.q0, task.qf, task.tf, want, dy, ddy);
+        }
+        Eigen::MatrixXd q(2, 1), v(2, 1), a(2, 1);
+        nn.EvaluateCandidate(c, &r.node_t(g), 1, q, v, a);
+        EXPECT_LE((q.col(0) - p - want).cwiseAbs().maxCoeff(), 1e-12);
+      }
+    }
+    EXPECT_GT(r.uncertainty, 0.0);
+  }
+}
+
+TEST_F(PlannerTest, GpMeanAndStdAreThePosteriors) {
+  Planner gp(robot_->model, *gp_);
+  for (const ocp::Task& task : Tasks(5, 1.5, 17)) {
+    ASSERT_EQ(gp.Plan(task), PlanStatus::kOk);
+    const PlanResult& r = gp.result();
+    for (int g = 0; g < r.node_t.size(); g += 5) {
+      const double xi = r.node_t(g) / task.tf;
+      Eigen::VectorXd mean, std_dev;
+      gp_->Predict(xi, task.q0, task.qf, task.tf, &mean, &std_dev);
+      EXPECT_LE((r.node_std.col(g) - std_dev).cwiseAbs().maxCoeff(),
+                1e-7 * (1.0 + std_dev.maxCoeff()));
+      const ocp::CubicPrior prior(task.q0, task.qf, task.tf);
+      Eigen::VectorXd p(2), pv(2), pa(2);
+      prior.Evaluate(r.node_t(g), p, pv, pa);
+      Eigen::MatrixXd q(2, 1), v(2, 1), a(2, 1);
+      gp.EvaluateCandidate(0, &r.node_t(g), 1, q, v, a);
+      EXPECT_LE((q.col(0) - p - mean).cwiseAbs().maxCoeff(), 1e-10);
+    }
+  }
+}
+
+// The sample functions are draws of the inducing outputs from q(u): their mean over many draws
+// is the posterior mean and their variance the inducing part k_xm Sigma^-1 k_mx of the posterior
+// variance, computed here from the fitted state directly.
+TEST_F(PlannerTest, GpSamplesHaveThePosteriorInducingSpread) {
+  PlannerOptions o;
+  o.samples = 4000;
+  Planner gp(robot_->model, *gp_, o);
+  const ocp::Task task = Tasks(1, 1.0, 18).front();
+  ASSERT_EQ(gp.Plan(task), PlanStatus::kOk);
+  const double t = 0.4 * task.tf;
+  Eigen::MatrixXd q(2, 1), v(2, 1), a(2, 1);
+  Eigen::MatrixXd all(2, o.samples);
+  for (int c = 1; c <= o.samples; ++c) {
+    gp.EvaluateCandidate(c, &t, 1, q, v, a);
+    all.col(c - 1) = q.col(0);
+  }
+  Eigen::RowVectorXd x(6);
+  x << 0.4, task.q0.transpose(), task.qf.transpose(), task.tf;
+  for (int j = 0; j < 2; ++j) {
+    const SvgpState s = gp_->joints[j].State();
+    const BoundaryKernel kernel(gp_->input, s.hyperparameters);
+    const Eigen::MatrixXd kxm = kernel.Matrix(x, s.inducing);
+    const Eigen::LLT<Eigen::MatrixXd> l(s.kmm);
+    const Eigen::MatrixXd y = l.matrixL().solve(kxm.transpose());
+    const double var_u = gp_->output.scale(j) * gp_->output.scale(j) *
+                         y.col(0).dot(Eigen::LLT<Eigen::MatrixXd>(s.b).solve(y.col(0)));
+    const double mean = all.row(j).mean();
+    const double var = (all.row(j).array() - mean).square().sum() / (o.samples - 1);
+    Eigen::VectorXd pm, ps;
+    gp_->Predict(0.4, task.q0, task.qf, task.tf, &pm, &ps);
+    const ocp::CubicPrior prior(task.q0, task.qf, task.tf);
+    Eigen::VectorXd p(2), pv(2), pa(2);
+    prior.Evaluate(t, p, pv, pa);
+    EXPECT_NEAR(mean - p(j), pm(j), 5.0 * std::sqrt(var_u / o.samples) + 1e-12);
+    EXPECT_NEAR(var, var_u, 0.1 * var_u + 1e-15);
+    EXPECT_LE(var_u, ps(j) * ps(j) * (1.0 + 1e-9));
+  }
+}
+
+TEST_F(PlannerTest, OutputAtAnyRateEndsExactlyAtTheGoal) {
+  PlannerOptions o;
+  o.output_rate_hz = 37.0;
+  o.max_duration_s = 5.0;
+  Planner nn(robot_->model, *ensemble_, o);
+  for (const ocp::Task& task : Tasks(10, 1.0, 19)) {
+    ASSERT_EQ(nn.Plan(task), PlanStatus::kOk);
+    const PlanResult& r = nn.result();
+    EXPECT_EQ(r.points, static_cast<int>(std::ceil(task.tf * 37.0 - 1e-9)) + 1);
+    EXPECT_DOUBLE_EQ(r.t(r.points - 1), task.tf);
+    EXPECT_LE((r.q.col(0) - task.q0).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LE((r.q.col(r.points - 1) - task.qf).cwiseAbs().maxCoeff(), 1e-12);
+    Eigen::MatrixXd q(2, 1), v(2, 1), a(2, 1);
+    nn.EvaluateCandidate(r.best, &r.t(3), 1, q, v, a);
+    EXPECT_LE((q.col(0) - r.q.col(3)).cwiseAbs().maxCoeff(), 1e-12);
+  }
+  const ocp::Task too_long{Eigen::VectorXd::Zero(2), Eigen::VectorXd::Ones(2), 6.0};
+  EXPECT_EQ(nn.Plan(too_long), PlanStatus::kInvalidTask);
+  EXPECT_NE(nn.DescribeInvalidTask(too_long).find("capacity"), std::string::npos);
+}
+
+TEST_F(PlannerTest, BadInputGetsAStatus) {
+  Planner nn(robot_->model, *ensemble_);
+  const ocp::Task good{Eigen::VectorXd::Zero(2), Eigen::VectorXd::Ones(2), 1.0};
+  ASSERT_EQ(nn.Plan(good), PlanStatus::kOk);
+  std::vector<ocp::Task> bad(5, good);
+  bad[0].q0(1) = std::nan("");
+  bad[1].tf = 0.0;
+  bad[2].tf = -1.0;
+  bad[3].qf = Eigen::VectorXd::Ones(3);
+  bad[4].qf(1) = 3.5;  // above joint2's upper limit 3
+  for (const ocp::Task& task : bad) {
+    EXPECT_EQ(nn.Plan(task), PlanStatus::kInvalidTask);
+    EXPECT_EQ(nn.result().status, PlanStatus::kInvalidTask);
+    EXPECT_FALSE(nn.DescribeInvalidTask(task).empty());
+  }
+  EXPECT_NE(nn.DescribeInvalidTask(bad[4]).find("upper limit"), std::string::npos);
+  bad[0].tf = std::nan("");
+  bad[0].q0(1) = 0.0;
+  EXPECT_EQ(nn.Plan(bad[0]), PlanStatus::kInvalidTask);
+
+  NnEnsemble other = *ensemble_;
+  other.robot = "ur5e";
+  Planner wrong(robot_->model, other);
+  EXPECT_EQ(wrong.status(), PlanStatus::kModelMismatch);
+  EXPECT_NE(wrong.message().find("ur5e"), std::string::npos);
+  EXPECT_EQ(wrong.Plan(good), PlanStatus::kModelMismatch);
+  const dynamics::Robot pendulum = dynamics::LoadRobot("pendulum");
+  EXPECT_EQ(Planner(pendulum.model, *gp_).status(), PlanStatus::kModelMismatch);
+  PlannerOptions o;
+  o.score_intervals = 0;
+  EXPECT_EQ(Planner(robot_->model, *ensemble_, o).status(), PlanStatus::kModelMismatch);
+}
+
+TEST_F(PlannerTest, DeterministicWithASeed) {
+  PlannerOptions o;
+  o.samples = 6;
+  o.seed = 5;
+  Planner a(robot_->model, *gp_, o), b(robot_->model, *gp_, o);
+  o.seed = 6;
+  Planner c(robot_->model, *gp_, o);
+  const ocp::Task task = Tasks(1, 1.0, 20).front();
+  ASSERT_EQ(a.Plan(task), PlanStatus::kOk);
+  ASSERT_EQ(b.Plan(task), PlanStatus::kOk);
+  ASSERT_EQ(c.Plan(task), PlanStatus::kOk);
+  EXPECT_EQ(a.result().energies, b.result().energies);
+  EXPECT_NE(a.result().energies.tail(6), c.result().energies.tail(6));
+  EXPECT_EQ(a.result().energies(0), c.result().energies(0));  // the mean does not depend on it
+}
+
+TEST_F(PlannerTest, RefineLowersTheEnergyTowardTheOracle) {
+  Planner nn(robot_->model, *ensemble_);
+  const ocp::Task task{(Eigen::VectorXd(2) << -0.5, 0.3).finished(),
+                       (Eigen::VectorXd(2) << 0.8, -0.6).finished(), 1.2};
+  ASSERT_EQ(nn.Plan(task), PlanStatus::kOk);
+  const double candidate =
+      ocp::EvaluateEnergy(robot_->model, *nn.CandidateTrajectory(nn.result().best)).energy_j;
+  RefineOptions ro;
+  ro.max_iterations = 50;
+  ro.oracle.verify = false;
+  const ocp::OracleSolution refined = nn.Refine(*robot_, ro);
+  ocp::OracleOptions oo;
+  oo.verify = false;
+  const ocp::OracleSolution optimum = ocp::MinEnergyOracle(*robot_, oo).Solve(task);
+  ASSERT_TRUE(optimum.converged());
+  EXPECT_LE(refined.energy.energy_j, candidate);
+  EXPECT_NEAR(refined.energy.energy_j, optimum.energy.energy_j,
+              1e-6 * std::abs(optimum.energy.energy_j));
+}
+
+}  // namespace
+}  // namespace ecotraj::learning
