@@ -1,5 +1,12 @@
 # The command line (`ecotraj`), benchmarks and paper-reproduction experiments. Libraries never
 # link anything from here.
+
+# Tables (CSV, Markdown) and gnuplot plots (PNG) for the experiment programs.
+add_library(ecotraj_report common/report.cc)
+add_library(ecotraj::report ALIAS ecotraj_report)
+target_include_directories(ecotraj_report PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ecotraj_report PRIVATE ecotraj::ocp ecotraj::warnings)
+
 add_subdirectory(cli)
 if(BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)

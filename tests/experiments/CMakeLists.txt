@@ -1,1 +1,2 @@
 add_subdirectory(cli)
+ecotraj_add_test(report_test SOURCES report_test.cc LIBS ecotraj::report)
