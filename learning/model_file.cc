@@ -41,7 +41,8 @@ Json Read(const std::string& path, const std::string& kind) {
     if (file.at("checksum").get<std::string>() != ocp::HashBytes(m.dump())) {
       throw ModelFileError("checksum mismatch: the file was modified after it was written");
     }
-    if (m.at("kind") != kind) throw ModelFileError("kind is not " + kind);
+    if (!kind.empty() && m.at("kind") != kind) throw ModelFileError("kind is not " + kind);
+    m.at("kind").get<std::string>();
     return m;
   } catch (const ModelFileError& e) {
     throw ModelFileError(where + ": " + e.what());
@@ -82,5 +83,7 @@ Eigen::MatrixXd ToMatrix(const Json& j, int rows, int cols, const std::string& w
   for (int r = 0; r < rows; ++r) m.row(r) = ToVector(j[r], cols, what).transpose();
   return m;
 }
+
+std::string Kind(const std::string& path) { return Read(path, "").at("kind").get<std::string>(); }
 
 }  // namespace ecotraj::learning::model_file

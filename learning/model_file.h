@@ -19,8 +19,11 @@ using Json = nlohmann::ordered_json;
 /// Writes the envelope around `model` atomically.
 void Write(const std::string& path, const Json& model, int indent);
 
-/// Reads and validates the envelope; returns the payload, whose "kind" must be `kind`.
+/// Reads and validates the envelope; returns the payload, whose "kind" must be `kind` (any
+/// kind when `kind` is empty).
 Json Read(const std::string& path, const std::string& kind);
+/// The validated file's model kind ("nn-ensemble", "svgp").
+std::string Kind(const std::string& path);
 
 Json FromVector(const Eigen::VectorXd& x);
 Json FromMatrix(const Eigen::MatrixXd& m);  ///< rows

@@ -9,6 +9,7 @@
 
 #include "dynamics/data.h"
 #include "dynamics/rnea.h"
+#include "learning/model_file.h"
 #include "ocp/energy.h"
 #include "ocp/prior.h"
 
@@ -633,6 +634,30 @@ ocp::OracleSolution Planner::Refine(const dynamics::Robot& robot,
   const ocp::MinEnergyOracle oracle(robot, o);
   const std::unique_ptr<ocp::Trajectory> warm = CandidateTrajectory(std::max(0, result_.best));
   return oracle.Solve(task_, *warm);
+}
+
+TargetKind AnyModel::target() const {
+  return ensemble ? ensemble->members.front().kind() : gp->kind;
+}
+
+AnyModel LoadAnyModel(const std::string& path) {
+  AnyModel m;
+  m.kind = model_file::Kind(path);
+  if (m.kind == "nn-ensemble") {
+    m.ensemble = std::make_shared<NnEnsemble>(LoadEnsemble(path));
+  } else if (m.kind == "svgp") {
+    m.gp = std::make_shared<GpRegressor>(LoadGp(path));
+  } else {
+    throw ModelFileError("model file '" + path + "' has the unknown kind '" + m.kind +
+                         "' (this build reads nn-ensemble and svgp)");
+  }
+  return m;
+}
+
+Planner MakePlanner(const dynamics::Model& model, const AnyModel& regressor,
+                    const PlannerOptions& options) {
+  if (regressor.ensemble) return Planner(model, *regressor.ensemble, options);
+  return Planner(model, *regressor.gp, options);
 }
 
 }  // namespace ecotraj::learning

@@ -153,4 +153,18 @@ class Planner {
   std::unique_ptr<DynamicsScratch> dyn_;
 };
 
+/// A model file of either kind, loaded and validated (nn_ensemble.h, gp_regressor.h).
+struct AnyModel {
+  std::string kind;  ///< "nn-ensemble" or "svgp"
+  std::shared_ptr<NnEnsemble> ensemble;
+  std::shared_ptr<GpRegressor> gp;
+  const std::string& robot() const { return ensemble ? ensemble->robot : gp->robot; }
+  TargetKind target() const;
+};
+/// Throws ModelFileError naming the file and the problem.
+AnyModel LoadAnyModel(const std::string& path);
+/// A planner for whichever regressor `model` holds.
+Planner MakePlanner(const dynamics::Model& model, const AnyModel& regressor,
+                    const PlannerOptions& options = {});
+
 }  // namespace ecotraj::learning

@@ -4,6 +4,7 @@ add_library(ecotraj_cli
   dataset_command.cc
   dynamics_command.cc
   parse.cc
+  plan_command.cc
   solve_command.cc
   train_command.cc
   trajectory_csv.cc

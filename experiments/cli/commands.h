@@ -24,5 +24,6 @@ std::unique_ptr<Command> AddDynamicsCommand(CLI::App& root);
 std::unique_ptr<Command> AddSolveCommand(CLI::App& root);
 std::unique_ptr<Command> AddDatasetCommand(CLI::App& root);
 std::unique_ptr<Command> AddTrainCommand(CLI::App& root);
+std::unique_ptr<Command> AddPlanCommand(CLI::App& root);
 
 }  // namespace ecotraj::cli

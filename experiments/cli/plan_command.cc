@@ -1,0 +1,172 @@
+// ecotraj plan: the learned real-time planner for one task, optionally refined by the oracle.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <iomanip>
+#include <nlohmann/json.hpp>
+#include <ostream>
+
+#include "dynamics/robot_loader.h"
+#include "experiments/cli/commands.h"
+#include "experiments/cli/parse.h"
+#include "experiments/cli/trajectory_csv.h"
+#include "learning/planner.h"
+#include "ocp/atomic_file.h"
+#include "ocp/energy.h"
+
+namespace ecotraj::cli {
+namespace {
+
+// "--refine" budgets: "20it" (iterations), "5ms" or "0.01s" (solver time).
+learning::RefineOptions ParseBudget(const std::string& text) {
+  learning::RefineOptions r;
+  const auto fail = [&] {
+    throw InputError("--refine '" + text + "' is not a budget like 20it, 5ms or 0.01s");
+  };
+  size_t used = 0;
+  double value = 0.0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    fail();
+  }
+  const std::string unit = text.substr(used);
+  if (!(value > 0.0) || !std::isfinite(value)) fail();
+  if (unit == "it") {
+    if (value != std::floor(value)) fail();
+    r.max_iterations = static_cast<int>(value);
+  } else if (unit == "ms" || unit == "s") {
+    r.max_iterations = 1000;
+    r.max_time_s = unit == "ms" ? value * 1e-3 : value;
+  } else {
+    fail();
+  }
+  return r;
+}
+
+class PlanCommand : public Command {
+ public:
+  explicit PlanCommand(CLI::App& root) {
+    app_ = root.add_subcommand("plan", "Near-minimum-energy trajectory from a learned model");
+    app_->add_option("--model", model_, "model file (ecotraj train)")->required();
+    app_->add_option("--robot", robot_, "robot name or URDF (default: the model's robot)");
+    app_->add_option("--actuators", actuators_, "actuator file (default: beside the URDF)");
+    app_->add_option("--q0", q0_, "start configuration, comma-separated (rad)")->required();
+    app_->add_option("--qf", qf_, "goal configuration (rad)")->required();
+    app_->add_option("--tf", tf_, "duration (s)")->required();
+    app_->add_option("--rate", rate_hz_, "output sample rate (Hz)")->capture_default_str();
+    app_->add_option("--samples", options_.samples, "GP posterior samples")->capture_default_str();
+    app_->add_option("--seed", options_.seed, "seed of the GP samples")->capture_default_str();
+    app_->add_option("--score-intervals", options_.score_intervals,
+                     "Gauss intervals (8 nodes each) of the energy score")
+        ->capture_default_str();
+    app_->add_option("--refine", refine_,
+                     "warm-start the oracle from the best candidate with this budget: "
+                     "20it, 5ms or 0.01s");
+    app_->add_option("--out", out_csv_, "write the trajectory as CSV (columns of ecotraj solve)");
+    app_->add_flag("--json", json_, "print JSON");
+  }
+  CLI::App* app() const override { return app_; }
+
+  int Run(std::ostream& out, std::ostream& err) const override {
+    const learning::AnyModel model = learning::LoadAnyModel(model_);
+    const dynamics::Robot robot =
+        dynamics::LoadRobot(robot_.empty() ? model.robot() : robot_, actuators_);
+    if (!(rate_hz_ > 0.0) || !std::isfinite(rate_hz_)) throw InputError("--rate must be > 0");
+    const ocp::Task task{ParseVector(q0_, "--q0"), ParseVector(qf_, "--qf"), tf_};
+    learning::PlannerOptions options = options_;
+    options.output_rate_hz = rate_hz_;
+    options.max_duration_s = std::isfinite(tf_) && tf_ > 0.0 ? std::max(tf_, 1.0) : 1.0;
+    learning::Planner planner = learning::MakePlanner(robot.model, model, options);
+    if (planner.status() != learning::PlanStatus::kOk) throw InputError(planner.message());
+    const learning::PlanStatus status = planner.Plan(task);
+    if (status == learning::PlanStatus::kInvalidTask) {
+      throw InputError(planner.DescribeInvalidTask(task));
+    }
+    if (status != learning::PlanStatus::kOk) {
+      err << "error: planning failed: " << learning::PlanStatusName(status) << "\n";
+      return 3;
+    }
+    const learning::PlanResult& r = planner.result();
+    std::unique_ptr<ocp::Trajectory> best = planner.CandidateTrajectory(r.best);
+
+    double energy = r.energy_j, prior = r.prior_energy_j;
+    nlohmann::ordered_json refine_json;
+    std::shared_ptr<ocp::Trajectory> refined;
+    if (!refine_.empty()) {
+      learning::RefineOptions ro = ParseBudget(refine_);
+      ro.oracle.verify = false;
+      const ocp::OracleSolution s = planner.Refine(robot, ro);
+      // Both on the adaptive evaluator (ocp/energy.h), so they compare exactly.
+      const double candidate = ocp::EvaluateEnergy(robot.model, *best).energy_j;
+      const bool better = s.status != ocp::OracleSolution::Status::kFailed && s.trajectory &&
+                          s.energy.energy_j < candidate;
+      refine_json = {{"budget", refine_},
+                     {"status", ocp::StatusName(s.status)},
+                     {"iterations", s.iterations},
+                     {"solve_time_s", s.solve_time_s},
+                     {"candidate_energy_j", candidate},
+                     {"refined_energy_j", s.energy.energy_j},
+                     {"used", better}};
+      prior = s.prior_energy.energy_j;
+      energy = better ? s.energy.energy_j : candidate;
+      if (better) refined = s.trajectory;
+    }
+    const ocp::Trajectory& returned = refined ? *refined : *best;
+    const double saving = (prior - energy) / std::abs(prior);
+    if (!out_csv_.empty()) {
+      ocp::WriteFileAtomically(out_csv_, TrajectoryCsv(robot.model, returned, rate_hz_));
+    }
+    if (json_) {
+      nlohmann::ordered_json j;
+      j["robot"] = robot.name;
+      j["model"] = model.kind;
+      j["target"] = learning::TargetKindName(model.target());
+      j["energy_j"] = energy;
+      j["prior_energy_j"] = prior;
+      j["saving"] = saving;
+      j["uncertainty"] = r.uncertainty;
+      j["plan_time_s"] = r.plan_time_s;
+      j["best"] = planner.CandidateName(r.best);
+      nlohmann::ordered_json candidates = nlohmann::ordered_json::array();
+      for (int c = 0; c < planner.num_candidates(); ++c) {
+        candidates.push_back({{"name", planner.CandidateName(c)}, {"energy_j", r.energies(c)}});
+      }
+      j["candidates"] = candidates;
+      j["boundary_error"] = r.boundary_error;
+      if (!refine_.empty()) j["refine"] = refine_json;
+      out << j.dump(2) << "\n";
+    } else {
+      out << std::setprecision(6);
+      out << robot.name << " (" << model.kind << ", " << learning::TargetKindName(model.target())
+          << "): planned in " << r.plan_time_s * 1e3 << " ms, best of " << planner.num_candidates()
+          << " candidates: " << planner.CandidateName(r.best) << "\n"
+          << "  energy " << energy << " J, cubic prior " << prior << " J, saving " << 100.0 * saving
+          << " %\n"
+          << "  uncertainty " << r.uncertainty << " rad (RMS std), boundary error "
+          << r.boundary_error << "\n";
+      if (!refine_.empty()) {
+        out << "  refine (" << refine_ << "): " << refine_json["status"].get<std::string>()
+            << " after " << refine_json["iterations"].get<int>() << " iterations, "
+            << (refined ? "used" : "not better than the candidate") << "\n";
+      }
+      if (!out_csv_.empty()) out << "  trajectory written to " << out_csv_ << "\n";
+    }
+    return 0;
+  }
+
+ private:
+  CLI::App* app_ = nullptr;
+  std::string model_, robot_, actuators_, q0_, qf_, refine_, out_csv_;
+  double tf_ = 0.0;
+  double rate_hz_ = 100.0;
+  learning::PlannerOptions options_;
+  bool json_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> AddPlanCommand(CLI::App& root) {
+  return std::make_unique<PlanCommand>(root);
+}
+
+}  // namespace ecotraj::cli
