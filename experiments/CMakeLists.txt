@@ -7,6 +7,15 @@ add_library(ecotraj::report ALIAS ecotraj_report)
 target_include_directories(ecotraj_report PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ecotraj_report PRIVATE ecotraj::ocp ecotraj::warnings)
 
+# The paper-reproduction chain behind `ecotraj reproduce`.
+add_library(ecotraj_reproduce reproduce/reproduce.cc)
+add_library(ecotraj::reproduce ALIAS ecotraj_reproduce)
+target_include_directories(ecotraj_reproduce PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ecotraj_reproduce
+  PUBLIC ecotraj::learning
+  PRIVATE ecotraj::report ecotraj::ocp ecotraj::dynamics nlohmann_json::nlohmann_json
+          ecotraj::warnings)
+
 add_subdirectory(cli)
 if(BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)

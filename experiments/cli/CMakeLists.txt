@@ -5,6 +5,7 @@ add_library(ecotraj_cli
   dynamics_command.cc
   parse.cc
   plan_command.cc
+  reproduce_command.cc
   solve_command.cc
   train_command.cc
   trajectory_csv.cc
@@ -12,7 +13,7 @@ add_library(ecotraj_cli
 add_library(ecotraj::cli ALIAS ecotraj_cli)
 target_include_directories(ecotraj_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ecotraj_cli
-  PUBLIC ecotraj::dynamics ecotraj::ocp ecotraj::learning
+  PUBLIC ecotraj::dynamics ecotraj::ocp ecotraj::learning ecotraj::reproduce
   PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json ecotraj::warnings)
 target_compile_definitions(ecotraj_cli PRIVATE ECOTRAJ_VERSION="${PROJECT_VERSION}"
                                                ECOTRAJ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

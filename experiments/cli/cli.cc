@@ -17,6 +17,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   commands.push_back(AddDatasetCommand(app));
   commands.push_back(AddTrainCommand(app));
   commands.push_back(AddPlanCommand(app));
+  commands.push_back(AddReproduceCommand(app));
 
   std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 consumes from the back
   try {

@@ -25,5 +25,6 @@ std::unique_ptr<Command> AddSolveCommand(CLI::App& root);
 std::unique_ptr<Command> AddDatasetCommand(CLI::App& root);
 std::unique_ptr<Command> AddTrainCommand(CLI::App& root);
 std::unique_ptr<Command> AddPlanCommand(CLI::App& root);
+std::unique_ptr<Command> AddReproduceCommand(CLI::App& root);
 
 }  // namespace ecotraj::cli
