@@ -6,3 +6,8 @@ target_link_libraries(dynamics_benchmark PRIVATE ecotraj::dynamics benchmark::be
 add_executable(oracle_benchmark oracle_benchmark.cc)
 target_link_libraries(oracle_benchmark PRIVATE ecotraj::ocp benchmark::benchmark ecotraj::warnings)
 target_include_directories(oracle_benchmark PRIVATE ${PROJECT_SOURCE_DIR})
+
+add_executable(planner_benchmark planner_benchmark.cc)
+target_link_libraries(planner_benchmark PRIVATE ecotraj::learning ecotraj::ocp benchmark::benchmark
+                                                ecotraj::warnings)
+target_include_directories(planner_benchmark PRIVATE ${PROJECT_SOURCE_DIR})

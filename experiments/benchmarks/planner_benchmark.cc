@@ -1,0 +1,121 @@
+// Planner speed against the oracle, in one run: Planner::Plan (candidates, energy scores, the
+// uncertainty, the best candidate sampled at the dataset's output rate) on 16 seeded random tasks
+// inside the paper's training ranges, per robot and regressor at the paper's sizes (NN ensemble
+// 10 x (50-50) for the pendulum and SCARA, 6 x (100-100) for the UR5e; GP with 100 inducing
+// points and 10 samples). Plan time does not depend on the weights' values, so the networks keep
+// their seeded initial weights and the GPs are fitted to a small synthetic set (no
+// hyperparameter iterations); BM_Oracle solves the same tasks (verify off).
+//
+//   ./build/experiments/benchmarks/planner_benchmark --benchmark_repetitions=5
+//       --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <map>
+#include <random>
+
+#include "experiments/common/task_sampler.h"
+#include "learning/planner.h"
+#include "ocp/min_energy_problem.h"
+
+namespace {
+
+using namespace ecotraj;
+
+struct Setup {
+  dynamics::Robot robot;
+  std::vector<ocp::Task> tasks;
+  double rate_hz;
+  learning::NnEnsemble ensemble;
+  learning::GpRegressor gp;
+};
+
+Setup MakeSetup(const char* name) {
+  Setup s{dynamics::LoadRobot(name), {}, 0.0, {}, {}};
+  experiments::TaskSampler sampler(s.robot, 42);
+  for (int k = 0; k < 16; ++k) s.tasks.push_back(sampler.Next());
+  const int n = s.robot.model.nv();
+  const bool ur = s.robot.name == "ur5e";
+  s.rate_hz = ur ? 50.0 : 100.0;
+  s.ensemble.robot = s.robot.name;
+  for (int m = 0; m < (ur ? 6 : 10); ++m) {
+    learning::ResidualNetwork net(learning::TargetKind::kResidual, n,
+                                  ur ? std::vector<int>{100, 100} : std::vector<int>{50, 50});
+    net.parameters = net.mlp().InitialParameters(m + 1);
+    s.ensemble.members.push_back(net);
+  }
+  // 400 synthetic rows over the tasks' inputs.
+  learning::ResidualDataset d;
+  d.nv = n;
+  d.system = d.robot = s.robot.name;
+  d.hash = "0";
+  d.inputs.resize(400, 2 * n + 2);
+  d.residual.resize(400, n);
+  d.q.resize(400, n);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int r = 0; r < 400; ++r) {
+    const ocp::Task& t = s.tasks[r % s.tasks.size()];
+    const double xi = u(rng);
+    d.inputs.row(r) << xi, t.q0.transpose(), t.qf.transpose(), t.tf;
+    d.residual.row(r).setConstant(xi * xi * (1 - xi) * (1 - xi) * u(rng));
+    d.q.row(r) = d.residual.row(r);
+    d.trajectory.push_back(r % 16);
+  }
+  learning::GpTrainOptions o;
+  o.inducing = 100;
+  o.max_iterations = 0;
+  learning::TrainGp(&s.gp, learning::TargetKind::kResidual, d, d.Subset({0}), o);
+  return s;
+}
+
+const Setup& Get(const char* name) {
+  static std::map<std::string, Setup>* setups = new std::map<std::string, Setup>;
+  auto it = setups->find(name);
+  if (it == setups->end()) it = setups->emplace(name, MakeSetup(name)).first;
+  return it->second;
+}
+
+void BM_Plan(benchmark::State& state, const char* name, bool gp) {
+  const Setup& s = Get(name);
+  learning::PlannerOptions o;
+  o.samples = 10;
+  o.output_rate_hz = s.rate_hz;
+  o.max_duration_s = 4.0;
+  learning::Planner planner = gp ? learning::Planner(s.robot.model, s.gp, o)
+                                 : learning::Planner(s.robot.model, s.ensemble, o);
+  size_t k = 0;
+  for (auto _ : state) {
+    const learning::PlanStatus st = planner.Plan(s.tasks[k++ % s.tasks.size()]);
+    benchmark::DoNotOptimize(st);
+    if (st != learning::PlanStatus::kOk) state.SkipWithError("plan failed");
+  }
+  state.counters["candidates"] = planner.num_candidates();
+  state.SetLabel(std::string(name) + (gp ? " GP" : " NN"));
+}
+
+void BM_Oracle(benchmark::State& state, const char* name) {
+  const Setup& s = Get(name);
+  ocp::OracleOptions options;
+  options.verify = false;
+  const ocp::MinEnergyOracle oracle(s.robot, options);
+  size_t k = 0;
+  for (auto _ : state) {
+    const ocp::OracleSolution sol = oracle.Solve(s.tasks[k++ % s.tasks.size()]);
+    benchmark::DoNotOptimize(sol.final_cost);
+  }
+  state.SetLabel(name);
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(BM_Plan, pendulum_nn, "pendulum", false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Plan, pendulum_gp, "pendulum", true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Oracle, pendulum, "pendulum")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Plan, scara_nn, "scara", false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Plan, scara_gp, "scara", true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Oracle, scara, "scara")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Plan, ur5e_nn, "ur5e", false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Plan, ur5e_gp, "ur5e", true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Oracle, ur5e, "ur5e")->Unit(benchmark::kMicrosecond);
+
+BENCHMARK_MAIN();
