@@ -8,6 +8,7 @@ add_library(ecotraj_learning
   gp_regressor.cc
   svgp.cc
   planner.cc
+  matmul.cc
   active_learning.cc
 )
 add_library(ecotraj::learning ALIAS ecotraj_learning)

@@ -9,6 +9,7 @@
 
 #include "dynamics/data.h"
 #include "dynamics/rnea.h"
+#include "learning/matmul.h"
 #include "learning/model_file.h"
 #include "ocp/energy.h"
 #include "ocp/prior.h"
@@ -165,7 +166,7 @@ class EnsemblePredictor final : public CandidatePredictor {
       const Eigen::Map<const Eigen::VectorXd> b(m.params.data() + offset + rows * cols, rows);
       offset += rows * cols + rows;
       Eigen::MatrixXd& out = act_[l - 1];
-      out.leftCols(3 * count).noalias() = w * act_[l - 2].leftCols(3 * count);
+      MatMul(w.data(), rows, act_[l - 2].data(), cols, out.data(), rows, rows, cols, 3 * count);
       out.leftCols(count).colwise() += b;
       if (l == layers) break;
       TanhInPlace(out.leftCols(count));

@@ -128,6 +128,7 @@ struct Models {
 // One plan of one task: the best and mean candidates' energies by the adaptive evaluator.
 struct PlanOutcome {
   double best_energy = 0, mean_energy = 0, boundary_error = 0, plan_time_s = 0, uncertainty = 0;
+  double score_error = 0;  ///< |score - adaptive energy| / |adaptive energy| of the best candidate
   bool ok = false;
 };
 
@@ -142,6 +143,7 @@ PlanOutcome PlanOnce(learning::Planner& planner, const ocp::Task& task) {
   o.best_energy =
       ocp::EvaluateEnergy(planner.model(), *planner.CandidateTrajectory(r.best)).energy_j;
   o.mean_energy = ocp::EvaluateEnergy(planner.model(), *planner.CandidateTrajectory(0)).energy_j;
+  o.score_error = std::abs(r.energy_j - o.best_energy) / std::abs(o.best_energy);
   return o;
 }
 
@@ -311,7 +313,7 @@ class Chain {
     std::ostringstream per_task;
     per_task.precision(10);
     per_task << "set,task,ocp_saving,nn_saving,mu_nn_saving,gp_saving,mu_gp_saving,nn_uncertainty,"
-                "gp_uncertainty\n";
+                "gp_uncertainty,nn_score_error,gp_score_error\n";
     Table table({"set",
                  "tasks",
                  {"OCP_%", "%.2f"},
@@ -321,6 +323,7 @@ class Chain {
                  {"muGP_%", "%.2f"},
                  {"NN_share_%", "%.1f"},
                  {"GP_share_%", "%.1f"},
+                 {"max_score_error", "%.2g"},
                  {"paper_OCP_%", "%.1f"},
                  {"paper_NN_%", "%.1f"},
                  {"paper_muNN_%", "%.1f"},
@@ -337,7 +340,7 @@ class Chain {
     bars.groups = {"OCP", "NN", "muNN", "GP", "muGP"};
     for (const std::string set : {"inside", "outside"}) {
       const std::vector<EvalTask>& tasks = set == "inside" ? inside_ : outside_;
-      std::vector<double> ocp, bn, mn, bg, mg;
+      std::vector<double> ocp, bn, mn, bg, mg, score_error;
       for (size_t k = 0; k < tasks.size(); ++k) {
         const EvalTask& t = tasks[k];
         const PlanOutcome a = PlanOnce(nn, t.task), b = PlanOnce(gp, t.task);
@@ -353,14 +356,15 @@ class Chain {
         mg.push_back(100 * Saving(t.prior_energy, b.mean_energy));
         per_task << set << "," << k << "," << ocp.back() << "," << bn.back() << "," << mn.back()
                  << "," << bg.back() << "," << mg.back() << "," << a.uncertainty << ","
-                 << b.uncertainty << "\n";
+                 << b.uncertainty << "," << a.score_error << "," << b.score_error << "\n";
+        score_error.push_back(std::max(a.score_error, b.score_error));
       }
       PaperSavings p;
       const bool has = PaperTable3(system_, set == "inside", &p);
       const auto pc = [&](double v) { return has ? Cell(v) : Cell(); };
       table.AddRow({set, static_cast<int>(ocp.size()), Mean(ocp), Mean(bn), Mean(mn), Mean(bg),
-                    Mean(mg), 100 * Mean(bn) / Mean(ocp), 100 * Mean(bg) / Mean(ocp), pc(p.ocp),
-                    pc(p.nn), pc(p.mu_nn), pc(p.gp), pc(p.mu_gp)});
+                    Mean(mg), 100 * Mean(bn) / Mean(ocp), 100 * Mean(bg) / Mean(ocp),
+                    Max(score_error), pc(p.ocp), pc(p.nn), pc(p.mu_nn), pc(p.gp), pc(p.mu_gp)});
       for (const auto& [name, v] : std::vector<std::pair<std::string, std::vector<double>>>{
                {"OCP", ocp}, {"NN", bn}, {"muNN", mn}, {"GP", bg}, {"muGP", mg}}) {
         violin.samples.push_back({name + " " + set, v});

@@ -11,7 +11,8 @@
 //     boundary        boundary error over `bc_tasks` seeded random tasks inside and far outside
 //     savings         saving vs the cubic prior, inside / outside: OCP, NN (best), muNN, GP
 //                     (best), muGP, with the share of the OCP's saving (Table III for the
-//                     pendulum); savings_violin.png; per_task.csv
+//                     pendulum) and the largest relative error of the planner's energy score
+//                     against the adaptive evaluator; savings_violin.png; per_task.csv
 //     timing          plan time per model (at the dataset's sample rate) vs the oracle on the
 //                     same tasks and the real-time limit tf/10; timing.png
 //     refine          share of the OCP's saving vs refine budget (iterations); refine.png
