@@ -206,8 +206,8 @@ class EnsemblePredictor final : public CandidatePredictor {
 
 class GpPredictor final : public CandidatePredictor {
  public:
-  GpPredictor(const GpRegressor& gp, int samples, unsigned seed, int capacity)
-      : n_(gp.nv()), samples_(samples), output_(gp.output) {
+  GpPredictor(const GpRegressor& gp, int samples, int features, unsigned seed, int capacity)
+      : n_(gp.nv()), samples_(samples), features_(features), output_(gp.output) {
     std::mt19937 rng(seed);
     std::normal_distribution<double> normal;
     for (const Svgp& svgp : gp.joints) {
@@ -237,16 +237,41 @@ class GpPredictor final : public CandidatePredictor {
       j.p = 0.5 * (p + p.transpose());
       j.aug.resize(mm, samples + 1);
       j.aug.col(0) = s.alpha;
+      // Prior sample functions by random Fourier features of the RBF part:
+      //   h_s(x) = sf sqrt(2 / F) sum_f cos(omega_f . u(x) + b_f),  omega ~ N(0, I), b ~ U(0, 2 pi)
+      // in the scaled inputs u = x / (scale l); g_s = s(xi) h_s.
+      const int f = features;
+      j.omega.resize(samples * f, d);
+      j.phase.resize(samples * f);
+      std::uniform_real_distribution<double> angle(0.0, 2.0 * M_PI);
+      for (int r = 0; r < samples * f; ++r) {
+        for (int c = 0; c < d; ++c) j.omega(r, c) = normal(rng);
+        j.phase(r) = angle(rng);
+      }
+      j.amplitude = f > 0 ? std::sqrt(j.sf2 * 2.0 / f) : 0.0;
       for (int c = 1; c <= samples; ++c) {
         Eigen::VectorXd eps(mm);
         for (int m = 0; m < mm; ++m) eps(m) = normal(rng);
+        // Pathwise update: f_s = g_s + k(., Z) Kmm^-1 (u_s - g_s(Z)), u_s ~ q(u), so
+        // Kmm^-1 u_s = alpha + W eps.
         j.aug.col(c) = s.alpha + w_mat * eps;
+        if (f > 0) {
+          Eigen::VectorXd gz(mm);
+          for (int m = 0; m < mm; ++m) {
+            const double sz = j.boundary ? ocp::BoundaryScaling(s.inducing(m, 0)).value : 1.0;
+            const Eigen::ArrayXd theta =
+                (j.omega.middleRows((c - 1) * f, f) * j.u.row(m).transpose()).array() +
+                j.phase.segment((c - 1) * f, f).array();
+            gz(m) = sz * j.amplitude * theta.cos().sum();
+          }
+          j.aug.col(c) -= kmm.solve(gz);
+        }
       }
+      j.task_phase.resize(samples * f);
       j.dist.resize(mm);
       j.k.resize(capacity, mm);
       j.dk.resize(capacity, mm);
       j.ddk.resize(capacity, mm);
-      (void)d;
       joints_.push_back(std::move(j));
     }
     out_.resize(capacity, samples + 1);
@@ -269,6 +294,11 @@ class GpPredictor final : public CandidatePredictor {
       for (int i = 1; i < d; ++i) {
         const double raw = i <= n_ ? task.q0(i - 1) : i <= 2 * n_ ? task.qf(i - 1 - n_) : task.tf;
         j.dist += (j.u.col(i).array() - raw * j.w(i)).square().matrix();
+      }
+      j.task_phase = j.phase;
+      for (int i = 1; i < d; ++i) {
+        const double raw = i <= n_ ? task.q0(i - 1) : i <= 2 * n_ ? task.qf(i - 1 - n_) : task.tf;
+        j.task_phase += j.omega.col(i) * (raw * j.w(i));
       }
     }
   }
@@ -299,6 +329,10 @@ class GpPredictor final : public CandidatePredictor {
     Eigen::MatrixXd p;           // Kmm^-1 - Sigma^-1
     Eigen::VectorXd dist;        // per task
     Eigen::MatrixXd k, dk, ddk;  // capacity x M
+    Eigen::MatrixXd omega;       // (S F) x d: prior-sample frequencies (scaled inputs)
+    Eigen::VectorXd phase;       // S F
+    Eigen::VectorXd task_phase;  // per task: omega[:, 1:] u_task + phase
+    double amplitude = 0.0;      // sf sqrt(2 / F)
   };
 
   void Evaluate(int only, const double* xi, int count) {
@@ -329,6 +363,33 @@ class GpPredictor final : public CandidatePredictor {
           j.dk.topRows(count) * j.aug.middleCols(first, cols);
       ddout_.topLeftCorner(count, cols).noalias() =
           j.ddk.topRows(count) * j.aug.middleCols(first, cols);
+      // Prior-sample parts of the sample candidates (c >= 1).
+      for (int c = 0; c < cols && features_ > 0; ++c) {
+        const int sample = first + c;
+        if (sample == 0) continue;
+        const int f0 = (sample - 1) * features_;
+        for (int g = 0; g < count; ++g) {
+          const double a = xi[g] * w0;
+          double h = 0.0, dh = 0.0, ddh = 0.0;
+          for (int q = f0; q < f0 + features_; ++q) {
+            const double om = j.omega(q, 0) * w0;  // d theta / d xi
+            const double theta = j.omega(q, 0) * a + j.task_phase(q);
+            double sn, cs;
+            ::sincos(theta, &sn, &cs);
+            h += cs;
+            dh -= om * sn;
+            ddh -= om * om * cs;
+          }
+          h *= j.amplitude;
+          dh *= j.amplitude;
+          ddh *= j.amplitude;
+          const ocp::Derivatives2 sx =
+              j.boundary ? ocp::BoundaryScaling(xi[g]) : ocp::Derivatives2{1.0, 0.0, 0.0};
+          out_(g, c) += sx.value * h;
+          dout_(g, c) += sx.d1 * h + sx.value * dh;
+          ddout_(g, c) += sx.d2 * h + 2.0 * sx.d1 * dh + sx.value * ddh;
+        }
+      }
       const double sh = output_.shift(i), sc = output_.scale(i);
       for (int c = 0; c < cols; ++c) {
         for (int g = 0; g < count; ++g) {
@@ -340,7 +401,7 @@ class GpPredictor final : public CandidatePredictor {
     }
   }
 
-  int n_, samples_;
+  int n_, samples_, features_;
   Normalizer output_;
   std::vector<Joint> joints_;
   Eigen::MatrixXd out_, dout_, ddout_, kp_;
@@ -374,6 +435,8 @@ bool PlannerOptions::IsValid(std::string* error) const {
   std::ostringstream os;
   if (samples < 0)
     os << "samples = " << samples << " must be >= 0";
+  else if (prior_features < 0)
+    os << "prior_features = " << prior_features << " must be >= 0";
   else if (score_intervals < 1)
     os << "score_intervals = " << score_intervals << " must be >= 1";
   else if (!(output_rate_hz >= 0.0) || !std::isfinite(output_rate_hz))
@@ -412,7 +475,8 @@ Planner::Planner(const dynamics::Model& model, const GpRegressor& gp, const Plan
   residual_ = gp.kind == TargetKind::kResidual;
   Init(gp.robot, gp.nv());
   if (status_ == PlanStatus::kOk) {
-    predictor_ = std::make_unique<GpPredictor>(gp, options_.samples, options_.seed, capacity_);
+    predictor_ = std::make_unique<GpPredictor>(gp, options_.samples, options_.prior_features,
+                                               options_.seed, capacity_);
     result_.energies.resize(predictor_->num_candidates());
   }
 }

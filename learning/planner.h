@@ -13,14 +13,16 @@
 //                deviation, at the score nodes (per joint, rad); the scalar summary is the root
 //                mean square over nodes and joints.
 //
-// GP posterior samples are functions of the input, f_s(x) = k(x, Z) (alpha + W eps_s) with
-// W W^T = Sigma^-1 (svgp.h) and eps_s ~ N(0, I) drawn once from `seed` when the planner is
-// built: draws of the inducing outputs from q(u), mapped through the GP's conditional mean. They
-// are exact smooth functions with exact xi-derivatives (through the derivative kernel), vanish
-// with their first derivative at xi = 0 and 1 for the boundary kernel, and their spread is the
-// inducing-point part k_xm Sigma^-1 k_mx of the posterior variance (the conditional part
-// k_xx - Q_xx, which no smooth sample path resolves, is left out; the reported standard
-// deviation includes it).
+// GP posterior samples are functions of the input, drawn once from `seed` when the planner is
+// built, by pathwise conditioning of a prior sample (Wilson et al. 2020):
+//     f_s(x) = g_s(x) + k(x, Z) Kmm^-1 (u_s - g_s(Z)),   u_s ~ q(u),
+// g_s(x) = s(xi) h_s(x) a prior draw with h_s from `prior_features` random Fourier features of
+// the RBF part. They are smooth with exact xi-derivatives, vanish with their first derivative at
+// xi = 0 and 1 (every term carries s), and their spread approaches the full posterior variance
+// as the feature count grows (far from the data it is the prior's). With prior_features = 0 the
+// samples are the inducing part only, k(x, Z) Kmm^-1 u_s, whose spread k_xm Sigma^-1 k_mx
+// vanishes far from the inducing points. The reported standard deviation is always the exact
+// posterior one.
 //
 // Real time: after construction Plan() allocates nothing, throws nothing, and returns a status
 // for bad input (sizes, NaN, tf <= 0, joints outside their limits, a model for another robot).
@@ -45,6 +47,7 @@ namespace ecotraj::learning {
 struct PlannerOptions {
   int samples = 10;            ///< GP posterior samples (ignored for ensembles); >= 0
   unsigned seed = 1;           ///< draws the GP sample functions
+  int prior_features = 32;     ///< random Fourier features per GP prior sample; >= 0
   int score_intervals = 4;     ///< Gauss intervals (8 nodes each) of the energy score; >= 1
   double output_rate_hz = 0;   ///< > 0: the best candidate is sampled at this rate into the result
   double max_duration_s = 30;  ///< output capacity: tasks longer than this are refused when

@@ -235,24 +235,43 @@ TEST_F(PlannerTest, GpMeanAndStdAreThePosteriors) {
   }
 }
 
-// The sample functions are draws of the inducing outputs from q(u): their mean over many draws
-// is the posterior mean and their variance the inducing part k_xm Sigma^-1 k_mx of the posterior
-// variance, computed here from the fitted state directly.
-TEST_F(PlannerTest, GpSamplesHaveThePosteriorInducingSpread) {
-  PlannerOptions o;
-  o.samples = 4000;
-  Planner gp(robot_->model, *gp_, o);
-  const ocp::Task task = Tasks(1, 1.0, 18).front();
-  ASSERT_EQ(gp.Plan(task), PlanStatus::kOk);
-  const double t = 0.4 * task.tf;
-  Eigen::MatrixXd q(2, 1), v(2, 1), a(2, 1);
-  Eigen::MatrixXd all(2, o.samples);
-  for (int c = 1; c <= o.samples; ++c) {
+// Empirical mean and variance of GP sample candidates at one point (joint j), minus the prior.
+struct SampleMoments {
+  Eigen::Vector2d mean, var;
+};
+SampleMoments Moments(const Planner& gp, const ocp::Task& task, double t, int samples) {
+  Eigen::MatrixXd q(2, 1), v(2, 1), a(2, 1), all(2, samples);
+  for (int c = 1; c <= samples; ++c) {
     gp.EvaluateCandidate(c, &t, 1, q, v, a);
     all.col(c - 1) = q.col(0);
   }
+  const ocp::CubicPrior prior(task.q0, task.qf, task.tf);
+  Eigen::VectorXd p(2), pv(2), pa(2);
+  prior.Evaluate(t, p, pv, pa);
+  SampleMoments m;
+  for (int j = 0; j < 2; ++j) {
+    const double mean = all.row(j).mean();
+    m.mean(j) = mean - p(j);
+    m.var(j) = (all.row(j).array() - mean).square().sum() / (samples - 1);
+  }
+  return m;
+}
+
+// Without prior features the sample functions are draws of the inducing outputs from q(u): their
+// mean over many draws is the posterior mean and their variance the inducing part
+// k_xm Sigma^-1 k_mx of the posterior variance, computed here from the fitted state directly.
+TEST_F(PlannerTest, GpInducingSamplesHaveThePosteriorInducingSpread) {
+  PlannerOptions o;
+  o.samples = 4000;
+  o.prior_features = 0;
+  Planner gp(robot_->model, *gp_, o);
+  const ocp::Task task = Tasks(1, 1.0, 18).front();
+  ASSERT_EQ(gp.Plan(task), PlanStatus::kOk);
+  const SampleMoments m = Moments(gp, task, 0.4 * task.tf, o.samples);
   Eigen::RowVectorXd x(6);
   x << 0.4, task.q0.transpose(), task.qf.transpose(), task.tf;
+  Eigen::VectorXd pm, ps;
+  gp_->Predict(0.4, task.q0, task.qf, task.tf, &pm, &ps);
   for (int j = 0; j < 2; ++j) {
     const SvgpState s = gp_->joints[j].State();
     const BoundaryKernel kernel(gp_->input, s.hyperparameters);
@@ -261,16 +280,29 @@ TEST_F(PlannerTest, GpSamplesHaveThePosteriorInducingSpread) {
     const Eigen::MatrixXd y = l.matrixL().solve(kxm.transpose());
     const double var_u = gp_->output.scale(j) * gp_->output.scale(j) *
                          y.col(0).dot(Eigen::LLT<Eigen::MatrixXd>(s.b).solve(y.col(0)));
-    const double mean = all.row(j).mean();
-    const double var = (all.row(j).array() - mean).square().sum() / (o.samples - 1);
+    EXPECT_NEAR(m.mean(j), pm(j), 5.0 * std::sqrt(var_u / o.samples) + 1e-12);
+    EXPECT_NEAR(m.var(j), var_u, 0.1 * var_u + 1e-15);
+    EXPECT_LE(var_u, ps(j) * ps(j) * (1.0 + 1e-9));
+  }
+}
+
+// With prior features (pathwise conditioning) the spread approaches the full posterior variance,
+// inside the data and far from it (where it is the prior's), and the mean stays the posterior's.
+TEST_F(PlannerTest, GpPathwiseSamplesHaveThePosteriorSpread) {
+  PlannerOptions o;
+  o.samples = 1000;
+  o.prior_features = 300;
+  Planner gp(robot_->model, *gp_, o);
+  for (double spread : {1.0, 3.0}) {
+    const ocp::Task task = Tasks(1, spread, 21).front();
+    ASSERT_EQ(gp.Plan(task), PlanStatus::kOk);
+    const SampleMoments m = Moments(gp, task, 0.4 * task.tf, o.samples);
     Eigen::VectorXd pm, ps;
     gp_->Predict(0.4, task.q0, task.qf, task.tf, &pm, &ps);
-    const ocp::CubicPrior prior(task.q0, task.qf, task.tf);
-    Eigen::VectorXd p(2), pv(2), pa(2);
-    prior.Evaluate(t, p, pv, pa);
-    EXPECT_NEAR(mean - p(j), pm(j), 5.0 * std::sqrt(var_u / o.samples) + 1e-12);
-    EXPECT_NEAR(var, var_u, 0.1 * var_u + 1e-15);
-    EXPECT_LE(var_u, ps(j) * ps(j) * (1.0 + 1e-9));
+    for (int j = 0; j < 2; ++j) {
+      EXPECT_NEAR(m.var(j), ps(j) * ps(j), 0.15 * ps(j) * ps(j)) << spread;
+      EXPECT_NEAR(m.mean(j), pm(j), 5.0 * ps(j) / std::sqrt(o.samples)) << spread;
+    }
   }
 }
 
