@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <random>
 #include <vector>
 
@@ -23,10 +24,6 @@ Eigen::MatrixXd Jittered(const Eigen::MatrixXd& kmm) {
   Eigen::MatrixXd k = kmm;
   k.diagonal().array() += kJitter * std::max(kmm.diagonal().maxCoeff(), 1e-300);
   return k;
-}
-
-Eigen::LLT<Eigen::MatrixXd> KmmCholesky(const Eigen::MatrixXd& kmm, double /*sf2*/) {
-  return Eigen::LLT<Eigen::MatrixXd>(Jittered(kmm));
 }
 
 }  // namespace
@@ -83,27 +80,97 @@ Eigen::MatrixXd BoundaryKernel::Matrix(const Eigen::MatrixXd& a, const Eigen::Ma
   return k;
 }
 
-double CollapsedBound(const Normalizer& input, const Eigen::MatrixXd& x, const Eigen::VectorXd& y,
-                      const Eigen::MatrixXd& z, const GpHyperparameters& h) {
+namespace {
+
+// F and, when `gradient` is not null, its gradient (see CollapsedBoundGradient in the header).
+double BoundAndGradient(const Normalizer& input, const Eigen::MatrixXd& x, const Eigen::VectorXd& y,
+                        const Eigen::MatrixXd& z, const GpHyperparameters& h,
+                        Eigen::VectorXd* gradient) {
   const BoundaryKernel kernel(input, h);
-  const double sn2 = std::exp(h.log_noise_variance), sn = std::sqrt(sn2);
+  const double sn2 = std::exp(h.log_noise_variance), sn = std::sqrt(sn2), beta = 1.0 / sn2;
+  const double sf2 = std::exp(h.log_signal_variance);
   const int n = static_cast<int>(x.rows()), m = static_cast<int>(z.rows());
-  const Eigen::LLT<Eigen::MatrixXd> l =
-      KmmCholesky(kernel.Matrix(z, z), std::exp(h.log_signal_variance));
-  if (l.info() != Eigen::Success) return -std::numeric_limits<double>::infinity();
-  const Eigen::MatrixXd a = l.matrixL().solve(kernel.Matrix(z, x)) / sn;  // M x N
+  const int d = static_cast<int>(x.cols());
+  const double kInf = std::numeric_limits<double>::infinity();
+  const Eigen::MatrixXd kmm = Jittered(kernel.Matrix(z, z));
+  const Eigen::LLT<Eigen::MatrixXd> l(kmm);
+  if (l.info() != Eigen::Success) return -kInf;
+  const Eigen::MatrixXd kmn = kernel.Matrix(z, x);
+  Eigen::MatrixXd a = kmn;  // A = L^-1 Kmn / sn (M x N)
+  l.matrixL().solveInPlace(a);
+  a /= sn;
   Eigen::MatrixXd b = Eigen::MatrixXd::Identity(m, m);
-  b.noalias() += a * a.transpose();
+  b.selfadjointView<Eigen::Lower>().rankUpdate(a);
+  b.triangularView<Eigen::StrictlyUpper>() = b.transpose();
   const Eigen::LLT<Eigen::MatrixXd> lb(b);
-  if (lb.info() != Eigen::Success) return -std::numeric_limits<double>::infinity();
-  const Eigen::VectorXd c = lb.matrixL().solve(a * y) / sn;
+  if (lb.info() != Eigen::Success) return -kInf;
+  const Eigen::VectorXd ay = a * y;
+  const Eigen::VectorXd c = lb.matrixL().solve(ay) / sn;
   double log_det = n * std::log(sn2);
   for (int i = 0; i < m; ++i) log_det += 2.0 * std::log(lb.matrixLLT()(i, i));
   const double quad = y.squaredNorm() / sn2 - c.squaredNorm();
-  double trace = 0.0;
-  for (int i = 0; i < n; ++i) trace += kernel(x.row(i), x.row(i));  // k(x, x) = sf^2 s(xi)^2
-  trace -= sn2 * a.squaredNorm();
-  return -0.5 * n * std::log(2.0 * M_PI) - 0.5 * log_det - 0.5 * quad - 0.5 * trace / sn2;
+  // tr Knn: k(x, x) = sf^2 s(xi)^2 (sf^2 without the boundary scaling).
+  double trace_knn = 0.0;
+  for (int i = 0; i < n; ++i) {
+    trace_knn += h.boundary_scaling ? sf2 * std::pow(ocp::BoundaryScaling(x(i, 0)).value, 2) : sf2;
+  }
+  const double trace = trace_knn - sn2 * a.squaredNorm();
+  const double bound =
+      -0.5 * n * std::log(2.0 * M_PI) - 0.5 * log_det - 0.5 * quad - 0.5 * trace / sn2;
+  if (gradient == nullptr || !std::isfinite(bound)) return bound;
+
+  const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(m, m);
+  const Eigen::MatrixXd b_inv = lb.solve(identity);
+  const Eigen::VectorXd bay = lb.solve(ay);           // B^-1 A y
+  const Eigen::VectorXd r = y - a.transpose() * bay;  // y - beta Knm v
+  const Eigen::VectorXd w = l.matrixU().solve(bay);   // L^-T B^-1 A y = v / sn
+  // dF/dKmn = (dF/dKnm)^T = sn^-1 L^-T (I - B^-1) A + beta^2 sn w r^T (M x N).
+  Eigen::MatrixXd g_mn = l.matrixU().solve(identity - b_inv) * a / sn;
+  g_mn.noalias() += (beta * beta * sn) * w * r.transpose();
+  // dF/dKmm = L^-T S L^-1 - beta^2 v v^T / 2 with S = I - B^-1 / 2 - B / 2 (symmetric).
+  const Eigen::MatrixXd ls = l.matrixU().solve(identity - 0.5 * b_inv - 0.5 * b);  // L^-T S
+  Eigen::MatrixXd g_mm = l.matrixU().solve(ls.transpose()).transpose();
+  g_mm.noalias() -= (0.5 * beta * beta * sn2) * w * w.transpose();
+  // W = dF/dK o K for both kernel matrices. Kmm carries its jitter: only its diagonal differs,
+  // where the distances below vanish, and the jitter is proportional to sf^2.
+  const Eigen::MatrixXd w_mn = g_mn.cwiseProduct(kmn);
+  const Eigen::MatrixXd w_mm = g_mm.cwiseProduct(kmm);
+  // Scaled inputs u = (x - shift) / (scale l), so dk/dlog l_j = k (u1_j - u2_j)^2 and
+  //     sum_ab W_ab (u_aj - u_bj)^2 = sum_a (W 1)_a u_aj^2 + sum_b (W^T 1)_b u_bj^2
+  //                                   - 2 sum_a u_aj (W U_b)_aj.
+  const Eigen::RowVectorXd inv_length =
+      (input.scale.array() * h.log_lengthscales.array().exp()).inverse().matrix().transpose();
+  const Eigen::MatrixXd ux =
+      (x.rowwise() - input.shift.transpose()).array().rowwise() * inv_length.array();
+  const Eigen::MatrixXd uz =
+      (z.rowwise() - input.shift.transpose()).array().rowwise() * inv_length.array();
+  auto distance_term = [](const Eigen::MatrixXd& wab, const Eigen::MatrixXd& ua,
+                          const Eigen::MatrixXd& ub) -> Eigen::VectorXd {
+    const Eigen::VectorXd row_sum = wab.rowwise().sum(), col_sum = wab.colwise().sum();
+    const Eigen::MatrixXd wub = wab * ub;
+    return ua.array().square().matrix().transpose() * row_sum +
+           ub.array().square().matrix().transpose() * col_sum -
+           2.0 * ua.cwiseProduct(wub).colwise().sum().transpose();
+  };
+  gradient->resize(d + 2);
+  gradient->head(d) = distance_term(w_mn, uz, ux) + distance_term(w_mm, uz, uz);
+  (*gradient)(d) = w_mn.sum() + w_mm.sum() - 0.5 * beta * trace_knn;  // dk/dlog sf^2 = k
+  (*gradient)(d + 1) =
+      -0.5 * (n - 2.0 * m + b.trace() + b_inv.trace()) + 0.5 * beta * (r.squaredNorm() + trace_knn);
+  return bound;
+}
+
+}  // namespace
+
+double CollapsedBound(const Normalizer& input, const Eigen::MatrixXd& x, const Eigen::VectorXd& y,
+                      const Eigen::MatrixXd& z, const GpHyperparameters& h) {
+  return BoundAndGradient(input, x, y, z, h, nullptr);
+}
+
+double CollapsedBoundGradient(const Normalizer& input, const Eigen::MatrixXd& x,
+                              const Eigen::VectorXd& y, const Eigen::MatrixXd& z,
+                              const GpHyperparameters& h, Eigen::VectorXd* gradient) {
+  return BoundAndGradient(input, x, y, z, h, gradient);
 }
 
 void Svgp::Fit(const Normalizer& input, const Eigen::MatrixXd& x, const Eigen::VectorXd& y,
@@ -170,6 +237,10 @@ void Svgp::MeanWithXiDerivatives(const Eigen::Ref<const Eigen::RowVectorXd>& x, 
   }
 }
 
+Eigen::VectorXd Svgp::Means(const Eigen::MatrixXd& x) const {
+  return BoundaryKernel(input_, h_).Matrix(x, z_) * alpha_;
+}
+
 Eigen::MatrixXd Svgp::Covariance(const Eigen::MatrixXd& x) const {
   const BoundaryKernel kernel(input_, h_);
   const Eigen::MatrixXd w = kmm_llt_.matrixL().solve(kernel.Matrix(z_, x));
@@ -203,37 +274,34 @@ Eigen::MatrixXd Svgp::Samples(const Eigen::MatrixXd& x, int count, unsigned seed
 
 namespace {
 
+// -F / N over (log l, log sf^2, log sn^2) for Ceres, with the analytic gradient.
 class NegativeBound : public ceres::FirstOrderFunction {
  public:
   NegativeBound(const Normalizer& input, const Eigen::MatrixXd& x, const Eigen::VectorXd& y,
                 const Eigen::MatrixXd& z, bool boundary)
       : input_(input), x_(x), y_(y), z_(z), d_(static_cast<int>(x.cols())), boundary_(boundary) {}
-  double Value(const double* p) const {
-    GpHyperparameters h;
-    h.log_lengthscales = Eigen::Map<const Eigen::VectorXd>(p, d_);
-    h.log_signal_variance = p[d_];
-    h.log_noise_variance = p[d_ + 1];
-    h.boundary_scaling = boundary_;
-    return -CollapsedBound(input_, x_, y_, z_, h) / x_.rows();
-  }
   bool Evaluate(const double* p, double* cost, double* gradient) const override {
-    *cost = Value(p);
-    if (!std::isfinite(*cost)) return false;
+    const GpHyperparameters h = Unpack(p, d_, boundary_);
+    Eigen::VectorXd g;
+    const double f = BoundAndGradient(input_, x_, y_, z_, h, gradient ? &g : nullptr);
+    if (!std::isfinite(f)) return false;
+    *cost = -f / x_.rows();
     if (gradient) {
-      std::vector<double> q(p, p + NumParameters());
-      for (int i = 0; i < NumParameters(); ++i) {
-        const double step = 1e-5;
-        q[i] = p[i] + step;
-        const double fp = Value(q.data());
-        q[i] = p[i] - step;
-        const double fm = Value(q.data());
-        q[i] = p[i];
-        gradient[i] = (fp - fm) / (2.0 * step);
-      }
+      if (!g.allFinite()) return false;
+      Eigen::Map<Eigen::VectorXd>(gradient, d_ + 2) = -g / x_.rows();
     }
     return true;
   }
   int NumParameters() const override { return d_ + 2; }
+
+  static GpHyperparameters Unpack(const double* p, int d, bool boundary) {
+    GpHyperparameters h;
+    h.log_lengthscales = Eigen::Map<const Eigen::VectorXd>(p, d);
+    h.log_signal_variance = p[d];
+    h.log_noise_variance = p[d + 1];
+    h.boundary_scaling = boundary;
+    return h;
+  }
 
  private:
   const Normalizer& input_;
@@ -248,31 +316,58 @@ class NegativeBound : public ceres::FirstOrderFunction {
 
 GpFitReport FitGpHyperparameters(const Normalizer& input, const Eigen::MatrixXd& x,
                                  const Eigen::VectorXd& y, const Eigen::MatrixXd& z,
-                                 GpHyperparameters* h, Svgp* gp, int max_iterations) {
+                                 const GpFitOptions& options, GpHyperparameters* h, Svgp* gp) {
   const auto start = std::chrono::steady_clock::now();
-  const int d = static_cast<int>(x.cols());
-  std::vector<double> p(d + 2);
-  for (int i = 0; i < d; ++i) p[i] = h->log_lengthscales(i);
-  p[d] = h->log_signal_variance;
-  p[d + 1] = h->log_noise_variance;
+  const int d = static_cast<int>(x.cols()), n = static_cast<int>(x.rows());
   GpFitReport report;
   report.initial_bound = CollapsedBound(input, x, y, z, *h);
-  ceres::GradientProblem problem(new NegativeBound(input, x, y, z, h->boundary_scaling));
-  ceres::GradientProblemSolver::Options options;
-  options.line_search_direction_type = ceres::LBFGS;
-  options.max_num_iterations = max_iterations;
-  options.logging_type = ceres::SILENT;
-  ceres::GradientProblemSolver::Summary summary;
-  ceres::Solve(options, problem, p.data(), &summary);
-  h->log_lengthscales = Eigen::Map<const Eigen::VectorXd>(p.data(), d);
-  h->log_signal_variance = p[d];
-  h->log_noise_variance = p[d + 1];
+  // The rows the hyperparameters are fitted on: all, or a seeded random subset.
+  Eigen::MatrixXd x_fit;
+  Eigen::VectorXd y_fit;
+  const bool subset = options.hyperparameter_rows > 0 && options.hyperparameter_rows < n;
+  if (subset) {
+    std::vector<int> rows(n);
+    std::iota(rows.begin(), rows.end(), 0);
+    std::mt19937 rng(options.seed);
+    std::shuffle(rows.begin(), rows.end(), rng);
+    rows.resize(options.hyperparameter_rows);
+    std::sort(rows.begin(), rows.end());
+    x_fit = x(rows, Eigen::all);
+    y_fit = y(rows);
+  }
+  const Eigen::MatrixXd& xf = subset ? x_fit : x;
+  const Eigen::VectorXd& yf = subset ? y_fit : y;
+  report.fit_rows = static_cast<int>(xf.rows());
+  std::vector<double> p(d + 2);
+  Eigen::Map<Eigen::VectorXd>(p.data(), d) = h->log_lengthscales;
+  p[d] = h->log_signal_variance;
+  p[d + 1] = h->log_noise_variance;
+  if (options.max_iterations > 0) {
+    ceres::GradientProblem problem(new NegativeBound(input, xf, yf, z, h->boundary_scaling));
+    ceres::GradientProblemSolver::Options solver;
+    solver.line_search_direction_type = ceres::LBFGS;
+    solver.max_num_iterations = options.max_iterations;
+    solver.logging_type = ceres::SILENT;
+    ceres::GradientProblemSolver::Summary summary;
+    ceres::Solve(solver, problem, p.data(), &summary);
+    report.iterations = static_cast<int>(summary.iterations.size()) - 1;
+    report.message = summary.message;
+  } else {
+    report.message = "no iterations requested";
+  }
+  *h = NegativeBound::Unpack(p.data(), d, h->boundary_scaling);
   gp->Fit(input, x, y, z, *h);
-  report.iterations = static_cast<int>(summary.iterations.size()) - 1;
   report.final_bound = gp->bound();
-  report.message = summary.message;
   report.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
+}
+
+GpFitReport FitGpHyperparameters(const Normalizer& input, const Eigen::MatrixXd& x,
+                                 const Eigen::VectorXd& y, const Eigen::MatrixXd& z,
+                                 GpHyperparameters* h, Svgp* gp, int max_iterations) {
+  GpFitOptions options;
+  options.max_iterations = max_iterations;
+  return FitGpHyperparameters(input, x, y, z, options, h, gp);
 }
 
 }  // namespace ecotraj::learning

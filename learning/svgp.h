@@ -12,7 +12,10 @@
 // With Z equal to the training inputs this is the exact GP posterior. The hyperparameters
 // (log l_j, log sf^2, log sn^2) maximise the collapsed bound
 //     F = log N(y | 0, Qnn + sn^2 I) - tr(Knn - Qnn) / (2 sn^2),   Qnn = Knm Kmm^-1 Kmn,
-// with Ceres (GradientProblemSolver, L-BFGS, central-difference gradient); Z stays fixed.
+// with Ceres (GradientProblemSolver, L-BFGS) and its analytic gradient (CollapsedBoundGradient);
+// Z stays fixed (the callers draw it as a seeded random subset of the training rows). The
+// hyperparameters may be fitted on a seeded subset of the rows (GpFitOptions::hyperparameter_rows);
+// q(u) is then computed on all rows.
 #pragma once
 
 #include <Eigen/Cholesky>
@@ -77,6 +80,8 @@ class Svgp {
   /// The mean and its first two xi-derivatives (exact, through derivative kernels).
   void MeanWithXiDerivatives(const Eigen::Ref<const Eigen::RowVectorXd>& x, double* m, double* dm,
                              double* ddm) const;
+  /// Posterior means at the rows of x (N x d raw inputs), batched; N entries.
+  Eigen::VectorXd Means(const Eigen::MatrixXd& x) const;
   /// Joint posterior covariance over the rows of x.
   Eigen::MatrixXd Covariance(const Eigen::MatrixXd& x) const;
   /// `count` posterior samples over the rows of x (columns of the result), seeded. Points of zero
@@ -100,18 +105,51 @@ class Svgp {
   double bound_ = 0.0;
 };
 
-/// Collapsed bound F for hyperparameters (used by the fit and its tests).
+/// Collapsed bound F for hyperparameters (used by the fit and its tests); -inf when Kmm or
+/// I + sn^-2 L^-1 Kmn Knm L^-T is not numerically positive definite.
 double CollapsedBound(const Normalizer& input, const Eigen::MatrixXd& x, const Eigen::VectorXd& y,
                       const Eigen::MatrixXd& z, const GpHyperparameters& h);
 
-struct GpFitReport {
-  int iterations = 0;
-  double initial_bound = 0.0, final_bound = 0.0, time_s = 0.0;
-  std::string message;
+/// F and its exact gradient with respect to the fitted hyperparameters, in the order
+///     (log l_1, ..., log l_d, log sf^2, log sn^2)   (d + 2 entries, resized),
+/// the jitter of Kmm (1e-8 times its largest diagonal entry, proportional to sf^2) included.
+/// With Kmm = L L^T, A = sn^-1 L^-1 Kmn, B = I + A A^T, beta = sn^-2 and r = y - A^T B^-1 A y:
+///     dF/dKnm = sn^-1 A^T (I - B^-1) L^-1 + beta^2 r v^T,   v = Sigma^-1 Kmn y,
+///     dF/dKmm = L^-T (I - B^-1 / 2 - B / 2) L^-1 - beta^2 v v^T / 2,
+///     dF/d diag Knn = -beta / 2,
+///     dF/dlog sn^2 = -(N - 2M + tr B + tr B^-1) / 2 + beta (|r|^2 + tr Knn) / 2,
+/// chained through dk/dlog l_j = k (x~1_j - x~2_j)^2 / l_j^2 and dk/dlog sf^2 = k.
+/// O(N M^2 + N M d) time, O(N M) memory. Returns -inf (gradient unspecified) where
+/// CollapsedBound does.
+double CollapsedBoundGradient(const Normalizer& input, const Eigen::MatrixXd& x,
+                              const Eigen::VectorXd& y, const Eigen::MatrixXd& z,
+                              const GpHyperparameters& h, Eigen::VectorXd* gradient);
+
+struct GpFitOptions {
+  int max_iterations = 100;  ///< L-BFGS iterations
+  /// Rows the hyperparameters are fitted on: 0 or >= N means all rows, otherwise a seeded random
+  /// subset of this many rows (samples along a trajectory are densely correlated, so a few
+  /// thousand rows spread over all trajectories determine the hyperparameters). q(u) and the
+  /// reported bounds always use all rows.
+  int hyperparameter_rows = 0;
+  unsigned seed = 1;  ///< draws the subset
 };
 
-/// Maximises the collapsed bound over the hyperparameters with Ceres, starting from `h`, then
-/// fits q(u). Z fixed.
+struct GpFitReport {
+  int iterations = 0;
+  int fit_rows = 0;  ///< rows the hyperparameters were fitted on
+  /// F on all rows at the initial and the fitted hyperparameters.
+  double initial_bound = 0.0, final_bound = 0.0, time_s = 0.0;
+  std::string message;  ///< Ceres' termination message
+};
+
+/// Maximises the collapsed bound over the hyperparameters with Ceres (L-BFGS, analytic gradient
+/// of -F / N), starting from `h`, then fits q(u) on all rows. Z fixed. On return `h` holds the
+/// fitted hyperparameters (the best point Ceres reached).
+GpFitReport FitGpHyperparameters(const Normalizer& input, const Eigen::MatrixXd& x,
+                                 const Eigen::VectorXd& y, const Eigen::MatrixXd& z,
+                                 const GpFitOptions& options, GpHyperparameters* h, Svgp* gp);
+/// The same on all rows with `max_iterations` L-BFGS iterations.
 GpFitReport FitGpHyperparameters(const Normalizer& input, const Eigen::MatrixXd& x,
                                  const Eigen::VectorXd& y, const Eigen::MatrixXd& z,
                                  GpHyperparameters* h, Svgp* gp, int max_iterations = 100);

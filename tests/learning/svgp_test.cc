@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -130,6 +131,55 @@ TEST(Svgp, MeanXiDerivativesMatchFiniteDifferences) {
     gp.MeanWithXiDerivatives(xm, &mm, &dmm, &ddmm);
     EXPECT_NEAR(dm, (mp - mm) / (2 * h), 1e-6 * std::max(1.0, std::abs(dm)));
     EXPECT_NEAR(ddm, (dmp - dmm) / (2 * h), 1e-5 * std::max(1.0, std::abs(ddm)));
+  }
+}
+
+// Finite differences of F against CollapsedBoundGradient at seeded random hyperparameters, with
+// and without the boundary scaling, with inducing points a subset of the rows and apart from them.
+TEST(Svgp, AnalyticBoundGradientMatchesFiniteDifferences) {
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 40; ++trial) {
+    const bool boundary = trial % 2 == 0;
+    const unsigned seed = 100 + trial;
+    SCOPED_TRACE("trial " + std::to_string(trial) + " seed " + std::to_string(seed) +
+                 (boundary ? " boundary" : " plain"));
+    const Problem p = MakeProblem(5, 8, seed);
+    // Inducing inputs: rows of the data for even trials, perturbed rows for odd ones.
+    Eigen::MatrixXd z = p.x.topRows(12 + trial % 7);
+    if (trial % 4 >= 2) {
+      for (int i = 0; i < z.rows(); ++i) {
+        z(i, 0) = std::clamp(z(i, 0) + 0.05 * u(rng), 0.0, 1.0);
+        for (int j = 1; j < 4; ++j) z(i, j) += 0.1 * u(rng);
+      }
+    }
+    GpHyperparameters h = RandomHyper(&rng);
+    for (int i = 0; i < 4; ++i) h.log_lengthscales(i) = u(rng);
+    h.boundary_scaling = boundary;
+    if (!boundary) h.log_signal_variance = u(rng);  // plain RBF: prior variance sf^2 itself
+    h.log_noise_variance = std::log(1e-3) + 2.0 * u(rng);
+    Eigen::VectorXd g;
+    const double f = CollapsedBoundGradient(p.input, p.x, p.y, z, h, &g);
+    ASSERT_TRUE(std::isfinite(f));
+    EXPECT_EQ(f, CollapsedBound(p.input, p.x, p.y, z, h));
+    ASSERT_EQ(g.size(), 6);
+    auto bound_at = [&](int k, double step) {
+      GpHyperparameters q = h;
+      if (k < 4) q.log_lengthscales(k) += step;
+      if (k == 4) q.log_signal_variance += step;
+      if (k == 5) q.log_noise_variance += step;
+      return CollapsedBound(p.input, p.x, p.y, z, q);
+    };
+    // Five-point central differences with a step of 1e-3: F's rounding (Kmm's condition number
+    // reaches ~1e8 under the boundary kernel) dominates smaller steps.
+    for (int k = 0; k < 6; ++k) {
+      const double step = 1e-3;
+      const double numeric = (8.0 * (bound_at(k, step) - bound_at(k, -step)) -
+                              (bound_at(k, 2 * step) - bound_at(k, -2 * step))) /
+                             (12.0 * step);
+      EXPECT_NEAR(g(k), numeric, 1e-5 * std::max(1.0, std::abs(g(k))))
+          << "parameter " << k << " bound " << f;
+    }
   }
 }
 
