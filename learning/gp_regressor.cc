@@ -27,53 +27,131 @@ void GpRegressor::Predict(double xi, const Eigen::VectorXd& q0, const Eigen::Vec
   }
 }
 
+namespace {
+
+// `count` rows of x appended to z greedily by the largest Nystrom gap
+// g(x) = k(x, x) - k_xz Kzz^-1 k_zx under the kernel of h (pivoted Cholesky of Knn, O(N M count)).
+Eigen::MatrixXd AddInducing(const Normalizer& input, const GpHyperparameters& h,
+                            const Eigen::MatrixXd& x, const Eigen::MatrixXd& z, int count) {
+  const BoundaryKernel kernel(input, h);
+  Eigen::MatrixXd kzz = kernel.Matrix(z, z);
+  kzz.diagonal().array() += 1e-8 * std::max(kzz.diagonal().maxCoeff(), 1e-300);
+  const Eigen::LLT<Eigen::MatrixXd> l(kzz);
+  Eigen::MatrixXd a = kernel.Matrix(z, x);  // then L^-1 Kzx
+  l.matrixL().solveInPlace(a);
+  const int n = static_cast<int>(x.rows());
+  Eigen::VectorXd gap(n);
+  for (int i = 0; i < n; ++i) gap(i) = kernel(x.row(i), x.row(i)) - a.col(i).squaredNorm();
+  Eigen::MatrixXd c(n, 0);  // the pivoted Cholesky's new columns
+  Eigen::MatrixXd out = z;
+  for (int k = 0; k < count && k < n; ++k) {
+    int j;
+    if (gap.maxCoeff(&j) <= 0.0) break;
+    Eigen::VectorXd col = kernel.Matrix(x, x.row(j));
+    col.noalias() -= a.transpose() * a.col(j);
+    if (k > 0) col.noalias() -= c * c.row(j).transpose();
+    col /= std::sqrt(gap(j));
+    c.conservativeResize(Eigen::NoChange, k + 1);
+    c.col(k) = col;
+    gap -= col.cwiseAbs2();
+    gap(j) = 0.0;
+    out.conservativeResize(out.rows() + 1, Eigen::NoChange);
+    out.row(out.rows() - 1) = x.row(j);
+  }
+  return out;
+}
+
+}  // namespace
+
 GpTrainReport TrainGp(GpRegressor* gp, TargetKind kind, const ResidualDataset& train,
                       const ResidualDataset& test, const GpTrainOptions& options) {
   if (train.size() == 0) throw std::invalid_argument("TrainGp: empty training set");
-  if (options.inducing < 1 || options.max_iterations < 0) {
-    throw std::invalid_argument("TrainGp: inducing >= 1 and max_iterations >= 0 required");
+  if (options.inducing < 1 || options.max_iterations < 0 || options.hyperparameter_rows < 0 ||
+      options.added_inducing < 0 || options.initial_noise_variances.empty() ||
+      *std::min_element(options.initial_noise_variances.begin(),
+                        options.initial_noise_variances.end()) <= 0.0) {
+    throw std::invalid_argument(
+        "TrainGp: inducing >= 1, max_iterations, hyperparameter_rows, added_inducing >= 0 and "
+        "positive initial noise variances required");
   }
   const auto start = std::chrono::steady_clock::now();
   const int n = train.nv;
-  gp->kind = kind;
+  const int d = static_cast<int>(train.inputs.cols());
+  const Eigen::MatrixXd& target = kind == TargetKind::kResidual ? train.residual : train.q;
+  if (options.warm_start) {
+    if (gp->nv() != n || gp->kind != kind || gp->input.shift.size() != d ||
+        gp->output.shift.size() != n) {
+      throw std::invalid_argument("TrainGp: a warm start needs a regressor of this kind with " +
+                                  std::to_string(n) + " trained joints");
+    }
+  } else {
+    gp->kind = kind;
+    gp->input = Normalizer::Fit(train.inputs, false);
+    gp->output = Normalizer::Fit(target, kind == TargetKind::kResidual);
+  }
   gp->robot = train.robot;
   gp->data_hash = train.hash;
-  gp->input = Normalizer::Fit(train.inputs, false);
-  const Eigen::MatrixXd& target = kind == TargetKind::kResidual ? train.residual : train.q;
-  gp->output = Normalizer::Fit(target, kind == TargetKind::kResidual);
-  // Inducing inputs: a seeded random subset of the training rows.
-  std::vector<int> rows(train.size());
-  std::iota(rows.begin(), rows.end(), 0);
-  std::mt19937 rng(options.seed);
-  std::shuffle(rows.begin(), rows.end(), rng);
-  rows.resize(std::min<int>(options.inducing, train.size()));
-  std::sort(rows.begin(), rows.end());
-  Eigen::MatrixXd z(rows.size(), train.inputs.cols());
-  for (size_t k = 0; k < rows.size(); ++k) z.row(k) = train.inputs.row(rows[k]);
+  Eigen::MatrixXd z;
+  if (!options.warm_start) {
+    // Inducing inputs: a seeded random subset of the training rows.
+    std::vector<int> rows(train.size());
+    std::iota(rows.begin(), rows.end(), 0);
+    std::mt19937 rng(options.seed);
+    std::shuffle(rows.begin(), rows.end(), rng);
+    rows.resize(std::min<int>(options.inducing, train.size()));
+    std::sort(rows.begin(), rows.end());
+    z = train.inputs(rows, Eigen::all);
+  }
+  GpFitOptions fit;
+  fit.max_iterations = options.max_iterations;
+  fit.hyperparameter_rows = options.hyperparameter_rows;
+  fit.seed = options.seed + 1;  // a stream apart from the inducing draw
   GpTrainReport report;
+  std::vector<Svgp> previous = std::move(gp->joints);
   gp->joints.assign(n, Svgp());
   for (int i = 0; i < n; ++i) {
     const Eigen::VectorXd y = (target.col(i).array() - gp->output.shift(i)) / gp->output.scale(i);
-    GpHyperparameters h;
-    h.log_lengthscales = Eigen::VectorXd::Zero(train.inputs.cols());
+    if (options.warm_start) {
+      GpHyperparameters h = previous[i].hyperparameters();
+      z = options.added_inducing > 0 ? AddInducing(gp->input, h, train.inputs,
+                                                   previous[i].inducing(), options.added_inducing)
+                                     : previous[i].inducing();
+      report.joints.push_back(
+          FitGpHyperparameters(gp->input, train.inputs, y, z, fit, &h, &gp->joints[i]));
+      continue;
+    }
     // Normalised targets: unit variance overall; the boundary kernel's prior variance is
-    // sf^2 s(xi)^2 <= sf^2 / 256, so start with sf^2 = 256.
-    h.log_signal_variance = kind == TargetKind::kResidual ? std::log(256.0) : 0.0;
-    h.log_noise_variance = std::log(1e-4);
-    h.boundary_scaling = kind == TargetKind::kResidual;
-    report.joints.push_back(FitGpHyperparameters(gp->input, train.inputs, y, z, &h, &gp->joints[i],
-                                                 options.max_iterations));
+    // sf^2 s(xi)^2 <= sf^2 / 256, so sf^2 starts at 256. One fit per initial noise variance,
+    // the highest bound on all rows kept.
+    GpFitReport best;
+    double time_s = 0.0;
+    for (size_t start_index = 0; start_index < options.initial_noise_variances.size();
+         ++start_index) {
+      GpHyperparameters h;
+      h.log_lengthscales = Eigen::VectorXd::Zero(d);
+      h.log_signal_variance = kind == TargetKind::kResidual ? std::log(256.0) : 0.0;
+      h.log_noise_variance = std::log(options.initial_noise_variances[start_index]);
+      h.boundary_scaling = kind == TargetKind::kResidual;
+      Svgp candidate;
+      const GpFitReport r =
+          FitGpHyperparameters(gp->input, train.inputs, y, z, fit, &h, &candidate);
+      time_s += r.time_s;
+      if (start_index == 0 || r.final_bound > best.final_bound) {
+        best = r;
+        gp->joints[i] = candidate;
+      }
+    }
+    best.time_s = time_s;
+    report.joints.push_back(best);
   }
-  auto rmse = [&](const ResidualDataset& d) {
-    if (d.size() == 0) return 0.0;
-    const Eigen::MatrixXd& t = kind == TargetKind::kResidual ? d.residual : d.q;
+  auto rmse = [&](const ResidualDataset& data) {
+    if (data.size() == 0) return 0.0;
+    const Eigen::MatrixXd& t = kind == TargetKind::kResidual ? data.residual : data.q;
     double se = 0.0;
-    Eigen::VectorXd mean, std_dev;
-    for (int k = 0; k < d.size(); ++k) {
-      gp->Predict(d.inputs(k, 0), d.inputs.row(k).segment(1, n).transpose(),
-                  d.inputs.row(k).segment(1 + n, n).transpose(), d.inputs(k, 2 * n + 1), &mean,
-                  &std_dev);
-      se += (mean - t.row(k).transpose()).squaredNorm();
+    for (int i = 0; i < n; ++i) {
+      const Eigen::VectorXd mean =
+          (gp->output.scale(i) * gp->joints[i].Means(data.inputs)).array() + gp->output.shift(i);
+      se += (mean - t.col(i)).squaredNorm();
     }
     return std::sqrt(se / t.size());
   };

@@ -10,6 +10,8 @@
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <stdexcept>
+#include <vector>
 
 #include "learning/nn_ensemble.h"
 #include "tests/learning/synthetic_residuals.h"
@@ -58,6 +60,95 @@ TEST(GpRegressor, NaiveModelDoesNotVanishAtTheBoundaries) {
   Eigen::VectorXd mean, std_dev;
   gp.Predict(0.0, Eigen::Vector2d(0.3, -0.2), Eigen::Vector2d(-0.5, 0.4), 1.3, &mean, &std_dev);
   EXPECT_GT(std_dev.maxCoeff(), 1e-6);  // uncertain about q(0): no structural guarantee
+}
+
+// Synthetic residuals whose amplitude varies from task to task independently of the inputs, so a
+// task without data stays uncertain.
+ResidualDataset WithTaskAmplitudes(ResidualDataset d, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> amplitude(-2.0, 2.0);
+  std::vector<double> a(d.trajectory.back() + 1);
+  for (double& v : a) v = amplitude(rng);
+  for (int k = 0; k < d.size(); ++k) {
+    const Eigen::RowVectorXd r = a[d.trajectory[k]] * d.residual.row(k);
+    d.q.row(k) += r - d.residual.row(k);
+    d.residual.row(k) = r;
+  }
+  return d;
+}
+
+// Rows of `a` followed by the rows of `b` (b's trajectories renumbered after a's).
+ResidualDataset Concatenate(const ResidualDataset& a, const ResidualDataset& b) {
+  ResidualDataset c = a;
+  const int rows = a.size() + b.size();
+  c.inputs.conservativeResize(rows, Eigen::NoChange);
+  c.residual.conservativeResize(rows, Eigen::NoChange);
+  c.q.conservativeResize(rows, Eigen::NoChange);
+  c.inputs.bottomRows(b.size()) = b.inputs;
+  c.residual.bottomRows(b.size()) = b.residual;
+  c.q.bottomRows(b.size()) = b.q;
+  for (int t : b.trajectory) c.trajectory.push_back(a.trajectory.back() + 1 + t);
+  return c;
+}
+
+// Active learning: data added along a new task and a warm-start refit lower the posterior
+// variance there and move the mean toward the new targets; the normalisers and the inducing
+// inputs are kept (and, with added_inducing, extended).
+TEST(GpRegressor, WarmStartRefitOnAddedDataLearnsTheNewTask) {
+  const ResidualDataset base = WithTaskAmplitudes(Synthetic(10, 11), 1);
+  const ResidualDataset added = WithTaskAmplitudes(Synthetic(1, 12), 2);
+  const ResidualDataset enlarged = Concatenate(base, added);
+  GpRegressor gp;
+  GpTrainOptions options;
+  options.inducing = 60;
+  options.max_iterations = 40;
+  TrainGp(&gp, TargetKind::kResidual, base, ResidualDataset{}, options);
+  // Summed posterior variance and squared error of the mean over the new task's samples.
+  auto variance_and_error = [&](const GpRegressor& g, double* variance, double* error) {
+    *variance = *error = 0.0;
+    for (int k = 0; k < added.size(); ++k) {
+      const Eigen::RowVectorXd x = added.inputs.row(k);
+      Eigen::VectorXd mean, std_dev;
+      g.Predict(x(0), x.segment(1, 2).transpose(), x.segment(3, 2).transpose(), x(5), &mean,
+                &std_dev);
+      *variance += std_dev.squaredNorm();
+      *error += (mean - added.residual.row(k).transpose()).squaredNorm();
+    }
+  };
+  double variance_before, error_before;
+  variance_and_error(gp, &variance_before, &error_before);
+  ASSERT_GT(error_before, 1e-4);  // the new task is not predictable from the base data
+
+  options.warm_start = true;
+  options.max_iterations = 10;
+  for (int added_inducing : {0, 10}) {
+    SCOPED_TRACE("added_inducing " + std::to_string(added_inducing));
+    GpRegressor refit = gp;
+    options.added_inducing = added_inducing;
+    const GpTrainReport r = TrainGp(&refit, TargetKind::kResidual, enlarged, added, options);
+    double variance_after, error_after;
+    variance_and_error(refit, &variance_after, &error_after);
+    EXPECT_LT(variance_after, 0.5 * variance_before);
+    EXPECT_LT(error_after, 0.5 * error_before);
+    if (added_inducing > 0) {  // inducing inputs on the new task: its data pin it down
+      EXPECT_LT(variance_after, 1e-2 * variance_before);
+      EXPECT_LT(error_after, 1e-2 * error_before);
+    }
+    EXPECT_EQ(refit.input.shift, gp.input.shift);
+    EXPECT_EQ(refit.input.scale, gp.input.scale);
+    EXPECT_EQ(refit.output.scale, gp.output.scale);
+    for (int i = 0; i < refit.nv(); ++i) {
+      EXPECT_LE(r.joints[i].iterations, 10);
+      const Eigen::MatrixXd& z = refit.joints[i].inducing();
+      ASSERT_EQ(z.rows(), gp.joints[i].inducing().rows() + added_inducing);
+      EXPECT_EQ(z.topRows(gp.joints[i].inducing().rows()), gp.joints[i].inducing());
+    }
+  }
+  // A warm start needs a trained regressor of the same kind.
+  GpRegressor empty;
+  EXPECT_THROW(TrainGp(&empty, TargetKind::kResidual, enlarged, added, options),
+               std::invalid_argument);
+  EXPECT_THROW(TrainGp(&gp, TargetKind::kNaive, enlarged, added, options), std::invalid_argument);
 }
 
 TEST(GpRegressor, SaveLoadGivesIdenticalPredictionsAndRefusesEdits) {
