@@ -35,6 +35,9 @@ class TrainCommand : public Command {
     app_->add_option("--model", model_, "nn | naive-nn | gp | naive-gp")->required();
     app_->add_option("--inducing", gp_options_.inducing, "GP inducing points")
         ->capture_default_str();
+    app_->add_option("--gp-rows", gp_options_.hyperparameter_rows,
+                     "GP: training rows the hyperparameters are fitted on (seeded subset; 0: all)")
+        ->capture_default_str();
     app_->add_option("--out", out_, "model file to write")->required();
     app_->add_option("--members", members_, "ensemble size (default: the paper's per system)");
     app_->add_option("--hidden", hidden_, "hidden layer sizes, e.g. 50,50 (default: per system)");
@@ -79,6 +82,7 @@ class TrainCommand : public Command {
     if (members_ > 0) d.members = members_;
     if (weight_decay_ >= 0) d.weight_decay = weight_decay_;
     if (threads_ < 1) throw InputError("--threads must be >= 1");
+    if (gp_options_.hyperparameter_rows < 0) throw InputError("--gp-rows must be >= 0");
     learning::NnTrainOptions options = options_;
     options.weight_decay = d.weight_decay;
     learning::Split split;
@@ -108,8 +112,16 @@ class TrainCommand : public Command {
           << train.size() << " train / " << test.size() << " test samples (" << split_
           << " split)\n  mean RMSE: train " << report.train_rmse << " rad, test "
           << report.test_rmse << " rad (" << 100.0 * report.test_rmse / spread
-          << " % of the target's spread " << spread << " rad)\n  training time " << std::fixed
-          << std::setprecision(1) << report.time_s << " s; model written to " << out_ << "\n";
+          << " % of the target's spread " << spread << " rad)\n";
+      for (size_t i = 0; i < report.joints.size(); ++i) {
+        const learning::GpFitReport& j = report.joints[i];
+        out << std::defaultfloat << std::setprecision(6) << "  joint " << i + 1 << ": "
+            << j.iterations << " L-BFGS iterations on " << j.fit_rows << " rows, bound "
+            << j.initial_bound << " -> " << j.final_bound << ", " << std::fixed
+            << std::setprecision(1) << j.time_s << " s (" << j.message << ")\n";
+      }
+      out << "  training time " << std::fixed << std::setprecision(1) << report.time_s
+          << " s; model written to " << out_ << "\n";
       return 0;
     }
     learning::NnEnsemble ensemble;
