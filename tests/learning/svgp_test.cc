@@ -201,5 +201,35 @@ TEST(Svgp, CeresFitRaisesTheBoundAndPredicts) {
   EXPECT_LT(std::sqrt(se / ss), 0.1) << "relative test RMSE";
 }
 
+// Hyperparameters fitted on a seeded subset of the rows: q(u) and the reported bound use all rows.
+TEST(Svgp, FitOnARowSubsetKeepsQOfUOnAllRows) {
+  const Problem p = MakeProblem(10, 10, 23);
+  GpFitOptions options;
+  options.max_iterations = 60;
+  options.hyperparameter_rows = 50;
+  options.seed = 4;
+  GpHyperparameters h;
+  h.log_lengthscales = Eigen::VectorXd::Zero(4);
+  h.log_signal_variance = std::log(100.0);
+  h.log_noise_variance = std::log(1e-2);
+  const Eigen::MatrixXd z = p.x.topRows(40);
+  Svgp gp;
+  const GpFitReport r = FitGpHyperparameters(p.input, p.x, p.y, z, options, &h, &gp);
+  EXPECT_EQ(r.fit_rows, 50);
+  EXPECT_GT(r.iterations, 0);
+  EXPECT_GT(r.final_bound, r.initial_bound);
+  EXPECT_EQ(r.final_bound, CollapsedBound(p.input, p.x, p.y, z, h));
+  Svgp all_rows;
+  all_rows.Fit(p.input, p.x, p.y, z, h);
+  EXPECT_EQ(gp.bound(), all_rows.bound());
+  EXPECT_EQ(gp.Means(p.x), all_rows.Means(p.x));
+  const Problem test = MakeProblem(5, 10, 24);
+  const double relative = (gp.Means(test.x) - test.y).norm() / test.y.norm();
+  EXPECT_LT(relative, 0.1) << "relative test RMSE";
+  for (int i = 0; i < test.x.rows(); i += 7) {
+    EXPECT_NEAR(gp.Means(test.x.row(i))(0), gp.mean(test.x.row(i)), 1e-12);
+  }
+}
+
 }  // namespace
 }  // namespace ecotraj::learning
