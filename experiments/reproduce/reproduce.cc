@@ -616,6 +616,10 @@ class Chain {
       al.fine_tune.weight_decay = s_.weight_decay;
       al.refit.inducing = s_.inducing;
       al.refit.max_iterations = s_.gp_iterations;
+      // Add and refit: from the current hyperparameters, with inducing points at the new rows
+      // the current ones explain worst (without them far tasks would reduce no variance).
+      al.refit.warm_start = true;
+      al.refit.added_inducing = 5 * o_.al_k;
       learning::ResidualDataset train = train_, test = test_;
       learning::NnEnsemble nn = models_.nn;
       learning::GpRegressor g = models_.gp;

@@ -17,7 +17,8 @@
 //                     same tasks and the real-time limit tf/10; timing.png
 //     refine          share of the OCP's saving vs refine budget (iterations); refine.png
 //     active_learning Table IV: the `al_k` most uncertain outside tasks added, savings before and
-//                     after, against the OCP (GP refit, NN fine-tuned)
+//                     after, against the OCP (GP warm-started refit with 5 inducing points
+//                     added per task, NN members fine-tuned from their weights)
 //     example_{inside,outside}.png   prior, OCP, NN, GP trajectories of one task each
 // Savings are (E_prior - E) / E_prior with every energy from the adaptive evaluator
 // (ocp/energy.h), including the OCP's; "share" = mean saving of the model / mean saving of the

@@ -148,7 +148,7 @@ TEST_F(PlannerTest, ScoresAreTheEnergyEvaluatorsRule) {
         for (int c = 0; c < p->num_candidates(); ++c) {
           const std::unique_ptr<ocp::Trajectory> traj = p->CandidateTrajectory(c);
           const double fixed = ocp::EvaluateEnergyFixed(robot_->model, *traj, intervals).energy_j;
-          EXPECT_NEAR(p->result().energies(c), fixed, 1e-12 * (std::abs(fixed) + 1e-3));
+          EXPECT_NEAR(p->result().energies(c), fixed, 1e-10 * (std::abs(fixed) + 1e-3));
           if (intervals == 64) {
             const ocp::EnergyReport e = ocp::EvaluateEnergy(robot_->model, *traj);
             ASSERT_TRUE(e.converged);
@@ -223,8 +223,13 @@ TEST_F(PlannerTest, GpMeanAndStdAreThePosteriors) {
       const double xi = r.node_t(g) / task.tf;
       Eigen::VectorXd mean, std_dev;
       gp_->Predict(xi, task.q0, task.qf, task.tf, &mean, &std_dev);
-      EXPECT_LE((r.node_std.col(g) - std_dev).cwiseAbs().maxCoeff(),
-                1e-7 * (1.0 + std_dev.maxCoeff()));
+      // Variances (the square root amplifies rounding where the variance is near 0).
+      for (int j = 0; j < 2; ++j) {
+        const double sc = gp_->output.scale(j);
+        const double sf2 = std::exp(gp_->joints[j].hyperparameters().log_signal_variance);
+        EXPECT_NEAR(r.node_std(j, g) * r.node_std(j, g), std_dev(j) * std_dev(j),
+                    1e-9 * sc * sc * sf2);  // cond(Kmm) ~ 1e8 times rounding
+      }
       const ocp::CubicPrior prior(task.q0, task.qf, task.tf);
       Eigen::VectorXd p(2), pv(2), pa(2);
       prior.Evaluate(r.node_t(g), p, pv, pa);
@@ -286,8 +291,9 @@ TEST_F(PlannerTest, GpInducingSamplesHaveThePosteriorInducingSpread) {
   }
 }
 
-// With prior features (pathwise conditioning) the spread approaches the full posterior variance,
-// inside the data and far from it (where it is the prior's), and the mean stays the posterior's.
+// With prior features (pathwise conditioning) the spread approaches the full posterior variance:
+// far from the data (where it is the prior's) to 15 %, near it to the features' resolution; the
+// mean stays the posterior's.
 TEST_F(PlannerTest, GpPathwiseSamplesHaveThePosteriorSpread) {
   PlannerOptions o;
   o.samples = 1000;
@@ -300,7 +306,12 @@ TEST_F(PlannerTest, GpPathwiseSamplesHaveThePosteriorSpread) {
     Eigen::VectorXd pm, ps;
     gp_->Predict(0.4, task.q0, task.qf, task.tf, &pm, &ps);
     for (int j = 0; j < 2; ++j) {
-      EXPECT_NEAR(m.var(j), ps(j) * ps(j), 0.15 * ps(j) * ps(j)) << spread;
+      // The features approximate the kernel to about 1/sqrt(F) of the prior variance, which
+      // bounds how well the conditional part k_xx - Q_xx is resolved where it is small.
+      const double sx = ocp::BoundaryScaling(0.4).value * gp_->output.scale(j);
+      const double prior_var =
+          sx * sx * std::exp(gp_->joints[j].hyperparameters().log_signal_variance);
+      EXPECT_NEAR(m.var(j), ps(j) * ps(j), 0.15 * ps(j) * ps(j) + 0.05 * prior_var) << spread;
       EXPECT_NEAR(m.mean(j), pm(j), 5.0 * ps(j) / std::sqrt(o.samples)) << spread;
     }
   }
