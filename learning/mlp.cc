@@ -1,5 +1,6 @@
 #include "learning/mlp.h"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <random>
@@ -29,8 +30,16 @@ Eigen::VectorXd Mlp::InitialParameters(unsigned seed) const {
   return p;
 }
 
-void Mlp::Forward(const Eigen::Ref<const Eigen::VectorXd>& params, const Eigen::MatrixXd& x,
-                  Workspace* ws, Eigen::MatrixXd* y) const {
+int Mlp::BlockColumns() const {
+  int width = 0;
+  for (int s : sizes_) width += s;
+  const int columns = (512 * 1024) / (2 * 8 * width);
+  return std::max(32, columns / 8 * 8);
+}
+
+void Mlp::Forward(const Eigen::Ref<const Eigen::VectorXd>& params,
+                  const Eigen::Ref<const Eigen::MatrixXd>& x, Workspace* ws,
+                  Eigen::MatrixXd* y) const {
   const int layers = static_cast<int>(sizes_.size()) - 1;
   ws->h.resize(layers + 1);
   ws->h[0] = x;
@@ -48,8 +57,9 @@ void Mlp::Forward(const Eigen::Ref<const Eigen::VectorXd>& params, const Eigen::
   *y = ws->h[layers];
 }
 
-void Mlp::Backward(const Eigen::Ref<const Eigen::VectorXd>& params, const Eigen::MatrixXd& dl_dy,
-                   Workspace* ws, Eigen::Ref<Eigen::VectorXd> gradient) const {
+void Mlp::Backward(const Eigen::Ref<const Eigen::VectorXd>& params,
+                   const Eigen::Ref<const Eigen::MatrixXd>& dl_dy, Workspace* ws,
+                   Eigen::Ref<Eigen::VectorXd> gradient) const {
   const int layers = static_cast<int>(sizes_.size()) - 1;
   ws->delta.resize(layers + 1);
   ws->delta[layers] = dl_dy;  // dL/dz of the linear output layer

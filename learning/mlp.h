@@ -4,7 +4,9 @@
 // Layer l maps h_{l-1} (in_l values) to z_l = W_l h_{l-1} + b_l, h_l = tanh(z_l) for hidden
 // layers and y = z_L for the output. Parameters, layer by layer: W_l (out_l x in_l, column-major),
 // then b_l (out_l). Batched evaluation takes inputs as columns (d x N); a Workspace keeps the
-// activations for the backward pass, so repeated evaluations allocate nothing once sized.
+// activations for the backward pass, so repeated evaluations of the same N allocate nothing once
+// sized. For large N, evaluate in blocks of BlockColumns() columns (Forward and Backward on each
+// block, the gradient accumulating): a block's activations then stay in the core's cache.
 #pragma once
 
 #include <Eigen/Core>
@@ -33,13 +35,19 @@ class Mlp {
   };
 
   /// Y = network(X) for the columns of X (inputs x N); Y is outputs x N.
-  void Forward(const Eigen::Ref<const Eigen::VectorXd>& params, const Eigen::MatrixXd& x,
-               Workspace* ws, Eigen::MatrixXd* y) const;
+  void Forward(const Eigen::Ref<const Eigen::VectorXd>& params,
+               const Eigen::Ref<const Eigen::MatrixXd>& x, Workspace* ws, Eigen::MatrixXd* y) const;
 
   /// After Forward on the same workspace: gradient += d(sum of dl_dy . Y)/d params, i.e. the
   /// parameter gradient of any loss whose derivative with respect to Y is dl_dy (outputs x N).
-  void Backward(const Eigen::Ref<const Eigen::VectorXd>& params, const Eigen::MatrixXd& dl_dy,
-                Workspace* ws, Eigen::Ref<Eigen::VectorXd> gradient) const;
+  void Backward(const Eigen::Ref<const Eigen::VectorXd>& params,
+                const Eigen::Ref<const Eigen::MatrixXd>& dl_dy, Workspace* ws,
+                Eigen::Ref<Eigen::VectorXd> gradient) const;
+
+  /// Columns per block for blocked evaluation: the activations and back-propagated errors of a
+  /// block (2 x sum of the layer sizes x columns doubles) take about 512 KiB; a multiple of 8,
+  /// at least 32.
+  int BlockColumns() const;
 
   /// One input x: outputs y and their first and second derivatives with respect to input
   /// `input` (forward-mode), e.g. the normalised time xi.

@@ -1,7 +1,7 @@
 // The tanh MLP (learning/mlp.h): parameter layout and a hand-computed forward pass, the parameter
-// count, seeded Glorot initialisation with zero biases, back-propagation against central finite
-// differences for several architectures, and the forward-mode input derivatives (first and
-// second) against finite differences.
+// count, the block size for blocked evaluation, seeded Glorot initialisation with zero biases,
+// back-propagation against central finite differences for several architectures, and the
+// forward-mode input derivatives (first and second) against finite differences.
 #include "learning/mlp.h"
 
 #include <gtest/gtest.h>
@@ -78,6 +78,20 @@ TEST(Mlp, SizesAndParameterCount) {
   }
   EXPECT_EQ(Mlp({3, 5, 4, 2}).num_parameters(), 3 * 5 + 5 + 5 * 4 + 4 + 4 * 2 + 2);
   EXPECT_EQ(Mlp({6, 50, 50, 2}).num_parameters(), 6 * 50 + 50 + 50 * 50 + 50 + 50 * 2 + 2);
+}
+
+TEST(Mlp, BlockColumnsFitTheStatedWorkspace) {
+  for (const auto& sizes : kArchitectures) {
+    const Mlp mlp(sizes);
+    int width = 0;
+    for (int s : sizes) width += s;
+    const int block = mlp.BlockColumns();
+    EXPECT_EQ(block % 8, 0);
+    EXPECT_GE(block, 32);
+    EXPECT_LE(2 * 8 * width * static_cast<long>(block), 512 * 1024);
+    EXPECT_GT(2 * 8 * width * static_cast<long>(block + 8), 512 * 1024);
+  }
+  EXPECT_EQ(Mlp({6, 50, 50, 2}).BlockColumns(), 296);
 }
 
 TEST(Mlp, WeightIndicesAreTheWeightsOfTheDocumentedLayout) {
