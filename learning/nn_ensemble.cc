@@ -33,7 +33,9 @@ Json Payload(const NnEnsemble& e) {
                    {"weight_decay", e.training.weight_decay},
                    {"max_iterations", e.training.max_iterations},
                    {"patience", e.training.patience},
-                   {"seed", e.training.seed}};
+                   {"seed", e.training.seed},
+                   {"max_samples_per_trajectory", e.training.max_samples_per_trajectory},
+                   {"test_interval", e.training.test_interval}};
   Json members = Json::array();
   for (const ResidualNetwork& m : e.members) members.push_back(FromVector(m.parameters));
   j["members"] = members;
@@ -130,6 +132,13 @@ NnEnsemble LoadEnsemble(const std::string& path) {
     e.training.max_iterations = m.at("training").at("max_iterations");
     e.training.patience = m.at("training").at("patience");
     e.training.seed = m.at("training").at("seed");
+    // Absent from files written before they existed: every row was used, every iteration tested.
+    e.training.max_samples_per_trajectory = m.at("training").value("max_samples_per_trajectory", 0);
+    e.training.test_interval = m.at("training").value("test_interval", 1);
+    if (e.training.max_samples_per_trajectory < 0 || e.training.test_interval < 1) {
+      throw ModelFileError(
+          "training.max_samples_per_trajectory must be >= 0 and training.test_interval >= 1");
+    }
     ResidualNetwork proto(kind, nv, hidden);
     const int d = 2 * nv + 2;
     proto.input.shift = ToVector(m.at("input_normalizer").at("shift"), d, "input shift");

@@ -5,8 +5,10 @@
 // Model files (JSON, "format": "ecotraj-model", "version": 1): kind "nn-ensemble", target
 // ("residual" or "naive"), robot name and joint count, hidden layer sizes, the input and output
 // normalisers, every member's parameter vector, the hash of the training data, the training
-// settings, and a checksum over all of it. Loading validates every field and the checksum, so a
-// truncated or edited file is refused with a message naming the problem.
+// settings (weight decay, iterations, patience, seed, rows per trajectory, test interval; a file
+// without the last two is read as 0, every row, and 1), and a checksum over all of it. Loading
+// validates every field and the checksum, so a truncated or edited file is refused with a message
+// naming the problem.
 #pragma once
 
 #include <string>
@@ -36,7 +38,9 @@ struct EnsembleTrainReport {
   double train_rmse = 0.0, test_rmse = 0.0;  ///< of the ensemble mean
 };
 
-/// Trains `members` networks (seeds options.seed + k) in parallel on `threads` threads.
+/// Trains `members` networks (seeds options.seed + k, which also draw each member's subsample of
+/// the training rows when options.max_samples_per_trajectory > 0) in parallel on `threads`
+/// threads. The result does not depend on `threads`.
 EnsembleTrainReport TrainEnsemble(NnEnsemble* ensemble, TargetKind kind,
                                   const std::vector<int>& hidden, int members,
                                   const ResidualDataset& train, const ResidualDataset& test,

@@ -4,9 +4,12 @@
 #include <ceres/gradient_problem_solver.h>
 #include <ceres/iteration_callback.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <random>
 #include <stdexcept>
 
 #include "ocp/prior.h"
@@ -38,22 +41,35 @@ Batch MakeBatch(const ResidualNetwork& net, const ResidualDataset& data) {
   return b;
 }
 
-// Data term (mean squared error in normalised units) and, optionally, its gradient.
-double DataLoss(const Mlp& mlp, const Batch& b, const double* params, Mlp::Workspace* ws,
-                Eigen::MatrixXd* y, double* gradient) {
+// Workspace of the blocked data term.
+struct Scratch {
+  Mlp::Workspace ws;
+  Eigen::MatrixXd y, e;
+};
+
+// Data term (mean squared error in normalised units) and, optionally, its gradient (accumulated
+// into `gradient`), in column blocks of Mlp::BlockColumns().
+double DataLoss(const Mlp& mlp, const Batch& b, const double* params, Scratch* s,
+                double* gradient) {
   const Eigen::Map<const Eigen::VectorXd> p(params, mlp.num_parameters());
-  mlp.Forward(p, b.x, ws, y);
   const double count = static_cast<double>(b.t.size());
-  Eigen::MatrixXd e = (y->array().rowwise() * b.m.array()).matrix() - b.t;
-  const double loss = e.squaredNorm() / count;
-  if (gradient) {
-    Eigen::Map<Eigen::VectorXd> g(gradient, mlp.num_parameters());
-    // dL/dy = 2/count * m * e.
-    e.array().rowwise() *= b.m.array();
-    e *= 2.0 / count;
-    mlp.Backward(p, e, ws, g);
+  const int n = static_cast<int>(b.x.cols()), block = mlp.BlockColumns();
+  double sum = 0.0;
+  for (int c = 0; c < n; c += block) {
+    const int cols = std::min(block, n - c);
+    mlp.Forward(p, b.x.middleCols(c, cols), &s->ws, &s->y);
+    s->e.resize(b.t.rows(), cols);
+    s->e.noalias() =
+        (s->y.array().rowwise() * b.m.segment(c, cols).array()).matrix() - b.t.middleCols(c, cols);
+    sum += s->e.squaredNorm();
+    if (gradient) {
+      Eigen::Map<Eigen::VectorXd> g(gradient, mlp.num_parameters());
+      // dL/dy = 2/count * m * e.
+      s->e.array().rowwise() *= (2.0 / count) * b.m.segment(c, cols).array();
+      mlp.Backward(p, s->e, &s->ws, g);
+    }
   }
-  return loss;
+  return sum / count;
 }
 
 class Objective : public ceres::FirstOrderFunction {
@@ -62,7 +78,7 @@ class Objective : public ceres::FirstOrderFunction {
       : mlp_(mlp), batch_(batch), decay_(weight_decay) {}
   bool Evaluate(const double* params, double* cost, double* gradient) const override {
     if (gradient) std::fill(gradient, gradient + mlp_.num_parameters(), 0.0);
-    *cost = DataLoss(mlp_, batch_, params, &ws_, &y_, gradient);
+    *cost = DataLoss(mlp_, batch_, params, &scratch_, gradient);
     const std::vector<int>& w = mlp_.weight_indices();
     double sq = 0.0;
     for (int j : w) sq += params[j] * params[j];
@@ -78,15 +94,19 @@ class Objective : public ceres::FirstOrderFunction {
   const Mlp& mlp_;
   const Batch& batch_;
   double decay_;
-  mutable Mlp::Workspace ws_;
-  mutable Eigen::MatrixXd y_;
+  mutable Scratch scratch_;
 };
 
 class EarlyStopping : public ceres::IterationCallback {
  public:
-  EarlyStopping(const Mlp& mlp, const Batch& test, const double* params, int patience,
+  EarlyStopping(const Mlp& mlp, const Batch& test, const double* params, int patience, int interval,
                 NnTrainReport* report)
-      : mlp_(mlp), test_(test), params_(params), patience_(patience), report_(report) {
+      : mlp_(mlp),
+        test_(test),
+        params_(params),
+        patience_(patience),
+        interval_(interval),
+        report_(report) {
     best_ = Eigen::Map<const Eigen::VectorXd>(params, mlp.num_parameters());
   }
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
@@ -96,14 +116,17 @@ class EarlyStopping : public ceres::IterationCallback {
       report_->best_iteration = summary.iteration;
       return ceres::SOLVER_CONTINUE;
     }
-    const double test_loss = DataLoss(mlp_, test_, params_, &ws_, &y_, nullptr);
+    if (summary.iteration % interval_ != 0) {
+      report_->test_loss.push_back(std::numeric_limits<double>::quiet_NaN());
+      return ceres::SOLVER_CONTINUE;
+    }
+    const double test_loss = DataLoss(mlp_, test_, params_, &scratch_, nullptr);
     report_->test_loss.push_back(test_loss);
     if (test_loss < best_loss_) {
       best_loss_ = test_loss;
       best_ = Eigen::Map<const Eigen::VectorXd>(params_, mlp_.num_parameters());
       report_->best_iteration = summary.iteration;
-      since_best_ = 0;
-    } else if (patience_ > 0 && ++since_best_ >= patience_) {
+    } else if (patience_ > 0 && summary.iteration - report_->best_iteration >= patience_) {
       return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
     }
     return ceres::SOLVER_CONTINUE;
@@ -114,13 +137,11 @@ class EarlyStopping : public ceres::IterationCallback {
   const Mlp& mlp_;
   const Batch& test_;
   const double* params_;
-  int patience_;
+  int patience_, interval_;
   NnTrainReport* report_;
   Eigen::VectorXd best_;
   double best_loss_ = std::numeric_limits<double>::infinity();
-  int since_best_ = 0;
-  Mlp::Workspace ws_;
-  Eigen::MatrixXd y_;
+  Scratch scratch_;
 };
 
 double Rmse(const ResidualNetwork& net, const ResidualDataset& data) {
@@ -130,6 +151,43 @@ double Rmse(const ResidualNetwork& net, const ResidualDataset& data) {
 }
 
 }  // namespace
+
+std::vector<int> SubsampleTrajectories(const ResidualDataset& data, int max_per_trajectory,
+                                       unsigned seed) {
+  if (max_per_trajectory < 0) {
+    throw std::invalid_argument("SubsampleTrajectories: max_per_trajectory must be >= 0");
+  }
+  if (static_cast<int>(data.trajectory.size()) != data.size()) {
+    throw std::invalid_argument("SubsampleTrajectories: " + std::to_string(data.trajectory.size()) +
+                                " trajectory ids for " + std::to_string(data.size()) + " rows");
+  }
+  std::vector<int> rows;
+  if (max_per_trajectory == 0) {
+    rows.resize(data.size());
+    for (int k = 0; k < data.size(); ++k) rows[k] = k;
+    return rows;
+  }
+  std::map<int, std::vector<int>> by_trajectory;
+  for (int k = 0; k < data.size(); ++k) by_trajectory[data.trajectory[k]].push_back(k);
+  std::mt19937 rng(seed);
+  const int K = max_per_trajectory;
+  for (auto& [id, members] : by_trajectory) {
+    const int m = static_cast<int>(members.size());
+    if (m <= K) {
+      rows.insert(rows.end(), members.begin(), members.end());
+      continue;
+    }
+    std::stable_sort(members.begin(), members.end(),
+                     [&](int a, int b) { return data.inputs(a, 0) < data.inputs(b, 0); });
+    for (int j = 0; j < K; ++j) {
+      const int begin = static_cast<int>(static_cast<long long>(j) * m / K);
+      const int end = static_cast<int>(static_cast<long long>(j + 1) * m / K);
+      rows.push_back(members[std::uniform_int_distribution<int>(begin, end - 1)(rng)]);
+    }
+  }
+  std::sort(rows.begin(), rows.end());
+  return rows;
+}
 
 double NetworkLoss(const ResidualNetwork& network, const ResidualDataset& data, double weight_decay,
                    const Eigen::VectorXd& parameters, Eigen::VectorXd* gradient) {
@@ -170,7 +228,8 @@ NnTrainReport TrainNetwork(ResidualNetwork* network, const ResidualDataset& trai
         "the network's sizes");
   }
   if (!(options.weight_decay >= 0.0) || options.max_iterations < 1 || options.patience < 0 ||
-      options.lbfgs_rank < 1) {
+      options.lbfgs_rank < 1 || options.max_samples_per_trajectory < 0 ||
+      options.test_interval < 1) {
     throw std::invalid_argument("TrainNetwork: invalid options");
   }
   const auto start = std::chrono::steady_clock::now();
@@ -183,12 +242,18 @@ NnTrainReport TrainNetwork(ResidualNetwork* network, const ResidualDataset& trai
     }
     network->parameters = network->mlp().InitialParameters(options.seed);
   }
-  const Batch train_batch = MakeBatch(*network, train);
+  const Batch train_batch =
+      options.max_samples_per_trajectory > 0
+          ? MakeBatch(*network, train.Subset(SubsampleTrajectories(
+                                    train, options.max_samples_per_trajectory, options.seed)))
+          : MakeBatch(*network, train);
   const Batch test_batch =
       test.size() > 0 ? MakeBatch(*network, test) : Batch{Eigen::MatrixXd(), Eigen::MatrixXd(), {}};
   NnTrainReport report;
+  report.train_samples = static_cast<int>(train_batch.x.cols());
   Eigen::VectorXd params = network->parameters;
-  EarlyStopping stopping(network->mlp(), test_batch, params.data(), options.patience, &report);
+  EarlyStopping stopping(network->mlp(), test_batch, params.data(), options.patience,
+                         options.test_interval, &report);
   ceres::GradientProblem problem(new Objective(network->mlp(), train_batch, options.weight_decay));
   ceres::GradientProblemSolver::Options solver_options;
   solver_options.line_search_direction_type = ceres::LBFGS;

@@ -4,10 +4,16 @@
 // the residual model (1 for the naive one):
 //     L(w) = 1/(N n) sum_k sum_i (m_k o_i(x~_k) - t_ki)^2 + (lambda / 2) mean_j(W_j^2),
 // the weight decay lambda acting on the weights (not the biases). The gradient is exact
-// (back-propagation, mlp.h). Early stopping: the test loss is evaluated after every iteration
-// and the parameters with the lowest test loss are kept; training stops after `patience`
-// iterations without improvement. Training can start from given parameters (fine-tuning); the
-// normalisers are then kept.
+// (back-propagation, mlp.h). Early stopping: the test loss is evaluated after every
+// `test_interval`-th iteration (0, k, 2k, ...) and the evaluated parameters with the lowest test
+// loss are kept; training stops at an evaluation `patience` or more iterations after the best one.
+// Training can start from given parameters (fine-tuning); the normalisers are then kept.
+//
+// Subsampling: the samples along one trajectory are dense in xi (100 Hz or 50 Hz) and strongly
+// correlated, so with max_samples_per_trajectory = K > 0 the data term runs over at most K rows
+// per trajectory, drawn by SubsampleTrajectories with the member's seed (so ensemble members see
+// different rows). The normalisers are still fitted on the whole training set, early stopping
+// still evaluates the whole test set, and the reported RMSEs are over the whole sets.
 #pragma once
 
 #include <string>
@@ -22,16 +28,21 @@ struct NnTrainOptions {
   double weight_decay = 1e-2;  ///< lambda
   int max_iterations = 2000;   ///< L-BFGS iterations
   int patience = 100;          ///< early stopping; 0 disables it
+  int test_interval = 1;       ///< iterations between two test-loss evaluations
   unsigned seed = 1;           ///< initial weights (ignored when fine-tuning)
   bool fine_tune = false;      ///< start from the model's parameters and normalisers
   int lbfgs_rank = 20;
+  /// Rows per trajectory the data term uses (SubsampleTrajectories, seeded by `seed`, also when
+  /// fine-tuning); 0 uses every training row.
+  int max_samples_per_trajectory = 0;
 };
 
 struct NnTrainReport {
   std::vector<double> train_loss;  ///< objective per iteration (index 0 = initial)
-  std::vector<double> test_loss;   ///< data term on the test set per iteration
+  std::vector<double> test_loss;   ///< data term on the test set per iteration (NaN if skipped)
   int iterations = 0;
   int best_iteration = 0;
+  int train_samples = 0;    ///< rows in the data term (after subsampling)
   double train_rmse = 0.0;  ///< of the prediction (rad), best parameters
   double test_rmse = 0.0;
   double time_s = 0.0;
@@ -42,6 +53,16 @@ struct NnTrainReport {
 /// Throws std::invalid_argument for mismatched sizes or invalid options.
 NnTrainReport TrainNetwork(ResidualNetwork* network, const ResidualDataset& train,
                            const ResidualDataset& test, const NnTrainOptions& options);
+
+/// Rows of `data` (ascending) with at most `max_per_trajectory` per trajectory (data.trajectory).
+/// A trajectory with m > K = max_per_trajectory rows, ordered by xi (ties by row), is cut into K
+/// consecutive strata of floor((j+1) m / K) - floor(j m / K) rows, j = 0..K-1, and one row is drawn
+/// uniformly from each stratum (std::mt19937 seeded with `seed`, trajectories in increasing id):
+/// the kept rows cover the whole xi range. Trajectories with m <= K keep all their rows;
+/// K = 0 keeps every row. Deterministic for a seed. Throws std::invalid_argument for K < 0 or a
+/// trajectory column whose size is not the number of rows.
+std::vector<int> SubsampleTrajectories(const ResidualDataset& data, int max_per_trajectory,
+                                       unsigned seed);
 
 /// The data term and its gradient for given parameters (exposed for gradient tests).
 double NetworkLoss(const ResidualNetwork& network, const ResidualDataset& data, double weight_decay,

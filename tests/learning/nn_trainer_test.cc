@@ -1,7 +1,8 @@
 // Training the residual regressor (learning/nn_trainer.h): the objective's value against an
 // independent computation and its gradient against central finite differences (with weight
 // decay), a known-answer synthetic fit, early stopping keeping the best test-loss iterate,
-// fine-tuning from given parameters and normalisers, determinism, and invalid arguments.
+// fine-tuning from given parameters and normalisers, determinism, the per-trajectory subsample
+// and training on it, and invalid arguments.
 #include "learning/nn_trainer.h"
 
 #include <gtest/gtest.h>
@@ -84,7 +85,7 @@ double ExpectedLoss(const ResidualNetwork& net, const ResidualDataset& data, dou
 TEST(NnTrainer, NetworkLossValueAndGradient) {
   for (TargetKind kind : {TargetKind::kResidual, TargetKind::kNaive}) {
     for (double lambda : {0.0, 0.3}) {
-      SCOPED_TRACE(testing::Message() << TargetKindName(kind) << ", weight decay " << lambda);
+      SCOPED_TRACE(::testing::Message() << TargetKindName(kind) << ", weight decay " << lambda);
       const ResidualDataset data = RandomDataset(2, 6, 9, 31);
       const ResidualNetwork net = RandomNetwork(kind, data, {7, 5}, 32);
       const Eigen::VectorXd& p = net.parameters;
@@ -115,6 +116,38 @@ TEST(NnTrainer, NetworkLossValueAndGradient) {
       NetworkLoss(net, data, lambda, p, &g2);
       EXPECT_EQ(g2, g);
     }
+  }
+}
+
+// A dataset of several column blocks (Mlp::BlockColumns, the last one partial): the blocked value
+// is the one-pass PredictBatch value and the gradient matches central finite differences.
+TEST(NnTrainer, NetworkLossOverSeveralBlocks) {
+  const ResidualDataset data = RandomDataset(2, 97, 37, 71);
+  const ResidualNetwork net = RandomNetwork(TargetKind::kResidual, data, {7, 5}, 72);
+  const int block = net.mlp().BlockColumns();
+  ASSERT_GT(data.size(), 2 * block);
+  ASSERT_NE(data.size() % block, 0);
+  const double lambda = 0.05;
+  const Eigen::VectorXd& p = net.parameters;
+  Eigen::VectorXd g;
+  const double loss = NetworkLoss(net, data, lambda, p, &g);
+  EXPECT_NEAR(loss, ExpectedLoss(net, data, lambda), 1e-12 * loss);
+  const double h = 1e-5;
+  Eigen::VectorXd q = p;
+  double scale = 0.0;
+  std::vector<double> fd(p.size());
+  for (int j = 0; j < p.size(); ++j) {
+    q(j) = p(j) + h;
+    const double plus = NetworkLoss(net, data, lambda, q, nullptr);
+    q(j) = p(j) - h;
+    const double minus = NetworkLoss(net, data, lambda, q, nullptr);
+    q(j) = p(j);
+    fd[j] = (plus - minus) / (2 * h);
+    scale = std::max(scale, std::abs(fd[j]));
+  }
+  ASSERT_GT(scale, 1e-3);
+  for (int j = 0; j < p.size(); ++j) {
+    EXPECT_NEAR(g(j), fd[j], 1e-6 * std::max(std::abs(fd[j]), 1e-2 * scale)) << "parameter " << j;
   }
 }
 
@@ -255,6 +288,34 @@ TEST(NnTrainer, EarlyStoppingKeepsTheBestTestLossIterate) {
   }
 }
 
+// With test_interval k the test loss is evaluated at iterations 0, k, 2k, ... only (NaN elsewhere),
+// the kept iterate is the best evaluated one, and patience counts iterations since it.
+TEST(NnTrainer, TestIntervalEvaluatesEveryKthIteration) {
+  const ResidualDataset train = SyntheticDataset(8, 11, 11);
+  ResidualDataset test = SyntheticDataset(4, 11, 13);
+  test.residual = -3.0 * test.residual;  // the test loss soon rises (as above)
+  ResidualNetwork net(TargetKind::kResidual, 1, {8});
+  NnTrainOptions options;
+  options.max_iterations = 500;
+  options.patience = 7;
+  options.test_interval = 3;
+  const NnTrainReport report = TrainNetwork(&net, train, test, options);
+  ASSERT_EQ(report.test_loss.size(), report.train_loss.size());
+  double best = std::numeric_limits<double>::infinity();
+  int best_at = -1;
+  for (int k = 0; k < static_cast<int>(report.test_loss.size()); ++k) {
+    EXPECT_EQ(std::isnan(report.test_loss[k]), k % 3 != 0) << "iteration " << k;
+    if (k % 3 == 0 && report.test_loss[k] < best) best = report.test_loss[k], best_at = k;
+  }
+  EXPECT_EQ(report.best_iteration, best_at);
+  EXPECT_LT(report.iterations, options.max_iterations) << "early stopping did not trigger";
+  EXPECT_EQ(report.iterations % 3, 0);
+  EXPECT_GE(report.iterations, report.best_iteration + options.patience);
+  EXPECT_LT(report.iterations, report.best_iteration + options.patience + 3);
+  const double kept = NetworkLoss(net, test, 0.0, net.parameters, nullptr);
+  EXPECT_NEAR(kept, best, 1e-12 * kept);
+}
+
 TEST(NnTrainer, TrainingIsDeterministicAndStartsFromTheSeededWeights) {
   const ResidualDataset train = SyntheticDataset(6, 11, 21);
   const ResidualDataset test = SyntheticDataset(3, 11, 22);
@@ -355,6 +416,12 @@ TEST(NnTrainer, InvalidArgumentsThrow) {
   o.patience = -1;
   ExpectInvalidArgument([&] { train_with(o, train, test); }, "negative patience");
   o = ok;
+  o.max_samples_per_trajectory = -1;
+  ExpectInvalidArgument([&] { train_with(o, train, test); }, "max_samples_per_trajectory -1");
+  o = ok;
+  o.test_interval = 0;
+  ExpectInvalidArgument([&] { train_with(o, train, test); }, "test_interval 0");
+  o = ok;
   o.lbfgs_rank = 0;
   ExpectInvalidArgument([&] { train_with(o, train, test); }, "lbfgs_rank 0");
   ExpectInvalidArgument([&] { train_with(ok, ResidualDataset{}, test); }, "empty training set");
@@ -362,6 +429,104 @@ TEST(NnTrainer, InvalidArgumentsThrow) {
   ExpectInvalidArgument([&] { train_with(ok, train, two_joints); }, "test set nv 2");
   // A valid call goes through.
   EXPECT_NO_THROW(train_with(ok, train, test));
+}
+
+// The subsample's contract: ascending rows, min(K, m) rows of each trajectory, exactly one row in
+// each of the K strata of a trajectory's xi-ordered rows, the same rows for the same seed.
+TEST(NnTrainer, SubsampleTrajectoriesDrawsOneRowPerStratum) {
+  ResidualDataset data = RandomDataset(2, 5, 23, 61);
+  // Trajectory 3 gets only 4 rows, trajectory 1 has its rows in reverse xi order, and the ids are
+  // not contiguous.
+  std::vector<int> rows;
+  for (int k = 0; k < data.size(); ++k) {
+    if (data.trajectory[k] != 3 || k % 23 < 4) rows.push_back(k);
+  }
+  data = data.Subset(rows);
+  for (int k = 0; k < data.size(); ++k) {
+    if (data.trajectory[k] == 1) data.inputs(k, 0) = 1.0 - data.inputs(k, 0);
+    data.trajectory[k] = 10 * data.trajectory[k] + 7;
+  }
+  for (int K : {1, 4, 5, 7, 22, 23, 40}) {
+    for (unsigned seed : {1u, 2u}) {
+      SCOPED_TRACE(::testing::Message() << "K " << K << ", seed " << seed);
+      const std::vector<int> kept = SubsampleTrajectories(data, K, seed);
+      EXPECT_EQ(kept, SubsampleTrajectories(data, K, seed)) << "not deterministic";
+      ASSERT_TRUE(std::is_sorted(kept.begin(), kept.end()));
+      EXPECT_EQ(std::adjacent_find(kept.begin(), kept.end()), kept.end()) << "a row twice";
+      for (int id = 0; id < 5; ++id) {
+        std::vector<int> all;  // the trajectory's rows ordered by xi
+        for (int k = 0; k < data.size(); ++k) {
+          if (data.trajectory[k] == 10 * id + 7) all.push_back(k);
+        }
+        std::sort(all.begin(), all.end(),
+                  [&](int a, int b) { return data.inputs(a, 0) < data.inputs(b, 0); });
+        const int m = static_cast<int>(all.size());
+        std::vector<int> position;  // xi-order positions of the kept rows
+        for (int p = 0; p < m; ++p) {
+          if (std::binary_search(kept.begin(), kept.end(), all[p])) position.push_back(p);
+        }
+        ASSERT_EQ(static_cast<int>(position.size()), std::min(K, m)) << "trajectory " << id;
+        if (m <= K) continue;
+        for (int j = 0; j < K; ++j) {
+          EXPECT_GE(position[j], j * m / K) << "trajectory " << id << ", stratum " << j;
+          EXPECT_LT(position[j], (j + 1) * m / K) << "trajectory " << id << ", stratum " << j;
+        }
+      }
+    }
+  }
+  // Another seed draws other rows; K = 0 keeps everything.
+  EXPECT_NE(SubsampleTrajectories(data, 5, 1), SubsampleTrajectories(data, 5, 2));
+  const std::vector<int> all = SubsampleTrajectories(data, 0, 1);
+  ASSERT_EQ(static_cast<int>(all.size()), data.size());
+  for (int k = 0; k < data.size(); ++k) EXPECT_EQ(all[k], k);
+  // Invalid input.
+  ExpectInvalidArgument([&] { SubsampleTrajectories(data, -1, 1); }, "K = -1");
+  ResidualDataset no_ids = data;
+  no_ids.trajectory.pop_back();
+  ExpectInvalidArgument([&] { SubsampleTrajectories(no_ids, 3, 1); }, "missing trajectory id");
+}
+
+// Training on 11 of the 21 rows per trajectory of the known-answer problem still fits the
+// residual (the whole training set fits to 2 %, FitsASyntheticResidual): the data term runs over
+// the subsample, the normalisers and the reported RMSEs are the whole sets'.
+TEST(NnTrainer, TrainingOnATrajectorySubsampleFitsTheSyntheticResidual) {
+  const ResidualDataset train = SyntheticDataset(40, 21, 5);
+  const ResidualDataset test = SyntheticDataset(10, 33, 6);
+  ResidualNetwork net(TargetKind::kResidual, 1, {20, 20});
+  NnTrainOptions options;
+  options.weight_decay = 1e-4;
+  options.max_iterations = 1500;
+  options.patience = 0;
+  options.seed = 3;
+  options.max_samples_per_trajectory = 11;
+  const NnTrainReport report = TrainNetwork(&net, train, test, options);
+  EXPECT_EQ(report.train_samples, 40 * 11);
+  const double residual_rms = Rms(test.residual);
+  ASSERT_GT(residual_rms, 1e-3);
+  const double test_rmse = Rms(net.PredictBatch(test.inputs) - test.residual);
+  const double train_rmse = Rms(net.PredictBatch(train.inputs) - train.residual);
+  std::cout << "subsample fit: " << report.iterations << " iterations, train RMSE "
+            << train_rmse / residual_rms << ", test RMSE " << test_rmse / residual_rms
+            << " of the residual RMS\n";
+  EXPECT_LT(test_rmse, 0.03 * residual_rms);
+  EXPECT_NEAR(report.train_rmse, train_rmse, 1e-12) << "not the whole training set's RMSE";
+  EXPECT_NEAR(report.test_rmse, test_rmse, 1e-12);
+  // The normalisers are the whole training set's.
+  EXPECT_EQ(net.input.shift, Normalizer::Fit(train.inputs, false).shift);
+  EXPECT_EQ(net.output.scale, Normalizer::Fit(train.residual, true).scale);
+  // The objective is the one over the subsample: iteration 0 is its loss at the seeded weights.
+  ResidualNetwork fresh = net;
+  const ResidualDataset used =
+      train.Subset(SubsampleTrajectories(train, options.max_samples_per_trajectory, options.seed));
+  const Eigen::VectorXd initial = fresh.mlp().InitialParameters(options.seed);
+  EXPECT_NEAR(report.train_loss[0],
+              NetworkLoss(fresh, used, options.weight_decay, initial, nullptr),
+              1e-12 * report.train_loss[0]);
+  // Without subsampling every row is used.
+  NnTrainOptions full = options;
+  full.max_samples_per_trajectory = 0;
+  full.max_iterations = 2;
+  EXPECT_EQ(TrainNetwork(&fresh, train, test, full).train_samples, train.size());
 }
 
 // Exit code of running `f` in a death-test child: 0 for std::invalid_argument, 1 when nothing
@@ -400,25 +565,25 @@ TEST(NnTrainerDeathTest, MismatchedMatrixSizesThrow) {
   const TargetKind kR = TargetKind::kResidual;
   ResidualDataset short_residual = train;
   short_residual.residual = train.residual.topRows(train.size() - 3);
-  EXPECT_EXIT(run(short_residual, test, ok, kR, 0, 0), testing::ExitedWithCode(0), "")
+  EXPECT_EXIT(run(short_residual, test, ok, kR, 0, 0), ::testing::ExitedWithCode(0), "")
       << "train.residual has fewer rows than train.inputs";
   ResidualDataset wide_inputs = train;
   wide_inputs.inputs = Eigen::MatrixXd::Ones(train.size(), 6);
-  EXPECT_EXIT(run(wide_inputs, test, ok, kR, 0, 0), testing::ExitedWithCode(0), "")
+  EXPECT_EXIT(run(wide_inputs, test, ok, kR, 0, 0), ::testing::ExitedWithCode(0), "")
       << "train.inputs has 6 columns for nv = 1";
   ResidualDataset wide_residual = train;
   wide_residual.residual = Eigen::MatrixXd::Ones(train.size(), 2);
-  EXPECT_EXIT(run(wide_residual, test, ok, kR, 0, 0), testing::ExitedWithCode(0), "")
+  EXPECT_EXIT(run(wide_residual, test, ok, kR, 0, 0), ::testing::ExitedWithCode(0), "")
       << "train.residual has 2 columns for nv = 1";
   ResidualDataset short_q = test;
   short_q.q = test.q.topRows(2);
-  EXPECT_EXIT(run(train, short_q, ok, TargetKind::kNaive, 0, 0), testing::ExitedWithCode(0), "")
+  EXPECT_EXIT(run(train, short_q, ok, TargetKind::kNaive, 0, 0), ::testing::ExitedWithCode(0), "")
       << "test.q has fewer rows than test.inputs (naive model)";
   NnTrainOptions fine = ok;
   fine.fine_tune = true;
-  EXPECT_EXIT(run(train, test, fine, kR, 5, 0), testing::ExitedWithCode(0), "")
+  EXPECT_EXIT(run(train, test, fine, kR, 5, 0), ::testing::ExitedWithCode(0), "")
       << "fine-tuning 5 parameters of a network with 25";
-  EXPECT_EXIT(run(train, test, fine, kR, 0, 2), testing::ExitedWithCode(0), "")
+  EXPECT_EXIT(run(train, test, fine, kR, 0, 2), ::testing::ExitedWithCode(0), "")
       << "fine-tuning with an input normaliser of 2 columns for 4 inputs";
 }
 
