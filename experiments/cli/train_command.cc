@@ -14,16 +14,22 @@
 namespace ecotraj::cli {
 namespace {
 
-// The paper's NN settings per system (Table II): hidden layers, weight decay, ensemble size.
+// The NN settings per system: the paper's (Table II) hidden layers, weight decay and ensemble
+// size, and ours for the training budget: rows per trajectory in the data term (0: all),
+// L-BFGS iterations and early-stopping patience.
 struct NnDefaults {
   std::vector<int> hidden;
   double weight_decay;
   int members;
+  int samples_per_trajectory;
+  int max_iterations;
+  int patience;
+  int test_interval;
 };
 NnDefaults DefaultsFor(const std::string& system) {
-  if (system == "scara") return {{50, 50}, 1e-3, 10};
-  if (system == "ur5e") return {{100, 100}, 1e-1, 6};
-  return {{50, 50}, 1e-2, 10};  // pendulum and any other system
+  if (system == "scara") return {{50, 50}, 1e-3, 10, 20, 2000, 100, 5};
+  if (system == "ur5e") return {{100, 100}, 1e-1, 6, 10, 2000, 100, 5};
+  return {{50, 50}, 1e-2, 10, 0, 2000, 100, 1};  // pendulum and any other system
 }
 
 class TrainCommand : public Command {
@@ -42,10 +48,16 @@ class TrainCommand : public Command {
     app_->add_option("--members", members_, "ensemble size (default: the paper's per system)");
     app_->add_option("--hidden", hidden_, "hidden layer sizes, e.g. 50,50 (default: per system)");
     app_->add_option("--weight-decay", weight_decay_, "weight decay (default: per system)");
-    app_->add_option("--max-iterations", options_.max_iterations, "L-BFGS iterations per member")
-        ->capture_default_str();
-    app_->add_option("--patience", options_.patience, "early-stopping patience (0: off)")
-        ->capture_default_str();
+    app_->add_option("--max-iterations", max_iterations_,
+                     "L-BFGS iterations per member (default: per system)");
+    app_->add_option("--patience", patience_,
+                     "early-stopping patience, 0: off (default: per system)");
+    app_->add_option("--max-samples-per-trajectory", samples_per_trajectory_,
+                     "training rows per trajectory in each member's data term, drawn per member "
+                     "(0: all; default: per system)");
+    app_->add_option("--test-interval", test_interval_,
+                     "iterations between early-stopping evaluations of the test loss "
+                     "(default: per system)");
     app_->add_option("--split", split_, "sample (the paper's 80/20) | trajectory")
         ->capture_default_str();
     app_->add_option("--seed", options_.seed, "seed of the split and the first member")
@@ -81,10 +93,20 @@ class TrainCommand : public Command {
     }
     if (members_ > 0) d.members = members_;
     if (weight_decay_ >= 0) d.weight_decay = weight_decay_;
+    if (max_iterations_ >= 0) d.max_iterations = max_iterations_;
+    if (patience_ >= 0) d.patience = patience_;
+    if (samples_per_trajectory_ >= 0) d.samples_per_trajectory = samples_per_trajectory_;
+    if (test_interval_ >= 0) d.test_interval = test_interval_;
+    if (d.test_interval < 1) throw InputError("--test-interval must be >= 1");
     if (threads_ < 1) throw InputError("--threads must be >= 1");
     if (gp_options_.hyperparameter_rows < 0) throw InputError("--gp-rows must be >= 0");
+    if (d.max_iterations < 1) throw InputError("--max-iterations must be >= 1");
     learning::NnTrainOptions options = options_;
     options.weight_decay = d.weight_decay;
+    options.max_iterations = d.max_iterations;
+    options.patience = d.patience;
+    options.max_samples_per_trajectory = d.samples_per_trajectory;
+    options.test_interval = d.test_interval;
     learning::Split split;
     if (split_ == "sample") {
       split = learning::SplitBySample(data.size(), 0.2, options.seed);
@@ -103,7 +125,7 @@ class TrainCommand : public Command {
       learning::GpRegressor regressor;
       learning::GpTrainOptions gp_options = gp_options_;
       gp_options.seed = options.seed;
-      gp_options.max_iterations = std::min(options_.max_iterations, 1000);
+      gp_options.max_iterations = std::min(max_iterations_ >= 0 ? max_iterations_ : 2000, 1000);
       const learning::GpTrainReport report =
           learning::TrainGp(&regressor, kind, train, test, gp_options);
       learning::SaveGp(regressor, out_);
@@ -145,7 +167,15 @@ class TrainCommand : public Command {
         << " members, hidden";
     for (int h : d.hidden) out << " " << h;
     out << ", weight decay " << d.weight_decay << ", " << train.size() << " train / " << test.size()
-        << " test samples (" << split_ << " split)\n"
+        << " test samples (" << split_
+        << " split)\n  data term: " << report.members.front().train_samples << " rows per member ("
+        << (d.samples_per_trajectory > 0
+                ? "at most " + std::to_string(d.samples_per_trajectory) + " per trajectory"
+                : std::string("all"))
+        << "); iterations per member:";
+    for (const learning::NnTrainReport& r : report.members) out << " " << r.iterations;
+    out << " (at most " << d.max_iterations << ", patience " << d.patience << ", test loss every "
+        << d.test_interval << ")\n"
         << "  ensemble-mean RMSE: train " << report.train_rmse << " rad, test " << report.test_rmse
         << " rad (" << 100.0 * report.test_rmse / spread << " % of the target's spread " << spread
         << " rad)\n  training time " << std::fixed << std::setprecision(1) << report.time_s
@@ -156,7 +186,8 @@ class TrainCommand : public Command {
  private:
   CLI::App* app_ = nullptr;
   std::string robot_, data_, model_, out_, hidden_, curves_, split_ = "sample";
-  int members_ = 0;
+  int members_ = 0, max_iterations_ = -1, patience_ = -1, samples_per_trajectory_ = -1,
+      test_interval_ = -1;
   double weight_decay_ = -1.0;
   learning::NnTrainOptions options_;
   learning::GpTrainOptions gp_options_;
