@@ -7,30 +7,13 @@
 
 #include "experiments/cli/commands.h"
 #include "experiments/cli/parse.h"
+#include "experiments/common/paper_settings.h"
 #include "learning/gp_regressor.h"
 #include "learning/nn_ensemble.h"
 #include "ocp/atomic_file.h"
 
 namespace ecotraj::cli {
 namespace {
-
-// The NN settings per system: the paper's (Table II) hidden layers, weight decay and ensemble
-// size, and ours for the training budget: rows per trajectory in the data term (0: all),
-// L-BFGS iterations and early-stopping patience.
-struct NnDefaults {
-  std::vector<int> hidden;
-  double weight_decay;
-  int members;
-  int samples_per_trajectory;
-  int max_iterations;
-  int patience;
-  int test_interval;
-};
-NnDefaults DefaultsFor(const std::string& system) {
-  if (system == "scara") return {{50, 50}, 1e-3, 10, 20, 2000, 100, 5};
-  if (system == "ur5e") return {{100, 100}, 1e-1, 6, 10, 2000, 100, 5};
-  return {{50, 50}, 1e-2, 10, 0, 2000, 100, 1};  // pendulum and any other system
-}
 
 class TrainCommand : public Command {
  public:
@@ -81,7 +64,7 @@ class TrainCommand : public Command {
       throw InputError("the dataset in '" + data_ + "' is for the " + data.robot + ", not the " +
                        robot_);
     }
-    NnDefaults d = DefaultsFor(data.system);
+    experiments::PaperSettings d = experiments::PaperSettingsFor(data.system);
     if (!hidden_.empty()) {
       d.hidden.clear();
       const Eigen::VectorXd h = ParseVector(hidden_, "--hidden");

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "dynamics/robot_loader.h"
+#include "experiments/common/paper_settings.h"
 #include "experiments/common/report.h"
 #include "learning/active_learning.h"
 #include "learning/gp_regressor.h"
@@ -57,26 +58,20 @@ void Check(const Status& s, std::ostream& log) {
   if (!s) log << "  warning: " << s.message << "\n";
 }
 
-// The paper's regressor settings per system (Table II).
-struct Settings {
-  std::vector<int> hidden;
-  double weight_decay;
-  int members;
-  int gp_samples;
-  int inducing = 100;
-  int nn_iterations = 2000;
+// The shared per-system settings (experiments/common/paper_settings.h), or small ones for a
+// quick check.
+struct Settings : PaperSettings {
   int gp_iterations = 100;
 };
 Settings SettingsFor(const std::string& system, bool quick) {
-  Settings s{{50, 50}, 1e-2, 10, 100};
-  if (system == "scara") s = {{50, 50}, 1e-3, 10, 10};
-  if (system == "ur5e") s = {{100, 100}, 1e-1, 6, 10};
+  Settings s;
+  static_cast<PaperSettings&>(s) = PaperSettingsFor(system);
   if (quick) {
     s.hidden = {8, 8};
     s.members = 3;
     s.gp_samples = 5;
     s.inducing = 20;
-    s.nn_iterations = 40;
+    s.max_iterations = 40;
     s.gp_iterations = 10;
   }
   return s;
@@ -270,7 +265,10 @@ class Chain {
         if (is_nn) {
           learning::NnTrainOptions t;
           t.weight_decay = s_.weight_decay;
-          t.max_iterations = s_.nn_iterations;
+          t.max_iterations = s_.max_iterations;
+          t.patience = s_.patience;
+          t.max_samples_per_trajectory = s_.samples_per_trajectory;
+          t.test_interval = s_.test_interval;
           learning::NnEnsemble& e = naive ? models_.naive_nn : models_.nn;
           const learning::EnsembleTrainReport r = learning::TrainEnsemble(
               &e, kind, s_.hidden, s_.members, train_, test_, t, o_.threads);
