@@ -22,7 +22,7 @@ struct PaperSettings {
 };
 
 inline PaperSettings PaperSettingsFor(const std::string& system) {
-  if (system == "scara") return {{50, 50}, 1e-3, 10, 20, 2000, 100, 5, 100, 10};
+  if (system == "scara") return {{50, 50}, 1e-3, 10, 20, 4000, 100, 5, 100, 10};
   if (system == "ur5e") return {{100, 100}, 1e-1, 6, 10, 2000, 100, 5, 100, 10};
   return {{50, 50}, 1e-2, 10, 0, 2000, 100, 1, 100, 100};  // pendulum and any other system
 }
