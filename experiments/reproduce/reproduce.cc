@@ -499,7 +499,7 @@ class Chain {
                  {"median_ms", "%.4g"},
                  {"p95_ms", "%.4g"},
                  {"max_ms", "%.4g"},
-                 {"speed_up_vs_oracle", "%.0f"},
+                 {"speed_up_vs_oracle", "%.3g"},
                  {"limit_tf/10_ms", "%.4g"}},
                 system_ + ": plan time at " +
                     std::to_string(static_cast<int>(config_.sample_rate_hz)) +
