@@ -412,9 +412,14 @@ class GpPredictor final : public CandidatePredictor {
 
 struct Planner::DynamicsScratch {
   explicit DynamicsScratch(const dynamics::Model& model)
-      : data(model), q(model.nv()), v(model.nv()), a(model.nv()) {}
+      : data(model),
+        q(model.nv()),
+        v(model.nv()),
+        a(model.nv()),
+        mv(model.nv()),
+        zero(Eigen::VectorXd::Zero(model.nv())) {}
   dynamics::Data data;
-  Eigen::VectorXd q, v, a;
+  Eigen::VectorXd q, v, a, mv, zero;
 };
 
 const char* PlanStatusName(PlanStatus status) {
@@ -600,12 +605,16 @@ PlanStatus Planner::Plan(const ocp::Task& task) noexcept {
   predictor_->EvaluateAll(xi_.data(), nodes);
   res.node_t = unit_nodes_ * tf;
 
-  // Scores: the prior (c = -1) and every candidate, with the oracle's quadrature rule.
+  // Scores: the prior (c = -1) and every candidate, by the energy identity of the oracle
+  // (min_energy_problem.h): with u = M a + C v + g + tau_f,
+  //     E = int (u^T R u + v^T tau_f + v^T g) dt + T(tf) - T(0),   T = v^T M v / 2,
+  // which is int P dt exactly but leaves out the zero-mean oscillating part v^T (M a + C v) that
+  // a coarse quadrature resolves worst; T(0) = T(tf) = 0 for residual models.
   DynamicsScratch& s = *dyn_;
   bool finite = true;
   res.prior_energy_j = 0.0;
   for (int c = -1; c < candidates; ++c) {
-    ocp::EnergyReport e;
+    double energy = 0.0;
     for (int g = 0; g < nodes; ++g) {
       const ocp::Derivatives2 h = ocp::CubicBlend(unit_nodes_(g));
       if (c < 0 || residual_) {
@@ -622,10 +631,12 @@ PlanStatus Planner::Plan(const ocp::Task& task) noexcept {
         s.v += predictor_->dy[c].col(g) / tf;
         s.a += predictor_->ddy[c].col(g) / (tf * tf);
       }
-      dynamics::Rnea(model_, s.data, s.q, s.v, s.a);
-      ocp::AccumulatePower(model_, unit_weights_(g) * tf, s.v, s.data.tau, s.data.tau_friction, &e);
+      const Eigen::VectorXd& u = dynamics::Rnea(model_, s.data, s.q, s.v, s.a);
+      double power = s.v.dot(s.data.tau_friction);
+      for (int i = 0; i < n; ++i) power += model_.actuators[i].r * u(i) * u(i);
+      power += s.v.dot(dynamics::Rnea(model_, s.data, s.q, s.zero, s.zero));  // gravity
+      energy += unit_weights_(g) * tf * power;
     }
-    const double energy = e.joule_j + e.mechanical_j;
     finite = finite && std::isfinite(energy);
     if (c < 0) {
       res.prior_energy_j = energy;
@@ -637,6 +648,23 @@ PlanStatus Planner::Plan(const ocp::Task& task) noexcept {
 
   predictor_->StdDev(nodes, res.node_std);
   res.uncertainty = std::sqrt(res.node_std.squaredNorm() / (static_cast<double>(n) * nodes));
+
+  if (!residual_) {
+    // Kinetic energy at the ends (the naive models do not start or end at rest).
+    const double ends[2] = {0.0, 1.0};
+    predictor_->EvaluateAll(ends, 2);
+    for (int c = 0; c < candidates; ++c) {
+      for (int k = 0; k < 2; ++k) {
+        s.q = predictor_->y[c].col(k);
+        s.v = predictor_->dy[c].col(k) / tf;
+        s.mv.noalias() = dynamics::ComputeMassMatrix(model_, s.data, s.q) * s.v;
+        const double kinetic = 0.5 * s.v.dot(s.mv);
+        res.energies(c) += k == 0 ? -kinetic : kinetic;
+      }
+    }
+    finite = res.energies.allFinite();
+    if (!finite) return res.status = PlanStatus::kNumericalFailure;
+  }
 
   Eigen::Index best = 0;
   res.energies.minCoeff(&best);

@@ -6,9 +6,14 @@
 //   trajectory   residual models: q(t) = p(t) + r(t / tf), p the cubic prior (ocp/prior.h), so
 //                q(0) = q0, q(tf) = qf, v(0) = v(tf) = 0 for every candidate by construction.
 //                Naive models (the ablation) predict q itself and carry no such guarantee.
-//   score        E = int_0^tf sum r_i u_i^2 + v_i u_i dt, u by inverse dynamics, with the rule
+//   score        E = int_0^tf sum r_i u_i^2 + v_i u_i dt, u by inverse dynamics, evaluated
+//                through the oracle's energy identity (min_energy_problem.h):
+//                E = int (u^T R u + v^T tau_friction + v^T g(q)) dt + T(tf) - T(0), T the
+//                kinetic energy (0 at both ends for residual models), with the quadrature rule
 //                of the oracle's energy evaluator (ocp/energy.h): `score_intervals` intervals of
-//                8 Gauss-Legendre nodes over [0, tf]. The cubic prior is scored the same way.
+//                8 Gauss-Legendre nodes over [0, tf]. Exact integration gives the same E; the
+//                identity drops the zero-mean term v^T (M a + C v), which a coarse rule resolves
+//                worst for candidates with fast wiggles. The cubic prior is scored the same way.
 //   uncertainty  ensemble standard deviation across members, or the GP posterior standard
 //                deviation, at the score nodes (per joint, rad); the scalar summary is the root
 //                mean square over nodes and joints.

@@ -131,29 +131,27 @@ TEST_F(PlannerTest, BestIsTheLowestScoreAndNoWorseThanTheMean) {
   }
 }
 
-// The score is the oracle's fixed rule (ocp/energy.h) at the planner's resolution, and converges
-// to the adaptive evaluator's energy as the resolution grows.
-TEST_F(PlannerTest, ScoresAreTheEnergyEvaluatorsRule) {
+// The score (the energy identity under the oracle's quadrature rule) converges to the adaptive
+// evaluator's energy (ocp/energy.h) as the resolution grows, for residual and naive models.
+TEST_F(PlannerTest, ScoresConvergeToTheAdaptiveEnergy) {
   for (int intervals : {4, 64}) {
     PlannerOptions o;
     o.score_intervals = intervals;
     Planner nn(robot_->model, *ensemble_, o);
     Planner gp(robot_->model, *gp_, o);
+    Planner naive(robot_->model, *naive_, o);
     for (const ocp::Task& task : Tasks(10, 1.0, 14)) {
-      for (Planner* p : {&nn, &gp}) {
+      for (Planner* p : {&nn, &gp, &naive}) {
         ASSERT_EQ(p->Plan(task), PlanStatus::kOk);
-        const ocp::EnergyReport prior = ocp::EvaluateEnergyFixed(
-            robot_->model, ocp::ResidualSplineTrajectory(task, 5, 1), intervals);
-        EXPECT_NEAR(p->result().prior_energy_j, prior.energy_j, 1e-12 * std::abs(prior.energy_j));
+        const ocp::EnergyReport prior =
+            ocp::EvaluateEnergy(robot_->model, ocp::ResidualSplineTrajectory(task, 5, 1));
+        EXPECT_NEAR(p->result().prior_energy_j, prior.energy_j, 1e-8 * std::abs(prior.energy_j));
         for (int c = 0; c < p->num_candidates(); ++c) {
           const std::unique_ptr<ocp::Trajectory> traj = p->CandidateTrajectory(c);
-          const double fixed = ocp::EvaluateEnergyFixed(robot_->model, *traj, intervals).energy_j;
-          EXPECT_NEAR(p->result().energies(c), fixed, 1e-10 * (std::abs(fixed) + 1e-3));
-          if (intervals == 64) {
-            const ocp::EnergyReport e = ocp::EvaluateEnergy(robot_->model, *traj);
-            ASSERT_TRUE(e.converged);
-            EXPECT_NEAR(p->result().energies(c), e.energy_j, 1e-5 * std::abs(e.energy_j));
-          }
+          const ocp::EnergyReport e = ocp::EvaluateEnergy(robot_->model, *traj);
+          ASSERT_TRUE(e.converged);
+          const double err = std::abs(p->result().energies(c) - e.energy_j);
+          EXPECT_LE(err, (intervals == 64 ? 1e-5 : 1e-1) * std::abs(e.energy_j));
         }
       }
     }
