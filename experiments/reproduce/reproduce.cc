@@ -612,6 +612,8 @@ class Chain {
       al.oracle.verify = false;
       al.threads = o_.threads;
       al.fine_tune.weight_decay = s_.weight_decay;
+      al.fine_tune.max_samples_per_trajectory = s_.samples_per_trajectory;
+      al.fine_tune.test_interval = s_.test_interval;
       al.refit.inducing = s_.inducing;
       al.refit.max_iterations = s_.gp_iterations;
       // Add and refit: from the current hyperparameters, with inducing points at the new rows
