@@ -12,30 +12,8 @@
 #include "dynamics/power.h"
 #include "dynamics/rnea_derivatives.h"
 #include "dynamics/robot_loader.h"
+#include "tests/allocation_counter.h"
 #include "tests/dynamics/test_states.h"
-
-// Counts heap allocations, to check that the algorithms allocate nothing per call. malloc itself
-// is interposed (glibc), so Eigen's aligned_malloc and operator new are both counted.
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-}
-namespace {
-thread_local long g_allocations = 0;
-}
-extern "C" void* malloc(std::size_t size) {
-  ++g_allocations;
-  return __libc_malloc(size);
-}
-extern "C" void* calloc(std::size_t count, std::size_t size) {
-  ++g_allocations;
-  return __libc_calloc(count, size);
-}
-extern "C" void* realloc(void* p, std::size_t size) {
-  ++g_allocations;
-  return __libc_realloc(p, size);
-}
 
 namespace ecotraj::dynamics {
 namespace {
