@@ -6,6 +6,8 @@
 //                                              + J_r a + f_v v + f_c tanh(v / eps)
 //   ComputeMassMatrix(model, data, q)          M(q) incl. reflected rotor inertia J_r
 //   ForwardDynamics(model, data, q, v, u)      a = M^-1 (u - tau(q, v, 0))
+//   PotentialEnergy(model, data, q)            V(q) = -sum_i m_i gravity . c_i(q), whose gradient
+//                                              is the gravity torque g(q) (double only)
 //
 // The algorithms are templates on the scalar (double, ceres::Jet); the double versions are compiled
 // into the library. To use another scalar, include "dynamics/rnea_impl.h". Vectors are of size
@@ -51,6 +53,11 @@ const typename DataTpl<T>::MatrixX& ComputeMassMatrix(const Model& model, DataTp
 template <typename T>
 const VectorXT<T>& ForwardDynamics(const Model& model, DataTpl<T>& data, ConstRefVector<T> q,
                                    ConstRefVector<T> v, ConstRefVector<T> u);
+
+/// Gravitational potential energy of the chain (J), zero when every centre of mass is at the
+/// root's height; runs ForwardKinematics. dV/dq = g(q) = Rnea(q, 0, 0) without friction, so for
+/// any motion int v . g(q) dt = V(q(tf)) - V(q(0)) exactly.
+double PotentialEnergy(const Model& model, Data& data, ConstRefVector<double> q);
 
 extern template void ForwardKinematics<double>(const Model&, Data&, ConstRefVector<double>);
 extern template Eigen::Isometry3d ToolPose<double>(const Model&, const Data&);

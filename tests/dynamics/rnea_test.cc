@@ -130,6 +130,27 @@ TEST_P(RobotTest, FrictionAndTotalTorque) {
   }
 }
 
+// The gravity torque is the gradient of the potential energy (central differences, h = 1e-6).
+TEST_P(RobotTest, GravityTorqueIsThePotentialEnergyGradient) {
+  const Model& model = robot_.model;
+  Data data(model);
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.nv());
+  StateSampler sampler(model, kSeed + 9);
+  for (int k = 0; k < kStates; ++k) {
+    const auto s = sampler.Next();
+    const Eigen::VectorXd g = Rnea(model, data, s.q, zero, zero);
+    Eigen::VectorXd numeric(model.nv());
+    for (int i = 0; i < model.nv(); ++i) {
+      Eigen::VectorXd qp = s.q, qm = s.q;
+      qp(i) += 1e-6;
+      qm(i) -= 1e-6;
+      numeric(i) = (PotentialEnergy(model, data, qp) - PotentialEnergy(model, data, qm)) / 2e-6;
+    }
+    ASSERT_LE((numeric - g).cwiseAbs().maxCoeff(), 1e-6 * (1.0 + g.cwiseAbs().maxCoeff()))
+        << "state " << k << " g = " << g.transpose() << " numeric " << numeric.transpose();
+  }
+}
+
 TEST_P(RobotTest, AlgorithmsDoNotAllocate) {
   const Model& model = robot_.model;
   Data data(model);
@@ -157,6 +178,10 @@ TEST(Pendulum, MatchesClosedForm) {
     Rnea(robot.model, data, s.q, s.v, s.a);
     const double expected = 1.0 * s.a(0) + 0.1 * s.v(0) + 14.7 * std::sin(s.q(0));
     ASSERT_NEAR(data.tau(0), expected, 1e-12) << "state " << k;
+    // V = m g l (1 - cos q) up to a constant: the difference to q = 0 is known in closed form.
+    const double dv = PotentialEnergy(robot.model, data, s.q) -
+                      PotentialEnergy(robot.model, data, Eigen::VectorXd::Zero(1));
+    ASSERT_NEAR(dv, 14.7 * (1.0 - std::cos(s.q(0))), 1e-12) << "state " << k;
   }
 }
 
