@@ -9,6 +9,7 @@ add_library(ecotraj_learning
   svgp.cc
   planner.cc
   matmul.cc
+  quintic_hermite.cc
   active_learning.cc
 )
 add_library(ecotraj::learning ALIAS ecotraj_learning)

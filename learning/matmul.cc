@@ -1,6 +1,7 @@
 #include "learning/matmul.h"
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdlib>
 
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -20,7 +21,82 @@ void EigenMatMul(const double* a, int lda, const double* b, int ldb, double* c, 
   mc.noalias() = ma * mb;
 }
 
+void ScalarTanhLayer(double* z, double* dz, double* ddz, long begin, long end) {
+  for (long i = begin; i < end; ++i) {
+    const double h = std::tanh(z[i]), g = 1.0 - h * h;
+    ddz[i] = g * ddz[i] - 2.0 * h * g * dz[i] * dz[i];
+    dz[i] = g * dz[i];
+    z[i] = h;
+  }
+}
+
+void EigenTanhLayer(double* z, double* dz, double* ddz, long size) {
+  Eigen::Map<Eigen::ArrayXd> h(z, size), d(dz, size), dd(ddz, size);
+  h = 1.0 - 2.0 / ((2.0 * h).exp() + 1.0);
+  dd = (1.0 - h.square()) * dd - 2.0 * h * (1.0 - h.square()) * d.square();
+  d = (1.0 - h.square()) * d;
+}
+
 #ifdef ECOTRAJ_HAVE_AVX2_KERNEL
+// tanh of 4 doubles: (1 - e) / (1 + e) with e = exp(-2|x|) = 2^k exp(r), k = round(y / ln 2),
+// r = y - k ln 2 in [-ln2 / 2, ln2 / 2] (ln 2 in two parts), exp(r) by its Taylor polynomial of
+// degree 13 (truncation below 1e-17), the sign of x put back at the end. |x| is capped at 20,
+// where tanh is 1 to double precision.
+__attribute__((target("avx2,fma"))) inline __m256d Avx2Tanh(__m256d x) {
+  const __m256d sign_mask = _mm256_set1_pd(-0.0);
+  const __m256d sign = _mm256_and_pd(x, sign_mask);
+  const __m256d ax = _mm256_min_pd(_mm256_andnot_pd(sign_mask, x), _mm256_set1_pd(20.0));
+  const __m256d y = _mm256_mul_pd(ax, _mm256_set1_pd(-2.0));
+  const __m256d k = _mm256_round_pd(_mm256_mul_pd(y, _mm256_set1_pd(1.4426950408889634)),
+                                    _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+  __m256d r = _mm256_fnmadd_pd(k, _mm256_set1_pd(6.93147180369123816490e-01), y);
+  r = _mm256_fnmadd_pd(k, _mm256_set1_pd(1.90821492927058770002e-10), r);
+  // Horner on 1/n!, n = 13 .. 0.
+  static constexpr double kInvFactorial[14] = {
+      1.0,
+      1.0,
+      1.0 / 2,
+      1.0 / 6,
+      1.0 / 24,
+      1.0 / 120,
+      1.0 / 720,
+      1.0 / 5040,
+      1.0 / 40320,
+      1.0 / 362880,
+      1.0 / 3628800,
+      1.0 / 39916800,
+      1.0 / 479001600,
+      1.0 / 6227020800.0};
+  __m256d p = _mm256_set1_pd(kInvFactorial[13]);
+  for (int n = 12; n >= 0; --n) p = _mm256_fmadd_pd(p, r, _mm256_set1_pd(kInvFactorial[n]));
+  // 2^k from the exponent bits (k in [-58, 0]).
+  const __m256i ki = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(k));
+  const __m256d two_k =
+      _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_add_epi64(ki, _mm256_set1_epi64x(1023)), 52));
+  const __m256d e = _mm256_mul_pd(p, two_k);
+  const __m256d one = _mm256_set1_pd(1.0);
+  const __m256d t = _mm256_div_pd(_mm256_sub_pd(one, e), _mm256_add_pd(one, e));
+  return _mm256_or_pd(t, sign);
+}
+
+__attribute__((target("avx2,fma"))) void Avx2TanhLayer(double* z, double* dz, double* ddz,
+                                                       long size) {
+  const __m256d one = _mm256_set1_pd(1.0), two = _mm256_set1_pd(2.0);
+  long i = 0;
+  for (; i + 4 <= size; i += 4) {
+    const __m256d h = Avx2Tanh(_mm256_loadu_pd(z + i));
+    const __m256d g = _mm256_fnmadd_pd(h, h, one);  // 1 - h^2
+    const __m256d d = _mm256_loadu_pd(dz + i);
+    const __m256d dd = _mm256_loadu_pd(ddz + i);
+    // ddh = g ddz - 2 h g dz^2
+    const __m256d hg2 = _mm256_mul_pd(_mm256_mul_pd(two, h), g);
+    _mm256_storeu_pd(ddz + i, _mm256_fnmadd_pd(_mm256_mul_pd(hg2, d), d, _mm256_mul_pd(g, dd)));
+    _mm256_storeu_pd(dz + i, _mm256_mul_pd(g, d));
+    _mm256_storeu_pd(z + i, h);
+  }
+  ScalarTanhLayer(z, dz, ddz, i, size);
+}
+
 // Blocks of 8 rows x 4 columns of C in eight 4-wide accumulators; rows left over in a 4-row
 // block and then one at a time, columns left over one at a time.
 __attribute__((target("avx2,fma"))) void Avx2MatMul(const double* a, int lda, const double* b,
@@ -129,6 +205,16 @@ bool MatMulUsesAvx2() {
 #else
   return false;
 #endif
+}
+
+void TanhLayer(double* z, double* dz, double* ddz, long size) {
+#ifdef ECOTRAJ_HAVE_AVX2_KERNEL
+  if (MatMulUsesAvx2()) {
+    Avx2TanhLayer(z, dz, ddz, size);
+    return;
+  }
+#endif
+  EigenTanhLayer(z, dz, ddz, size);
 }
 
 void MatMul(const double* a, int lda, const double* b, int ldb, double* c, int ldc, int m, int k,

@@ -1,7 +1,11 @@
-// C = A B for column-major double matrices, the inner product of the planner's batched network
-// evaluation. On CPUs with AVX2 and FMA (checked once at run time) a register-blocked kernel is
-// used (unless the environment variable ECOTRAJ_NO_AVX2 is set); otherwise Eigen's product. Both
-// give the same result up to the order of summation. Allocates nothing.
+// The two kernels of the planner's batched network evaluation, for column-major doubles:
+//   MatMul     C = A B (one layer's pre-activations and their xi-derivatives);
+//   TanhLayer  the tanh activation in forward mode: h = tanh z with dh, ddh from dz, ddz.
+// On CPUs with AVX2 and FMA (checked once at run time) hand-vectorised kernels are used (unless
+// the environment variable ECOTRAJ_NO_AVX2 is set); otherwise Eigen. Both paths agree up to the
+// order of summation (MatMul) and a few units in the last place (TanhLayer: the vector tanh is
+// (1 - e) / (1 + e), e = exp(-2|z|), by a degree-13 polynomial after range reduction; absolute
+// error below 5e-16 on both paths). Allocates nothing.
 #pragma once
 
 namespace ecotraj::learning {
@@ -11,7 +15,11 @@ namespace ecotraj::learning {
 void MatMul(const double* a, int lda, const double* b, int ldb, double* c, int ldc, int m, int k,
             int n);
 
-/// Whether MatMul uses the AVX2/FMA kernel on this CPU.
+/// In place over `size` entries: h = tanh(z); dh = (1 - h^2) dz;
+/// ddh = (1 - h^2) ddz - 2 h (1 - h^2) dz^2 (the arrays must not overlap).
+void TanhLayer(double* z, double* dz, double* ddz, long size);
+
+/// Whether MatMul and TanhLayer use the AVX2/FMA kernels on this CPU.
 bool MatMulUsesAvx2();
 
 }  // namespace ecotraj::learning

@@ -11,6 +11,7 @@
 #include "dynamics/rnea.h"
 #include "learning/matmul.h"
 #include "learning/model_file.h"
+#include "learning/quintic_hermite.h"
 #include "ocp/energy.h"
 #include "ocp/prior.h"
 
@@ -43,12 +44,6 @@ class CandidatePredictor {
 };
 
 namespace {
-
-// tanh through exp (vectorised by Eigen), in place.
-template <typename Block>
-void TanhInPlace(Block&& z) {
-  z = 1.0 - 2.0 / ((2.0 * z.array()).exp() + 1.0);
-}
 
 class EnsemblePredictor final : public CandidatePredictor {
  public:
@@ -145,19 +140,13 @@ class EnsemblePredictor final : public CandidatePredictor {
         a.col(g) = m.c1 + w1.col(0) * ((xi[g] - m.input.shift(0)) * k0);
       }
       offset += h1 * d + h1;
-      if (layers == 1) {
-        for (int g = 0; g < count; ++g) {
-          a.col(count + g) = w1.col(0) * k0;
-          a.col(2 * count + g).setZero();
-        }
-      } else {
-        TanhInPlace(a.leftCols(count));
-        for (int g = 0; g < count; ++g) {
-          const auto h = a.col(g).array();
-          a.col(count + g) = ((1.0 - h.square()) * (w1.col(0).array() * k0)).matrix();
-          a.col(2 * count + g) =
-              (-2.0 * h * (1.0 - h.square()) * (w1.col(0).array() * k0).square()).matrix();
-        }
+      for (int g = 0; g < count; ++g) {
+        a.col(count + g) = w1.col(0) * k0;
+        a.col(2 * count + g).setZero();
+      }
+      if (layers > 1) {
+        const long size = static_cast<long>(h1) * count;
+        TanhLayer(a.data(), a.data() + size, a.data() + 2 * size, size);
       }
     }
     for (int l = 2; l <= layers; ++l) {
@@ -169,12 +158,8 @@ class EnsemblePredictor final : public CandidatePredictor {
       MatMul(w.data(), rows, act_[l - 2].data(), cols, out.data(), rows, rows, cols, 3 * count);
       out.leftCols(count).colwise() += b;
       if (l == layers) break;
-      TanhInPlace(out.leftCols(count));
-      auto h = out.leftCols(count).array();
-      auto dz = out.middleCols(count, count).array();
-      auto ddz = out.middleCols(2 * count, count).array();
-      ddz = (1.0 - h.square()) * ddz - 2.0 * h * (1.0 - h.square()) * dz.square();
-      dz = (1.0 - h.square()) * dz;
+      const long size = static_cast<long>(rows) * count;
+      TanhLayer(out.data(), out.data() + size, out.data() + 2 * size, size);
     }
     const Eigen::MatrixXd& o = act_[layers - 1];
     Eigen::MatrixXd& yk = y[k + 1];
@@ -416,10 +401,9 @@ struct Planner::DynamicsScratch {
         q(model.nv()),
         v(model.nv()),
         a(model.nv()),
-        mv(model.nv()),
-        zero(Eigen::VectorXd::Zero(model.nv())) {}
+        mv(model.nv()) {}
   dynamics::Data data;
-  Eigen::VectorXd q, v, a, mv, zero;
+  Eigen::VectorXd q, v, a, mv;
 };
 
 const char* PlanStatusName(PlanStatus status) {
@@ -511,7 +495,31 @@ void Planner::Init(const std::string& robot, int nv) {
   if (options_.output_rate_hz > 0.0) {
     output = static_cast<int>(std::ceil(options_.output_rate_hz * options_.max_duration_s)) + 2;
   }
-  capacity_ = std::max({nodes, output, 2});
+  // Evaluation points: the score nodes, xi = 0 and 1, then (when the output is interpolated) the
+  // midpoints between consecutive ones in the first and the last score interval, where the
+  // residual, growing from s(0) = s'(0) = 0, bends most.
+  std::vector<double> points(unit_nodes_.data(), unit_nodes_.data() + nodes);
+  points.push_back(0.0);
+  points.push_back(1.0);
+  if (options_.output_rate_hz > 0.0 && !options_.exact_output) {
+    std::vector<double> sorted = points;
+    std::sort(sorted.begin(), sorted.end());
+    const double end_interval = 1.0 / options_.score_intervals;
+    for (size_t j = 0; j + 1 < sorted.size(); ++j) {
+      const double mid = 0.5 * (sorted[j] + sorted[j + 1]);
+      if (mid < end_interval || mid > 1.0 - end_interval) points.push_back(mid);
+    }
+  }
+  evaluated_ = static_cast<int>(points.size());
+  eval_xi_ = Eigen::Map<const Eigen::VectorXd>(points.data(), evaluated_);
+  capacity_ = std::max(evaluated_, output);
+  // Knots: the evaluation points in increasing order.
+  knot_col_.resize(evaluated_);
+  for (int j = 0; j < evaluated_; ++j) knot_col_(j) = j;
+  std::sort(knot_col_.data(), knot_col_.data() + evaluated_,
+            [&](int a, int b) { return points[a] < points[b]; });
+  knot_xi_.resize(evaluated_);
+  for (int j = 0; j < evaluated_; ++j) knot_xi_(j) = points[knot_col_(j)];
   const int n = model_.nv();
   pq_.resize(n, capacity_);
   pv_.resize(n, capacity_);
@@ -562,27 +570,32 @@ std::string Planner::DescribeInvalidTask(const ocp::Task& task) const {
   return "";
 }
 
+void Planner::ToTrajectory(const double* xi, int count, Eigen::Ref<Eigen::MatrixXd> q,
+                           Eigen::Ref<Eigen::MatrixXd> v, Eigen::Ref<Eigen::MatrixXd> a) const {
+  const double tf = task_.tf;
+  for (int g = 0; g < count; ++g) {
+    if (residual_) {
+      const ocp::Derivatives2 h = ocp::CubicBlend(xi[g]);
+      q.col(g) += task_.q0 + h.value * (task_.qf - task_.q0);
+      v.col(g) = (v.col(g) + h.d1 * (task_.qf - task_.q0)) / tf;
+      a.col(g) = (a.col(g) + h.d2 * (task_.qf - task_.q0)) / (tf * tf);
+    } else {
+      v.col(g) /= tf;
+      a.col(g) /= tf * tf;
+    }
+  }
+}
+
 void Planner::EvaluateCandidate(int c, const double* t, int count, Eigen::Ref<Eigen::MatrixXd> q,
                                 Eigen::Ref<Eigen::MatrixXd> v,
                                 Eigen::Ref<Eigen::MatrixXd> a) const {
   const double tf = task_.tf;
   for (int g = 0; g < count; ++g) xi_(g) = std::min(1.0, std::max(0.0, t[g] / tf));
   predictor_->EvaluateOne(c, xi_.data(), count);
-  const Eigen::MatrixXd& r = predictor_->y[c];
-  const Eigen::MatrixXd& dr = predictor_->dy[c];
-  const Eigen::MatrixXd& ddr = predictor_->ddy[c];
-  for (int g = 0; g < count; ++g) {
-    if (residual_) {
-      const ocp::Derivatives2 h = ocp::CubicBlend(xi_(g));
-      q.col(g) = task_.q0 + h.value * (task_.qf - task_.q0) + r.col(g);
-      v.col(g) = (h.d1 * (task_.qf - task_.q0) + dr.col(g)) / tf;
-      a.col(g) = (h.d2 * (task_.qf - task_.q0) + ddr.col(g)) / (tf * tf);
-    } else {
-      q.col(g) = r.col(g);
-      v.col(g) = dr.col(g) / tf;
-      a.col(g) = ddr.col(g) / (tf * tf);
-    }
-  }
+  q.leftCols(count) = predictor_->y[c].leftCols(count);
+  v.leftCols(count) = predictor_->dy[c].leftCols(count);
+  a.leftCols(count) = predictor_->ddy[c].leftCols(count);
+  ToTrajectory(xi_.data(), count, q, v, a);
 }
 
 PlanStatus Planner::Plan(const ocp::Task& task) noexcept {
@@ -601,16 +614,21 @@ PlanStatus Planner::Plan(const ocp::Task& task) noexcept {
   const int candidates = predictor_->num_candidates();
 
   predictor_->SetTask(task_);
-  for (int g = 0; g < nodes; ++g) xi_(g) = unit_nodes_(g);
-  predictor_->EvaluateAll(xi_.data(), nodes);
+  // Every candidate at the score nodes and both ends (columns nodes, nodes + 1).
+  xi_.head(evaluated_) = eval_xi_;
+  predictor_->EvaluateAll(xi_.data(), evaluated_);
   res.node_t = unit_nodes_ * tf;
 
   // Scores: the prior (c = -1) and every candidate, by the energy identity of the oracle
   // (min_energy_problem.h): with u = M a + C v + g + tau_f,
-  //     E = int (u^T R u + v^T tau_f + v^T g) dt + T(tf) - T(0),   T = v^T M v / 2,
-  // which is int P dt exactly but leaves out the zero-mean oscillating part v^T (M a + C v) that
-  // a coarse quadrature resolves worst; T(0) = T(tf) = 0 for residual models.
+  //     E = int (u^T R u + v^T tau_f) dt + V(q(tf)) - V(q(0)) + T(tf) - T(0),
+  // V the potential and T = v^T M v / 2 the kinetic energy: int v^T g dt = V(q(tf)) - V(q(0))
+  // exactly, and the zero-mean oscillating part v^T (M a + C v), which a coarse quadrature
+  // resolves worst, integrates to T(tf) - T(0). T(0) = T(tf) = 0 and the ends are q0, qf for the
+  // prior and the residual models.
   DynamicsScratch& s = *dyn_;
+  const double task_potential = dynamics::PotentialEnergy(model_, s.data, task_.qf) -
+                                dynamics::PotentialEnergy(model_, s.data, task_.q0);
   bool finite = true;
   res.prior_energy_j = 0.0;
   for (int c = -1; c < candidates; ++c) {
@@ -634,8 +652,19 @@ PlanStatus Planner::Plan(const ocp::Task& task) noexcept {
       const Eigen::VectorXd& u = dynamics::Rnea(model_, s.data, s.q, s.v, s.a);
       double power = s.v.dot(s.data.tau_friction);
       for (int i = 0; i < n; ++i) power += model_.actuators[i].r * u(i) * u(i);
-      power += s.v.dot(dynamics::Rnea(model_, s.data, s.q, s.zero, s.zero));  // gravity
       energy += unit_weights_(g) * tf * power;
+    }
+    if (c >= 0 && !residual_) {
+      // The naive models do not start or end at q0, qf, nor at rest.
+      for (int k = 0; k < 2; ++k) {
+        s.q = predictor_->y[c].col(nodes + k);
+        s.v = predictor_->dy[c].col(nodes + k) / tf;
+        s.mv.noalias() = dynamics::ComputeMassMatrix(model_, s.data, s.q) * s.v;
+        const double end = 0.5 * s.v.dot(s.mv) + dynamics::PotentialEnergy(model_, s.data, s.q);
+        energy += k == 0 ? -end : end;
+      }
+    } else {
+      energy += task_potential;
     }
     finite = finite && std::isfinite(energy);
     if (c < 0) {
@@ -649,23 +678,6 @@ PlanStatus Planner::Plan(const ocp::Task& task) noexcept {
   predictor_->StdDev(nodes, res.node_std);
   res.uncertainty = std::sqrt(res.node_std.squaredNorm() / (static_cast<double>(n) * nodes));
 
-  if (!residual_) {
-    // Kinetic energy at the ends (the naive models do not start or end at rest).
-    const double ends[2] = {0.0, 1.0};
-    predictor_->EvaluateAll(ends, 2);
-    for (int c = 0; c < candidates; ++c) {
-      for (int k = 0; k < 2; ++k) {
-        s.q = predictor_->y[c].col(k);
-        s.v = predictor_->dy[c].col(k) / tf;
-        s.mv.noalias() = dynamics::ComputeMassMatrix(model_, s.data, s.q) * s.v;
-        const double kinetic = 0.5 * s.v.dot(s.mv);
-        res.energies(c) += k == 0 ? -kinetic : kinetic;
-      }
-    }
-    finite = res.energies.allFinite();
-    if (!finite) return res.status = PlanStatus::kNumericalFailure;
-  }
-
   Eigen::Index best = 0;
   res.energies.minCoeff(&best);
   res.best = static_cast<int>(best);
@@ -673,9 +685,11 @@ PlanStatus Planner::Plan(const ocp::Task& task) noexcept {
   res.mean_energy_j = res.energies(0);
   res.saving = (res.prior_energy_j - res.energy_j) / std::abs(res.prior_energy_j);
 
-  // Boundary conditions of the returned candidate.
-  const double ends[2] = {0.0, tf};
-  EvaluateCandidate(res.best, ends, 2, pq_.leftCols(2), pv_.leftCols(2), pa_.leftCols(2));
+  // Boundary conditions of the returned candidate, from its evaluation at xi = 0 and 1.
+  pq_.leftCols(2) = predictor_->y[best].middleCols(nodes, 2);
+  pv_.leftCols(2) = predictor_->dy[best].middleCols(nodes, 2);
+  pa_.leftCols(2) = predictor_->ddy[best].middleCols(nodes, 2);
+  ToTrajectory(xi_.data() + nodes, 2, pq_.leftCols(2), pv_.leftCols(2), pa_.leftCols(2));
   res.boundary_error = std::max(
       {(pq_.col(0) - task_.q0).cwiseAbs().maxCoeff(), (pq_.col(1) - task_.qf).cwiseAbs().maxCoeff(),
        pv_.col(0).cwiseAbs().maxCoeff(), pv_.col(1).cwiseAbs().maxCoeff()});
@@ -685,8 +699,20 @@ PlanStatus Planner::Plan(const ocp::Task& task) noexcept {
     const int steps = std::max(1, static_cast<int>(std::ceil(tf * rate - 1e-9)));
     res.points = steps + 1;
     for (int k = 0; k <= steps; ++k) res.t(k) = k == steps ? tf : k / rate;
-    EvaluateCandidate(res.best, res.t.data(), res.points, res.q.leftCols(res.points),
-                      res.v.leftCols(res.points), res.a.leftCols(res.points));
+    if (options_.exact_output) {
+      EvaluateCandidate(res.best, res.t.data(), res.points, res.q.leftCols(res.points),
+                        res.v.leftCols(res.points), res.a.leftCols(res.points));
+    } else {
+      // xi of the output points into xi_ (the knots' own values are kept in knot_xi_).
+      for (int k = 0; k < res.points; ++k) xi_(k) = std::min(1.0, res.t(k) / tf);
+      xi_(res.points - 1) = 1.0;
+      QuinticHermite(knot_xi_.data(), knot_col_.data(), evaluated_, predictor_->y[best],
+                     predictor_->dy[best], predictor_->ddy[best], xi_.data(), res.points,
+                     res.q.leftCols(res.points), res.v.leftCols(res.points),
+                     res.a.leftCols(res.points));
+      ToTrajectory(xi_.data(), res.points, res.q.leftCols(res.points), res.v.leftCols(res.points),
+                   res.a.leftCols(res.points));
+    }
   }
   res.plan_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return res.status = PlanStatus::kOk;

@@ -8,10 +8,11 @@
 //                Naive models (the ablation) predict q itself and carry no such guarantee.
 //   score        E = int_0^tf sum r_i u_i^2 + v_i u_i dt, u by inverse dynamics, evaluated
 //                through the oracle's energy identity (min_energy_problem.h):
-//                E = int (u^T R u + v^T tau_friction + v^T g(q)) dt + T(tf) - T(0), T the
-//                kinetic energy (0 at both ends for residual models), with the quadrature rule
-//                of the oracle's energy evaluator (ocp/energy.h): `score_intervals` intervals of
-//                8 Gauss-Legendre nodes over [0, tf]. Exact integration gives the same E; the
+//                E = int (u^T R u + v^T tau_friction) dt + V(q(tf)) - V(q(0)) + T(tf) - T(0),
+//                V the potential energy (int v^T g dt exactly) and T the kinetic energy (0 at
+//                both ends for residual models), the integral by the quadrature rule of the
+//                oracle's energy evaluator (ocp/energy.h): `score_intervals` intervals of 8
+//                Gauss-Legendre nodes over [0, tf]. Exact integration gives the same E; the
 //                identity drops the zero-mean term v^T (M a + C v), which a coarse rule resolves
 //                worst for candidates with fast wiggles. The cubic prior is scored the same way.
 //   uncertainty  ensemble standard deviation across members, or the GP posterior standard
@@ -57,6 +58,16 @@ struct PlannerOptions {
   double output_rate_hz = 0;   ///< > 0: the best candidate is sampled at this rate into the result
   double max_duration_s = 30;  ///< output capacity: tasks longer than this are refused when
                                ///< output_rate_hz > 0 (the buffers are sized from it)
+  /// How the output samples are made. false: quintic Hermite interpolation (quintic_hermite.h)
+  /// of the best candidate's prediction from its values and xi-derivatives at the evaluation
+  /// points: the score nodes, xi = 0 and 1, and the midpoints between consecutive ones in the
+  /// first and last score interval (48 points for 4 intervals), all computed for scoring anyway,
+  /// so the output costs almost nothing at any rate. The ends, and so the boundary conditions,
+  /// are reproduced exactly; elsewhere the output differs from the regressor by the
+  /// interpolation error (`ecotraj reproduce` reports it per system). true: the regressor is
+  /// evaluated at every output point (for the ensemble mean: every member), which at 50 Hz on
+  /// the UR5e costs several times the scoring.
+  bool exact_output = false;
   bool IsValid(std::string* error) const;
 };
 
@@ -143,6 +154,10 @@ class Planner {
  private:
   void Init(const std::string& robot, int nv);
   bool ValidTask(const ocp::Task& task) const;
+  // Prediction space (the regressor's output and its xi-derivatives, in place) to q, v, a of the
+  // last task at the points xi.
+  void ToTrajectory(const double* xi, int count, Eigen::Ref<Eigen::MatrixXd> q,
+                    Eigen::Ref<Eigen::MatrixXd> v, Eigen::Ref<Eigen::MatrixXd> a) const;
 
   dynamics::Model model_;
   PlannerOptions options_;
@@ -155,6 +170,11 @@ class Planner {
   // Score rule on [0, 1] and the capacity of the evaluation buffers.
   Eigen::VectorXd unit_nodes_, unit_weights_;
   int capacity_ = 0;
+  // Evaluation points of every candidate: the score nodes, then xi = 0 and xi = 1; and the same
+  // points sorted (the interpolation knots) with their columns.
+  int evaluated_ = 0;
+  Eigen::VectorXd eval_xi_, knot_xi_;
+  Eigen::VectorXi knot_col_;
   mutable Eigen::MatrixXd pq_, pv_, pa_;  // n x capacity scratch for one candidate
   mutable Eigen::VectorXd xi_;
   struct DynamicsScratch;

@@ -298,10 +298,12 @@ class Chain {
     Print(table, "training");
   }
 
-  learning::Planner MakePlanner(bool gp, bool naive, double rate_hz = 0.0) const {
+  learning::Planner MakePlanner(bool gp, bool naive, double rate_hz = 0.0,
+                                bool exact_output = false) const {
     learning::PlannerOptions p;
     p.samples = s_.gp_samples;
     p.output_rate_hz = rate_hz;
+    p.exact_output = exact_output;
     p.max_duration_s = 10.0;
     if (gp) return learning::Planner(robot_.model, naive ? models_.naive_gp : models_.gp, p);
     return learning::Planner(robot_.model, naive ? models_.naive_nn : models_.nn, p);
@@ -500,13 +502,17 @@ class Chain {
                  {"p95_ms", "%.4g"},
                  {"max_ms", "%.4g"},
                  {"speed_up_vs_oracle", "%.3g"},
-                 {"limit_tf/10_ms", "%.4g"}},
+                 {"limit_tf/10_ms", "%.4g"},
+                 {"output_err_q_rad", "%.2g"},
+                 {"output_err_v_rad/s", "%.2g"},
+                 {"output_err_a_rad/s2", "%.2g"}},
                 system_ + ": plan time at " +
                     std::to_string(static_cast<int>(config_.sample_rate_hz)) +
-                    " Hz output (median over tasks)");
+                    " Hz output (median over tasks); output error: largest difference of the "
+                    "interpolated output from the regressor evaluated at every output point");
     table.AddRow({"oracle (Ceres)", static_cast<int>(oracle_t.size()), 1e3 * oracle_median,
                   1e3 * Quantile(oracle_t, 0.95), 1e3 * Max(oracle_t), 1.0,
-                  1e3 * Quantile(limit, 0.0)});
+                  1e3 * Quantile(limit, 0.0), "", "", ""});
     BarChart chart;
     chart.title = system_ + ": median plan time";
     chart.y_label = "time (ms)";
@@ -515,19 +521,34 @@ class Chain {
                     "limit tf/10"};
     std::vector<double> medians = {1e3 * oracle_median};
     for (bool gp : {false, true}) {
-      learning::Planner p = MakePlanner(gp, false, config_.sample_rate_hz);
-      std::vector<double> t;
-      for (int rep = 0; rep < 3; ++rep) {
-        for (const ocp::Task& task : tasks) {
-          if (p.Plan(task) == learning::PlanStatus::kOk) t.push_back(p.result().plan_time_s);
+      for (bool exact : {false, true}) {
+        learning::Planner p = MakePlanner(gp, false, config_.sample_rate_hz, exact);
+        std::vector<double> t;
+        for (int rep = 0; rep < 3; ++rep) {
+          for (const ocp::Task& task : tasks) {
+            if (p.Plan(task) == learning::PlanStatus::kOk) t.push_back(p.result().plan_time_s);
+          }
         }
+        // The interpolated output against the regressor at every output point (untimed).
+        double err[3] = {0, 0, 0};
+        for (const ocp::Task& task : exact ? std::vector<ocp::Task>{} : tasks) {
+          if (p.Plan(task) != learning::PlanStatus::kOk) continue;
+          const learning::PlanResult& r = p.result();
+          Eigen::MatrixXd q(r.q.rows(), r.points), v = q, a = q;
+          p.EvaluateCandidate(r.best, r.t.data(), r.points, q, v, a);
+          err[0] = std::max(err[0], (r.q.leftCols(r.points) - q).cwiseAbs().maxCoeff());
+          err[1] = std::max(err[1], (r.v.leftCols(r.points) - v).cwiseAbs().maxCoeff());
+          err[2] = std::max(err[2], (r.a.leftCols(r.points) - a).cwiseAbs().maxCoeff());
+        }
+        const double med = Quantile(t, 0.5);
+        if (!exact) medians.push_back(1e3 * med);
+        const std::string name = gp ? "GP, " + std::to_string(s_.gp_samples) + " samples"
+                                    : "NN ensemble, " + std::to_string(s_.members) + " members";
+        table.AddRow({name + (exact ? ", exact output" : ""), static_cast<int>(t.size()),
+                      1e3 * med, 1e3 * Quantile(t, 0.95), 1e3 * Max(t), oracle_median / med,
+                      1e3 * Quantile(limit, 0.0), exact ? Cell("") : Cell(err[0]),
+                      exact ? Cell("") : Cell(err[1]), exact ? Cell("") : Cell(err[2])});
       }
-      const double med = Quantile(t, 0.5);
-      medians.push_back(1e3 * med);
-      table.AddRow({gp ? "GP, " + std::to_string(s_.gp_samples) + " samples"
-                       : "NN ensemble, " + std::to_string(s_.members) + " members",
-                    static_cast<int>(t.size()), 1e3 * med, 1e3 * Quantile(t, 0.95), 1e3 * Max(t),
-                    oracle_median / med, 1e3 * Quantile(limit, 0.0)});
     }
     medians.push_back(1e3 * Quantile(limit, 0.0));
     chart.series.push_back({"median", medians});

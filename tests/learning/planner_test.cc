@@ -158,6 +158,43 @@ TEST_F(PlannerTest, ScoresConvergeToTheAdaptiveEnergy) {
   }
 }
 
+// The same on the UR5e, where gravity does work (the SCARA's is horizontal): the potential
+// energy difference stands in for int v^T g dt, for residual models (ends at q0, qf) and naive
+// ones (ends anywhere). Seeded random weights; the naive members predict about q = 0.
+TEST(PlannerGravityTest, ScoresIncludeThePotentialEnergyExactly) {
+  const dynamics::Robot ur5e = dynamics::LoadRobot("ur5e");
+  const int n = ur5e.model.nv();
+  for (TargetKind kind : {TargetKind::kResidual, TargetKind::kNaive}) {
+    NnEnsemble e;
+    e.robot = "ur5e";
+    for (int m = 0; m < 2; ++m) {
+      ResidualNetwork net(kind, n, {8, 8});
+      net.parameters = net.mlp().InitialParameters(m + 1);
+      e.members.push_back(net);
+    }
+    PlannerOptions o;
+    o.score_intervals = 64;
+    Planner p(ur5e.model, e, o);
+    ASSERT_EQ(p.status(), PlanStatus::kOk) << p.message();
+    std::mt19937 rng(31);
+    std::uniform_real_distribution<double> u(-2.0, 2.0), t(1.0, 3.0);
+    for (int k = 0; k < 10; ++k) {
+      ocp::Task task{Eigen::VectorXd(n), Eigen::VectorXd(n), t(rng)};
+      for (int i = 0; i < n; ++i) task.q0(i) = u(rng), task.qf(i) = u(rng);
+      ASSERT_EQ(p.Plan(task), PlanStatus::kOk);
+      const ocp::EnergyReport prior =
+          ocp::EvaluateEnergy(ur5e.model, ocp::ResidualSplineTrajectory(task, 5, 1));
+      EXPECT_NEAR(p.result().prior_energy_j, prior.energy_j, 1e-8 * std::abs(prior.energy_j));
+      for (int c = 0; c < p.num_candidates(); ++c) {
+        const ocp::EnergyReport e = ocp::EvaluateEnergy(ur5e.model, *p.CandidateTrajectory(c));
+        ASSERT_TRUE(e.converged);
+        EXPECT_NEAR(p.result().energies(c), e.energy_j, 1e-6 * std::abs(e.energy_j))
+            << TargetKindName(kind) << " task " << k << " candidate " << c;
+      }
+    }
+  }
+}
+
 // Velocity and acceleration are the time derivatives of position (central differences).
 TEST_F(PlannerTest, DerivativesMatchFiniteDifferences) {
   PlannerOptions o;
@@ -316,24 +353,97 @@ TEST_F(PlannerTest, GpPathwiseSamplesHaveThePosteriorSpread) {
 }
 
 TEST_F(PlannerTest, OutputAtAnyRateEndsExactlyAtTheGoal) {
-  PlannerOptions o;
-  o.output_rate_hz = 37.0;
-  o.max_duration_s = 5.0;
-  Planner nn(robot_->model, *ensemble_, o);
-  for (const ocp::Task& task : Tasks(10, 1.0, 19)) {
-    ASSERT_EQ(nn.Plan(task), PlanStatus::kOk);
-    const PlanResult& r = nn.result();
-    EXPECT_EQ(r.points, static_cast<int>(std::ceil(task.tf * 37.0 - 1e-9)) + 1);
-    EXPECT_DOUBLE_EQ(r.t(r.points - 1), task.tf);
-    EXPECT_LE((r.q.col(0) - task.q0).cwiseAbs().maxCoeff(), 1e-12);
-    EXPECT_LE((r.q.col(r.points - 1) - task.qf).cwiseAbs().maxCoeff(), 1e-12);
-    Eigen::MatrixXd q(2, 1), v(2, 1), a(2, 1);
-    nn.EvaluateCandidate(r.best, &r.t(3), 1, q, v, a);
-    EXPECT_LE((q.col(0) - r.q.col(3)).cwiseAbs().maxCoeff(), 1e-12);
+  for (bool exact : {false, true}) {
+    PlannerOptions o;
+    o.output_rate_hz = 37.0;
+    o.max_duration_s = 5.0;
+    o.exact_output = exact;
+    Planner nn(robot_->model, *ensemble_, o);
+    for (const ocp::Task& task : Tasks(10, 1.0, 19)) {
+      ASSERT_EQ(nn.Plan(task), PlanStatus::kOk);
+      const PlanResult& r = nn.result();
+      EXPECT_EQ(r.points, static_cast<int>(std::ceil(task.tf * 37.0 - 1e-9)) + 1);
+      EXPECT_DOUBLE_EQ(r.t(r.points - 1), task.tf);
+      EXPECT_LE((r.q.col(0) - task.q0).cwiseAbs().maxCoeff(), 1e-12);
+      EXPECT_LE((r.q.col(r.points - 1) - task.qf).cwiseAbs().maxCoeff(), 1e-12);
+      EXPECT_LE(r.v.col(0).cwiseAbs().maxCoeff(), 1e-12);
+      EXPECT_LE(r.v.col(r.points - 1).cwiseAbs().maxCoeff(), 1e-12);
+      if (exact) {
+        Eigen::MatrixXd q(2, 1), v(2, 1), a(2, 1);
+        nn.EvaluateCandidate(r.best, &r.t(3), 1, q, v, a);
+        EXPECT_LE((q.col(0) - r.q.col(3)).cwiseAbs().maxCoeff(), 1e-12);
+      }
+    }
+    const ocp::Task too_long{Eigen::VectorXd::Zero(2), Eigen::VectorXd::Ones(2), 6.0};
+    EXPECT_EQ(nn.Plan(too_long), PlanStatus::kInvalidTask);
+    EXPECT_NE(nn.DescribeInvalidTask(too_long).find("capacity"), std::string::npos);
   }
-  const ocp::Task too_long{Eigen::VectorXd::Zero(2), Eigen::VectorXd::Ones(2), 6.0};
-  EXPECT_EQ(nn.Plan(too_long), PlanStatus::kInvalidTask);
-  EXPECT_NE(nn.DescribeInvalidTask(too_long).find("capacity"), std::string::npos);
+}
+
+// Largest difference of the interpolated output (the default) from the regressor evaluated at
+// every output point, relative to the residual's own largest value, velocity and acceleration,
+// over seeded tasks inside and far outside the data.
+Eigen::Vector3d RelativeOutputError(Planner& p, const std::vector<ocp::Task>& tasks) {
+  Eigen::Vector3d worst = Eigen::Vector3d::Zero();
+  for (const ocp::Task& task : tasks) {
+    EXPECT_EQ(p.Plan(task), PlanStatus::kOk);
+    const PlanResult& r = p.result();
+    Eigen::MatrixXd q(2, r.points), v(2, r.points), a(2, r.points);
+    p.EvaluateCandidate(r.best, r.t.data(), r.points, q, v, a);
+    const ocp::CubicPrior prior(task.q0, task.qf, task.tf);
+    Eigen::MatrixXd rq(2, r.points), rv(2, r.points), ra(2, r.points);
+    for (int k = 0; k < r.points; ++k) {
+      Eigen::VectorXd pq(2), pv(2), pa(2);
+      prior.Evaluate(r.t(k), pq, pv, pa);
+      rq.col(k) = q.col(k) - pq;
+      rv.col(k) = v.col(k) - pv;
+      ra.col(k) = a.col(k) - pa;
+    }
+    worst = worst.cwiseMax(Eigen::Vector3d(
+        (r.q.leftCols(r.points) - q).cwiseAbs().maxCoeff() / rq.cwiseAbs().maxCoeff(),
+        (r.v.leftCols(r.points) - v).cwiseAbs().maxCoeff() / rv.cwiseAbs().maxCoeff(),
+        (r.a.leftCols(r.points) - a).cwiseAbs().maxCoeff() / ra.cwiseAbs().maxCoeff()));
+  }
+  return worst;
+}
+
+// For a smooth residual the interpolated output is the regressor's to a small fraction of the
+// residual, and the error falls at the Hermite orders as the knots get denser with the score
+// intervals (h^6, h^5, h^4 for h / 4: factors of at least 4^5.5, 4^4.5, 4^3.5). Smooth models:
+// the GP, and an ensemble of seeded initial networks. (The fixture's ensemble, trained briefly
+// on 21 samples per task, wiggles between them faster than any knot spacing here resolves.)
+TEST_F(PlannerTest, InterpolatedOutputMatchesTheRegressor) {
+  std::vector<ocp::Task> tasks = Tasks(40, 1.0, 23);
+  for (const ocp::Task& t : Tasks(40, 3.0, 24)) tasks.push_back(t);
+  NnEnsemble smooth;
+  smooth.robot = "scara";
+  for (int m = 0; m < 3; ++m) {
+    ResidualNetwork net(TargetKind::kResidual, 2, {16, 16});
+    net.parameters = net.mlp().InitialParameters(m + 1);
+    smooth.members.push_back(net);
+  }
+  PlannerOptions o;
+  o.output_rate_hz = 200.0;
+  o.max_duration_s = 5.0;
+  o.samples = 6;
+  Planner gp(robot_->model, *gp_, o);
+  Planner coarse(robot_->model, smooth, o);
+  o.score_intervals = 16;
+  Planner fine(robot_->model, smooth, o);
+  const Eigen::Vector3d gp_error = RelativeOutputError(gp, tasks);
+  const Eigen::Vector3d e4 = RelativeOutputError(coarse, tasks);
+  const Eigen::Vector3d e16 = RelativeOutputError(fine, tasks);
+  std::printf("relative output error: GP %.2e %.2e %.2e, NN 4 intervals %.2e %.2e %.2e, "
+              "16 intervals %.2e %.2e %.2e\n",
+              gp_error(0), gp_error(1), gp_error(2), e4(0), e4(1), e4(2), e16(0), e16(1), e16(2));
+  for (const Eigen::Vector3d& e : {gp_error, e4}) {
+    EXPECT_LE(e(0), 1e-6);
+    EXPECT_LE(e(1), 1e-5);
+    EXPECT_LE(e(2), 1e-4);
+  }
+  EXPECT_GE(e4(0) / e16(0), std::pow(4.0, 5.5));
+  EXPECT_GE(e4(1) / e16(1), std::pow(4.0, 4.5));
+  EXPECT_GE(e4(2) / e16(2), std::pow(4.0, 3.5));
 }
 
 TEST_F(PlannerTest, BadInputGetsAStatus) {
