@@ -2,7 +2,8 @@
 // briefly on oracle solutions of tasks inside a small box: the picked tasks are the k most
 // uncertain, the update splits the new rows between train and test under new ids, the GP refit
 // lowers the uncertainty where data was added and moves the planner's saving on a far task toward
-// the oracle's, ensembles are fine-tuned from their weights, the added rows are the oracle's
+// the oracle's, ensembles are fine-tuned from their weights (and, on the pendulum, their spread
+// drops at the added tasks), the added rows are the oracle's
 // trajectory (and exactly what the dataset generator writes), and bad input is refused by name.
 #include "learning/active_learning.h"
 
@@ -222,8 +223,8 @@ TEST_F(ActiveLearningTest, GpRefitLowersTheUncertaintyAtThePickedTasks) {
 
 // Fine-tuning starts from the members' weights and normalisers and keeps, per member, the
 // iterate with the lowest loss on the enlarged test set (so never a worse one than the start).
-// The uncertainty at the picked tasks is not asserted: on this small data set the members'
-// spread there grows after a 200-iteration fine-tune (it drops on larger data).
+// The uncertainty at the picked tasks is not asserted here: these tiny members fit the far
+// SCARA tasks poorly and their spread there can grow (see the pendulum test below, where it drops).
 TEST_F(ActiveLearningTest, EnsembleIsFineTunedFromItsWeights) {
   const std::vector<ocp::Task> pool = Tasks(10, 2.0, 23);
   const ActiveLearningOptions options = Options(3);
@@ -247,6 +248,62 @@ TEST_F(ActiveLearningTest, EnsembleIsFineTunedFromItsWeights) {
         1e-9 * f.test_loss.front());
     EXPECT_LE(f.test_loss[f.best_iteration], f.test_loss.front());
   }
+}
+
+// The ensemble's uncertainty drops at the tasks it added, on the pendulum: base data from
+// tasks in q0, qf in [-pi/4, pi/4] (the paper's training box), pool tasks in [-pi/2, pi/2].
+TEST(ActiveLearningPendulum, EnsembleUncertaintyDropsAtThePickedTasks) {
+  const dynamics::Robot robot = dynamics::LoadRobot("pendulum");
+  const ocp::MinEnergyOracle oracle(robot);
+  std::mt19937 rng(41);
+  auto tasks = [&](int count, double spread) {
+    std::uniform_real_distribution<double> u(-spread, spread), t(1.0, 1.5);
+    std::vector<ocp::Task> out;
+    for (int k = 0; k < count; ++k) {
+      out.push_back({Eigen::VectorXd::Constant(1, u(rng)), Eigen::VectorXd::Constant(1, u(rng)),
+                     t(rng)});
+    }
+    return out;
+  };
+  ResidualDataset like;
+  like.nv = 1;
+  like.system = like.robot = "pendulum";
+  ResidualDataset data = like;
+  const std::vector<ocp::Task> base = tasks(12, M_PI / 4);
+  for (size_t j = 0; j < base.size(); ++j) {
+    const ocp::OracleSolution s = oracle.Solve(base[j]);
+    ASSERT_TRUE(s.converged());
+    const ResidualDataset rows = SamplesOf(base[j], *s.trajectory, 20.0, j, like);
+    const int old = data.size();
+    data.inputs.conservativeResize(old + rows.size(), rows.inputs.cols());
+    data.inputs.bottomRows(rows.size()) = rows.inputs;
+    data.residual.conservativeResize(old + rows.size(), 1);
+    data.residual.bottomRows(rows.size()) = rows.residual;
+    data.q.conservativeResize(old + rows.size(), 1);
+    data.q.bottomRows(rows.size()) = rows.q;
+    data.trajectory.insert(data.trajectory.end(), rows.trajectory.begin(), rows.trajectory.end());
+  }
+  data.hash = "base";
+  const Split split = SplitBySample(data.size(), 0.2, 3);
+  ResidualDataset train = data.Subset(split.train), test = data.Subset(split.test);
+  NnTrainOptions nn;
+  nn.max_iterations = 300;
+  nn.weight_decay = 1e-2;
+  NnEnsemble ensemble;
+  TrainEnsemble(&ensemble, TargetKind::kResidual, {16, 16}, 4, train, test, nn, 2);
+  ActiveLearningOptions o;
+  o.k = 3;
+  o.sample_rate_hz = 20.0;
+  o.fine_tune.weight_decay = nn.weight_decay;
+  o.threads = 2;
+  const std::vector<ocp::Task> pool = tasks(12, M_PI / 2);
+  const ActiveLearningReport r = ActiveLearn(robot, pool, o, &ensemble, &train, &test);
+  ASSERT_EQ(r.tasks_added, 3) << r.message;
+  // Measured: 60x to 90x lower here (9x to 50x for other seeds).
+  for (int p : r.picked) {
+    EXPECT_LT(r.uncertainty_after[p], 0.25 * r.uncertainty_before[p]) << "pool task " << p;
+  }
+  EXPECT_EQ(static_cast<int>(r.fine_tune.size()), 4);
 }
 
 // Every added row is the oracle's trajectory: q = prior + residual, q(t) the solution's, the
