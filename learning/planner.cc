@@ -4,11 +4,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <sstream>
 
 #include "dynamics/data.h"
 #include "dynamics/rnea.h"
+#include "dynamics/rnea_derivatives.h"
 #include "learning/matmul.h"
 #include "learning/model_file.h"
 #include "learning/quintic_hermite.h"
@@ -28,7 +30,8 @@ class CandidatePredictor {
   virtual void SetTask(const ocp::Task& task) = 0;
   /// All candidates at xi[0..count).
   virtual void EvaluateAll(const double* xi, int count) = 0;
-  /// Candidate c at xi[0..count) into slot c (other slots may be overwritten).
+  /// Candidate c at xi[0..count) into slot c (other slots may be overwritten). Slot
+  /// num_candidates() is the planner's (the polished combination).
   virtual void EvaluateOne(int c, const double* xi, int count) = 0;
   /// Standard deviation (n x count) at the points of the last EvaluateAll.
   virtual void StdDev(int count, Eigen::Ref<Eigen::MatrixXd> std_dev) = 0;
@@ -62,7 +65,7 @@ class EnsemblePredictor final : public CandidatePredictor {
     for (size_t l = 1; l < sizes.size(); ++l) {
       act_.push_back(Eigen::MatrixXd::Zero(sizes[l], 3 * capacity));
     }
-    Allocate(num_candidates(), n_, capacity);
+    Allocate(num_candidates() + 1, n_, capacity);  // + the polished slot
   }
 
   int num_candidates() const override { return static_cast<int>(members_.size()) + 1; }
@@ -263,7 +266,7 @@ class GpPredictor final : public CandidatePredictor {
     dout_.resize(capacity, samples + 1);
     ddout_.resize(capacity, samples + 1);
     kp_.resize(capacity, joints_.empty() ? 0 : joints_.front().u.rows());
-    Allocate(num_candidates(), n_, capacity);
+    Allocate(num_candidates() + 1, n_, capacity);  // + the polished slot
   }
 
   int num_candidates() const override { return samples_ + 1; }
@@ -395,6 +398,34 @@ class GpPredictor final : public CandidatePredictor {
 
 }  // namespace
 
+namespace {
+
+// s(xi) P_k(2 xi - 1), k < count, with both xi-derivatives (Legendre recurrence in x = 2 xi - 1).
+void PolishBasis(double xi, int count, double* d, double* dd, double* ddd) {
+  const ocp::Derivatives2 s = ocp::BoundaryScaling(xi);
+  const double x = 2.0 * xi - 1.0;
+  double p0 = 1.0, p0x = 0.0, p0xx = 0.0, p1 = x, p1x = 1.0, p1xx = 0.0;
+  for (int k = 0; k < count; ++k) {
+    const double p = k == 0 ? p0 : p1, px = 2.0 * (k == 0 ? p0x : p1x),
+                 pxx = 4.0 * (k == 0 ? p0xx : p1xx);
+    d[k] = s.value * p;
+    dd[k] = s.d1 * p + s.value * px;
+    ddd[k] = s.d2 * p + 2.0 * s.d1 * px + s.value * pxx;
+    if (k >= 1) {  // advance: p0 <- P_k, p1 <- P_{k+1}
+      const double n = k;
+      const double p2 = ((2 * n + 1) * x * p1 - n * p0) / (n + 1);
+      const double p2x = p0x + (2 * n + 1) * p1;
+      const double p2xx = p0xx + (2 * n + 1) * p1x;
+      p0 = p1, p0x = p1x, p0xx = p1xx;
+      p1 = p2, p1x = p2x, p1xx = p2xx;
+    }
+  }
+}
+
+constexpr int kMaxPolishBasis = 8;
+
+}  // namespace
+
 struct Planner::DynamicsScratch {
   explicit DynamicsScratch(const dynamics::Model& model)
       : data(model),
@@ -428,6 +459,10 @@ bool PlannerOptions::IsValid(std::string* error) const {
     os << "prior_features = " << prior_features << " must be >= 0";
   else if (score_intervals < 1)
     os << "score_intervals = " << score_intervals << " must be >= 1";
+  else if (polish_iterations < 0)
+    os << "polish_iterations = " << polish_iterations << " must be >= 0";
+  else if (polish_basis < 0 || polish_basis > 8)
+    os << "polish_basis = " << polish_basis << " must be in [0, 8]";
   else if (!(output_rate_hz >= 0.0) || !std::isfinite(output_rate_hz))
     os << "output rate " << output_rate_hz << " Hz must be finite and >= 0";
   else if (!(max_duration_s > 0.0) || !std::isfinite(max_duration_s))
@@ -452,6 +487,7 @@ Planner::Planner(const dynamics::Model& model, const NnEnsemble& ensemble,
   if (status_ == PlanStatus::kOk) {
     predictor_ = std::make_unique<EnsemblePredictor>(ensemble, capacity_);
     result_.energies.resize(predictor_->num_candidates());
+    AllocatePolish();
   }
 }
 
@@ -467,6 +503,7 @@ Planner::Planner(const dynamics::Model& model, const GpRegressor& gp, const Plan
     predictor_ = std::make_unique<GpPredictor>(gp, options_.samples, options_.prior_features,
                                                options_.seed, capacity_);
     result_.energies.resize(predictor_->num_candidates());
+    AllocatePolish();
   }
 }
 
@@ -540,7 +577,44 @@ void Planner::Init(const std::string& robot, int nv) {
 
 int Planner::num_candidates() const { return predictor_ ? predictor_->num_candidates() : 0; }
 std::string Planner::CandidateName(int c) const {
-  return predictor_ ? predictor_->CandidateName(c) : "";
+  if (!predictor_) return "";
+  if (c == kPolished) return "polished " + predictor_->CandidateName(std::max(0, result_.best));
+  return predictor_->CandidateName(c);
+}
+int Planner::Slot(int c) const { return c == kPolished ? num_candidates() : c; }
+
+void Planner::AllocatePolish() {
+  const int n = model_.nv(), m = n + num_candidates() - 1 + n * options_.polish_basis;
+  for (Eigen::MatrixXd* d : {&dir_q_, &dir_v_, &dir_a_, &jac_, &rjac_}) d->resize(n, m);
+  polish_basis_ = Eigen::MatrixXd::Zero(n, options_.polish_basis);
+  normal_.resize(m, m);
+  factor_.resize(m, m);
+  gradient_.resize(m);
+  step_ = Eigen::VectorXd::Zero(m);
+  trial_.resize(m);
+  polish_scale_ = Eigen::VectorXd::Ones(n);
+  polish_weight_ = Eigen::VectorXd::Zero(num_candidates());
+}
+
+void Planner::Combine(const double* xi, int count) const {
+  const int b = result_.best, out = Slot(kPolished), basis = options_.polish_basis;
+  std::vector<Eigen::MatrixXd>* slots[3] = {&predictor_->y, &predictor_->dy, &predictor_->ddy};
+  for (std::vector<Eigen::MatrixXd>* y : slots) {
+    std::vector<Eigen::MatrixXd>& v = *y;
+    v[out].leftCols(count) = polish_scale_.asDiagonal() * v[b].leftCols(count);
+    for (int k = 0; k < num_candidates(); ++k) {
+      if (k == b || polish_weight_(k) == 0.0) continue;
+      v[out].leftCols(count) += polish_weight_(k) * (v[k].leftCols(count) - v[b].leftCols(count));
+    }
+  }
+  if (basis == 0 || polish_basis_.isZero(0.0)) return;
+  double d[3][kMaxPolishBasis];
+  for (int g = 0; g < count; ++g) {
+    PolishBasis(xi[g], basis, d[0], d[1], d[2]);
+    for (int r = 0; r < 3; ++r) {
+      for (int k = 0; k < basis; ++k) (*slots[r])[out].col(g) += d[r][k] * polish_basis_.col(k);
+    }
+  }
 }
 bool Planner::residual() const { return residual_; }
 
@@ -591,11 +665,192 @@ void Planner::EvaluateCandidate(int c, const double* t, int count, Eigen::Ref<Ei
                                 Eigen::Ref<Eigen::MatrixXd> a) const {
   const double tf = task_.tf;
   for (int g = 0; g < count; ++g) xi_(g) = std::min(1.0, std::max(0.0, t[g] / tf));
-  predictor_->EvaluateOne(c, xi_.data(), count);
-  q.leftCols(count) = predictor_->y[c].leftCols(count);
-  v.leftCols(count) = predictor_->dy[c].leftCols(count);
-  a.leftCols(count) = predictor_->ddy[c].leftCols(count);
+  if (c == kPolished) {
+    predictor_->EvaluateAll(xi_.data(), count);
+    Combine(xi_.data(), count);
+  } else {
+    predictor_->EvaluateOne(c, xi_.data(), count);
+  }
+  const int slot = Slot(c);
+  q.leftCols(count) = predictor_->y[slot].leftCols(count);
+  v.leftCols(count) = predictor_->dy[slot].leftCols(count);
+  a.leftCols(count) = predictor_->ddy[slot].leftCols(count);
   ToTrajectory(xi_.data(), count, q, v, a);
+}
+
+double Planner::Score(int c, double alpha, double task_potential) const {
+  DynamicsScratch& s = *dyn_;
+  const double tf = task_.tf;
+  const int n = model_.nv();
+  const int nodes = static_cast<int>(unit_nodes_.size());
+  double energy = 0.0;
+  for (int g = 0; g < nodes; ++g) {
+    const ocp::Derivatives2 h = ocp::CubicBlend(unit_nodes_(g));
+    if (c < 0 || residual_) {
+      s.q = task_.q0 + h.value * (task_.qf - task_.q0);
+      s.v = (h.d1 / tf) * (task_.qf - task_.q0);
+      s.a = (h.d2 / (tf * tf)) * (task_.qf - task_.q0);
+    } else {
+      s.q.setZero();
+      s.v.setZero();
+      s.a.setZero();
+    }
+    if (c >= 0) {
+      s.q += alpha * predictor_->y[c].col(g);
+      s.v += (alpha / tf) * predictor_->dy[c].col(g);
+      s.a += (alpha / (tf * tf)) * predictor_->ddy[c].col(g);
+    }
+    const Eigen::VectorXd& u = dynamics::Rnea(model_, s.data, s.q, s.v, s.a);
+    double power = s.v.dot(s.data.tau_friction);
+    for (int i = 0; i < n; ++i) power += model_.actuators[i].r * u(i) * u(i);
+    energy += unit_weights_(g) * tf * power;
+  }
+  if (c >= 0 && !residual_) {
+    // The naive models do not start or end at q0, qf, nor at rest.
+    for (int k = 0; k < 2; ++k) {
+      s.q = predictor_->y[c].col(nodes + k);
+      s.v = predictor_->dy[c].col(nodes + k) / tf;
+      s.mv.noalias() = dynamics::ComputeMassMatrix(model_, s.data, s.q) * s.v;
+      const double end = 0.5 * s.v.dot(s.mv) + dynamics::PotentialEnergy(model_, s.data, s.q);
+      energy += k == 0 ? -end : end;
+    }
+  } else {
+    energy += task_potential;
+  }
+  return energy;
+}
+
+int Planner::num_polish_directions() const {
+  return model_.nv() + num_candidates() - 1 + model_.nv() * options_.polish_basis;
+}
+
+void Planner::SetCombination(const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  const int n = model_.nv(), candidates = num_candidates(), b = result_.best;
+  const int basis = options_.polish_basis, first_basis = n + candidates - 1;
+  polish_scale_ = Eigen::VectorXd::Ones(n) + x.head(n);
+  for (int k = 0, col = n; k < candidates; ++k) {
+    polish_weight_(k) = k == b ? 0.0 : x(col);
+    if (k != b) ++col;
+  }
+  for (int j = 0; j < n; ++j) {
+    for (int k = 0; k < basis; ++k) polish_basis_(j, k) = x(first_basis + j * basis + k);
+  }
+  Combine(eval_xi_.data(), evaluated_);
+}
+
+void Planner::PolishModel(int at) const {
+  DynamicsScratch& s = *dyn_;
+  const int n = model_.nv(), candidates = num_candidates(), b = result_.best;
+  const int basis = options_.polish_basis, first_basis = n + candidates - 1;
+  const int nodes = static_cast<int>(unit_nodes_.size());
+  const double tf = task_.tf;
+  const std::vector<Eigen::MatrixXd>& y = predictor_->y;
+  const std::vector<Eigen::MatrixXd>& dy = predictor_->dy;
+  const std::vector<Eigen::MatrixXd>& ddy = predictor_->ddy;
+  // E(x + dx) ~ E(x) + g^T dx + dx^T H dx / 2 with u ~ u(x) + J dx (J from d tau / d(q, v, a)):
+  // g = 2 sum W J^T R u(x) + sum W phi'(v) dv/dx exactly (phi = v tau_f(v) the friction power,
+  // W the node weight; the potential-energy term is constant), H = 2 sum W J^T R J + sum W
+  // 2 tau_f'(v) (dv/dx)^T dv/dx (Gauss-Newton).
+  normal_.setZero();
+  gradient_.setZero();
+  dir_q_.setZero();
+  dir_v_.setZero();
+  dir_a_.setZero();
+  double d[3][kMaxPolishBasis];
+  for (int g = 0; g < nodes; ++g) {
+    const ocp::Derivatives2 h = ocp::CubicBlend(unit_nodes_(g));
+    s.q = task_.q0 + h.value * (task_.qf - task_.q0) + y[at].col(g);
+    s.v = ((task_.qf - task_.q0) * h.d1 + dy[at].col(g)) / tf;
+    s.a = ((task_.qf - task_.q0) * h.d2 + ddy[at].col(g)) / (tf * tf);
+    dynamics::ComputeRneaDerivatives(model_, s.data, s.q, s.v, s.a);
+    for (int j = 0; j < n; ++j) {
+      dir_q_(j, j) = y[b](j, g);
+      dir_v_(j, j) = dy[b](j, g) / tf;
+      dir_a_(j, j) = ddy[b](j, g) / (tf * tf);
+    }
+    for (int k = 0, col = n; k < candidates; ++k) {
+      if (k == b) continue;
+      dir_q_.col(col) = y[k].col(g) - y[b].col(g);
+      dir_v_.col(col) = (dy[k].col(g) - dy[b].col(g)) / tf;
+      dir_a_.col(col) = (ddy[k].col(g) - ddy[b].col(g)) / (tf * tf);
+      ++col;
+    }
+    PolishBasis(unit_nodes_(g), basis, d[0], d[1], d[2]);
+    for (int j = 0, col = first_basis; j < n; ++j) {
+      for (int k = 0; k < basis; ++k, ++col) {
+        dir_q_(j, col) = d[0][k];
+        dir_v_(j, col) = d[1][k] / tf;
+        dir_a_(j, col) = d[2][k] / (tf * tf);
+      }
+    }
+    jac_.noalias() = s.data.dtau_dq * dir_q_;
+    jac_.noalias() += s.data.dtau_dv * dir_v_;
+    jac_.noalias() += s.data.M * dir_a_;
+    const double w = unit_weights_(g) * tf;
+    for (int i = 0; i < n; ++i) {
+      const dynamics::Actuator& act = model_.actuators[i];
+      rjac_.row(i) = (2.0 * w * act.r) * jac_.row(i);
+      gradient_.noalias() += (s.data.tau(i) * 2.0 * w * act.r) * jac_.row(i).transpose();
+      const double vi = s.v(i), dfric = act.FrictionTorqueDerivative(vi);
+      gradient_.noalias() +=
+          (w * (s.data.tau_friction(i) + vi * dfric)) * dir_v_.row(i).transpose();
+      normal_.noalias() += (2.0 * w * dfric) * dir_v_.row(i).transpose() * dir_v_.row(i);
+    }
+    normal_.noalias() += jac_.transpose() * rjac_;
+  }
+}
+
+void Planner::Polish(double task_potential) {
+  PlanResult& res = result_;
+  step_.setZero();  // x: r(x) = r_b + sum_j x_j d_j, linear in x; x = 0 is the best candidate
+  for (int iteration = 0; iteration < options_.polish_iterations; ++iteration) {
+    PolishModel(iteration == 0 ? res.best : Slot(kPolished));
+    // A small ridge keeps the solve defined when directions coincide (equal members, say).
+    factor_ = normal_;
+    factor_.diagonal().array() += 1e-9 * std::max(normal_.diagonal().maxCoeff(), 1e-300);
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(factor_);
+    if (llt.info() != Eigen::Success) break;
+    gradient_ = -gradient_;
+    llt.solveInPlace(gradient_);  // dx
+    if (!gradient_.allFinite()) break;
+    bool improved = false;
+    for (int attempt = 0; attempt < 3 && !improved; ++attempt, gradient_ *= 0.5) {
+      trial_ = step_ + gradient_;
+      SetCombination(trial_);
+      const double e = Score(Slot(kPolished), 1.0, task_potential);
+      if (std::isfinite(e) && e < res.energy_j) {
+        res.energy_j = e;
+        res.returned = kPolished;
+        step_ = trial_;
+        improved = true;
+      }
+    }
+    if (!improved) break;
+  }
+  if (res.returned == kPolished) SetCombination(step_);  // the slot holds the last trial
+}
+
+Eigen::VectorXd Planner::PolishGradient() const {
+  if (result_.status != PlanStatus::kOk || !residual_) return {};
+  predictor_->EvaluateAll(eval_xi_.data(), evaluated_);  // the slots may hold other points
+  PolishModel(result_.best);
+  Eigen::VectorXd g = gradient_;
+  if (result_.returned == kPolished) SetCombination(step_);
+  return g;
+}
+
+double Planner::ScoreCombination(const Eigen::VectorXd& x) const {
+  if (result_.status != PlanStatus::kOk || !residual_ || x.size() != num_polish_directions()) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  DynamicsScratch& s = *dyn_;
+  const double potential = dynamics::PotentialEnergy(model_, s.data, task_.qf) -
+                           dynamics::PotentialEnergy(model_, s.data, task_.q0);
+  predictor_->EvaluateAll(eval_xi_.data(), evaluated_);  // the slots may hold other points
+  SetCombination(x);
+  const double e = Score(Slot(kPolished), 1.0, potential);
+  if (result_.returned == kPolished) SetCombination(step_);
+  return e;
 }
 
 PlanStatus Planner::Plan(const ocp::Task& task) noexcept {
@@ -632,40 +887,7 @@ PlanStatus Planner::Plan(const ocp::Task& task) noexcept {
   bool finite = true;
   res.prior_energy_j = 0.0;
   for (int c = -1; c < candidates; ++c) {
-    double energy = 0.0;
-    for (int g = 0; g < nodes; ++g) {
-      const ocp::Derivatives2 h = ocp::CubicBlend(unit_nodes_(g));
-      if (c < 0 || residual_) {
-        s.q = task_.q0 + h.value * (task_.qf - task_.q0);
-        s.v = (h.d1 / tf) * (task_.qf - task_.q0);
-        s.a = (h.d2 / (tf * tf)) * (task_.qf - task_.q0);
-      } else {
-        s.q.setZero();
-        s.v.setZero();
-        s.a.setZero();
-      }
-      if (c >= 0) {
-        s.q += predictor_->y[c].col(g);
-        s.v += predictor_->dy[c].col(g) / tf;
-        s.a += predictor_->ddy[c].col(g) / (tf * tf);
-      }
-      const Eigen::VectorXd& u = dynamics::Rnea(model_, s.data, s.q, s.v, s.a);
-      double power = s.v.dot(s.data.tau_friction);
-      for (int i = 0; i < n; ++i) power += model_.actuators[i].r * u(i) * u(i);
-      energy += unit_weights_(g) * tf * power;
-    }
-    if (c >= 0 && !residual_) {
-      // The naive models do not start or end at q0, qf, nor at rest.
-      for (int k = 0; k < 2; ++k) {
-        s.q = predictor_->y[c].col(nodes + k);
-        s.v = predictor_->dy[c].col(nodes + k) / tf;
-        s.mv.noalias() = dynamics::ComputeMassMatrix(model_, s.data, s.q) * s.v;
-        const double end = 0.5 * s.v.dot(s.mv) + dynamics::PotentialEnergy(model_, s.data, s.q);
-        energy += k == 0 ? -end : end;
-      }
-    } else {
-      energy += task_potential;
-    }
+    const double energy = Score(c, 1.0, task_potential);
     finite = finite && std::isfinite(energy);
     if (c < 0) {
       res.prior_energy_j = energy;
@@ -683,12 +905,16 @@ PlanStatus Planner::Plan(const ocp::Task& task) noexcept {
   res.best = static_cast<int>(best);
   res.energy_j = res.energies(best);
   res.mean_energy_j = res.energies(0);
+  res.candidate_energy_j = res.energy_j;
+  res.returned = res.best;
+  if (options_.polish_iterations > 0 && residual_) Polish(task_potential);
   res.saving = (res.prior_energy_j - res.energy_j) / std::abs(res.prior_energy_j);
 
-  // Boundary conditions of the returned candidate, from its evaluation at xi = 0 and 1.
-  pq_.leftCols(2) = predictor_->y[best].middleCols(nodes, 2);
-  pv_.leftCols(2) = predictor_->dy[best].middleCols(nodes, 2);
-  pa_.leftCols(2) = predictor_->ddy[best].middleCols(nodes, 2);
+  // Boundary conditions of the returned trajectory, from its evaluation at xi = 0 and 1.
+  const int slot = Slot(res.returned);
+  pq_.leftCols(2) = predictor_->y[slot].middleCols(nodes, 2);
+  pv_.leftCols(2) = predictor_->dy[slot].middleCols(nodes, 2);
+  pa_.leftCols(2) = predictor_->ddy[slot].middleCols(nodes, 2);
   ToTrajectory(xi_.data() + nodes, 2, pq_.leftCols(2), pv_.leftCols(2), pa_.leftCols(2));
   res.boundary_error = std::max(
       {(pq_.col(0) - task_.q0).cwiseAbs().maxCoeff(), (pq_.col(1) - task_.qf).cwiseAbs().maxCoeff(),
@@ -700,14 +926,14 @@ PlanStatus Planner::Plan(const ocp::Task& task) noexcept {
     res.points = steps + 1;
     for (int k = 0; k <= steps; ++k) res.t(k) = k == steps ? tf : k / rate;
     if (options_.exact_output) {
-      EvaluateCandidate(res.best, res.t.data(), res.points, res.q.leftCols(res.points),
+      EvaluateCandidate(res.returned, res.t.data(), res.points, res.q.leftCols(res.points),
                         res.v.leftCols(res.points), res.a.leftCols(res.points));
     } else {
       // xi of the output points into xi_ (the knots' own values are kept in knot_xi_).
       for (int k = 0; k < res.points; ++k) xi_(k) = std::min(1.0, res.t(k) / tf);
       xi_(res.points - 1) = 1.0;
-      QuinticHermite(knot_xi_.data(), knot_col_.data(), evaluated_, predictor_->y[best],
-                     predictor_->dy[best], predictor_->ddy[best], xi_.data(), res.points,
+      QuinticHermite(knot_xi_.data(), knot_col_.data(), evaluated_, predictor_->y[slot],
+                     predictor_->dy[slot], predictor_->ddy[slot], xi_.data(), res.points,
                      res.q.leftCols(res.points), res.v.leftCols(res.points),
                      res.a.leftCols(res.points));
       ToTrajectory(xi_.data(), res.points, res.q.leftCols(res.points), res.v.leftCols(res.points),
@@ -751,7 +977,8 @@ ocp::OracleSolution Planner::Refine(const dynamics::Robot& robot,
   o.max_iterations = options.max_iterations;
   o.max_solver_time_s = options.max_time_s;
   const ocp::MinEnergyOracle oracle(robot, o);
-  const std::unique_ptr<ocp::Trajectory> warm = CandidateTrajectory(std::max(0, result_.best));
+  const std::unique_ptr<ocp::Trajectory> warm =
+      CandidateTrajectory(result_.returned == kPolished ? kPolished : std::max(0, result_.best));
   return oracle.Solve(task_, *warm);
 }
 

@@ -68,6 +68,18 @@ struct PlannerOptions {
   /// evaluated at every output point (for the ensemble mean: every member), which at 50 Hz on
   /// the UR5e costs several times the scoring.
   bool exact_output = false;
+  /// Beyond the paper: Gauss-Newton steps on the energy score over the span of the candidates
+  /// around the best one, q = p + diag(1 + a) r_best + sum_k b_k (r_k - r_best) + basis (a per
+  /// joint, b per other candidate, the basis below), from the inverse-dynamics derivatives at
+  /// the score nodes. A step is
+  /// kept when it scores lower (else halved, at most twice; no gain ends the iterations), so
+  /// the returned trajectory never scores above the best candidate and keeps the boundary
+  /// conditions (every direction vanishes with its derivative at both ends). Residual models
+  /// only; 0 iterations return the best candidate as the paper does.
+  int polish_iterations = 1;
+  /// More directions for the polish, per joint: s(xi) P_k(2 xi - 1) for k < polish_basis (P_k
+  /// the Legendre polynomials, s = xi^2 (1 - xi)^2, so the boundary conditions still hold).
+  int polish_basis = 2;
   bool IsValid(std::string* error) const;
 };
 
@@ -81,18 +93,22 @@ const char* PlanStatusName(PlanStatus status);
 
 struct PlanResult {
   PlanStatus status = PlanStatus::kModelMismatch;
-  int best = -1;                ///< index of the returned candidate (0 = the mean)
-  Eigen::VectorXd energies;     ///< score of every candidate, J
-  double energy_j = 0.0;        ///< score of the best candidate
+  int best = -1;                 ///< index of the lowest-score candidate (0 = the mean)
+  Eigen::VectorXd energies;      ///< score of every candidate, J
+  double candidate_energy_j = 0;  ///< score of the best candidate (the paper's planner)
+  /// What Plan() returns: the best candidate, or (PlannerOptions::polish_iterations) its polished
+  /// version when that scores lower (then returned == Planner::kPolished).
+  int returned = -1;
+  double energy_j = 0.0;        ///< score of the returned trajectory
   double mean_energy_j = 0.0;   ///< score of the mean (candidate 0)
   double prior_energy_j = 0.0;  ///< score of the cubic prior
-  double saving = 0.0;          ///< (prior - best) / |prior|
+  double saving = 0.0;          ///< (prior - energy_j) / |prior|
   double uncertainty = 0.0;     ///< RMS of the standard deviation over nodes and joints, rad
-  double boundary_error = 0.0;  ///< max of |q(0)-q0|, |q(tf)-qf|, |v(0)|, |v(tf)| (best)
+  double boundary_error = 0.0;  ///< max of |q(0)-q0|, |q(tf)-qf|, |v(0)|, |v(tf)| (returned)
   double plan_time_s = 0.0;     ///< wall time of Plan()
   Eigen::VectorXd node_t;       ///< the score nodes, s
   Eigen::MatrixXd node_std;     ///< n x nodes: standard deviation at the nodes, rad
-  /// With output_rate_hz > 0: `points` samples of the best candidate at t = k / rate (the last
+  /// With output_rate_hz > 0: `points` samples of the returned trajectory at t = k / rate (the last
   /// exactly at tf) in the first `points` entries / columns (n x capacity matrices).
   int points = 0;
   Eigen::VectorXd t;
@@ -111,6 +127,10 @@ class CandidatePredictor;  // internal (planner.cc)
 
 class Planner {
  public:
+  /// Index of the polished trajectory in CandidateTrajectory / EvaluateCandidate (see
+  /// PlanResult::returned); the candidates are 0 .. num_candidates() - 1.
+  static constexpr int kPolished = -2;
+
   /// The model must have been trained for `model` (same robot name and joint count); otherwise
   /// status() is kModelMismatch and Plan() returns it. Neither constructor throws for that.
   Planner(const dynamics::Model& model, const NnEnsemble& ensemble,
@@ -146,6 +166,15 @@ class Planner {
   /// The refine step on the last plan's best candidate (allocates; not real-time).
   ocp::OracleSolution Refine(const dynamics::Robot& robot, const RefineOptions& options) const;
 
+  /// The polish directions (PlannerOptions::polish_iterations): the joints' parts of the best
+  /// candidate's residual, the other candidates minus it, and the basis (n each per degree).
+  int num_polish_directions() const;
+  /// For tests and diagnostics (they allocate): the energy score of the last task's
+  /// combination r_best + sum_j x_j d_j over the polish directions (NaN for a wrong size or no
+  /// plan), and the score's analytic gradient at x = 0, which the polish uses.
+  double ScoreCombination(const Eigen::VectorXd& x) const;
+  Eigen::VectorXd PolishGradient() const;
+
   /// Evaluates candidate `c` of the last task at times t (n x count outputs). Allocates nothing
   /// for count up to the planner's capacity; used by CandidateTrajectory.
   void EvaluateCandidate(int c, const double* t, int count, Eigen::Ref<Eigen::MatrixXd> q,
@@ -154,6 +183,21 @@ class Planner {
  private:
   void Init(const std::string& robot, int nv);
   bool ValidTask(const ocp::Task& task) const;
+  // Energy score of prediction slot c (-1: the prior) with its residual scaled by alpha.
+  double Score(int c, double alpha, double task_potential) const;
+  // Slot of candidate c (kPolished: the slot after the candidates).
+  int Slot(int c) const;
+  // The polished combination of the last plan into its slot, at the first `count` points (xi:
+  // where the candidates were evaluated).
+  void Combine(const double* xi, int count) const;
+  // Coefficients x (joint scales - 1, other candidates' weights, basis) into the combination and
+  // its slot at the evaluation points.
+  void SetCombination(const Eigen::Ref<const Eigen::VectorXd>& x) const;
+  // The polish's gradient_ and Gauss-Newton normal_ matrix around prediction slot `at`.
+  void PolishModel(int at) const;
+  // The Gauss-Newton steps of PlannerOptions::polish_iterations; update result_ when they help.
+  void Polish(double task_potential);
+  void AllocatePolish();
   // Prediction space (the regressor's output and its xi-derivatives, in place) to q, v, a of the
   // last task at the points xi.
   void ToTrajectory(const double* xi, int count, Eigen::Ref<Eigen::MatrixXd> q,
@@ -179,6 +223,11 @@ class Planner {
   mutable Eigen::VectorXd xi_;
   struct DynamicsScratch;
   std::unique_ptr<DynamicsScratch> dyn_;
+  // Polish: the step's directions at one node (n x m each), its normal equations and the
+  // combination it found (joint scales, weights of the other candidates).
+  mutable Eigen::MatrixXd dir_q_, dir_v_, dir_a_, jac_, rjac_, normal_, factor_;
+  mutable Eigen::VectorXd gradient_, step_, trial_, polish_scale_, polish_weight_;
+  mutable Eigen::MatrixXd polish_basis_;  // n x polish_basis coefficients
 };
 
 /// A model file of either kind, loaded and validated (nn_ensemble.h, gp_regressor.h).

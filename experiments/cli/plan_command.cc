@@ -59,6 +59,13 @@ class PlanCommand : public Command {
     app_->add_option("--score-intervals", options_.score_intervals,
                      "Gauss intervals (8 nodes each) of the energy score")
         ->capture_default_str();
+    app_->add_option("--polish-iterations", options_.polish_iterations,
+                     "Gauss-Newton steps over the candidates' span (0: the best candidate, as "
+                     "the paper)")
+        ->capture_default_str();
+    app_->add_option("--polish-basis", options_.polish_basis,
+                     "extra polish directions per joint, s(xi) P_k(2 xi - 1), k < N")
+        ->capture_default_str();
     app_->add_option("--refine", refine_,
                      "warm-start the oracle from the best candidate with this budget: "
                      "20it, 5ms or 0.01s");
@@ -87,7 +94,7 @@ class PlanCommand : public Command {
       return 3;
     }
     const learning::PlanResult& r = planner.result();
-    std::unique_ptr<ocp::Trajectory> best = planner.CandidateTrajectory(r.best);
+    std::unique_ptr<ocp::Trajectory> best = planner.CandidateTrajectory(r.returned);
 
     double energy = r.energy_j, prior = r.prior_energy_j;
     nlohmann::ordered_json refine_json;
@@ -126,7 +133,8 @@ class PlanCommand : public Command {
       j["saving"] = saving;
       j["uncertainty"] = r.uncertainty;
       j["plan_time_s"] = r.plan_time_s;
-      j["best"] = planner.CandidateName(r.best);
+      j["best"] = planner.CandidateName(r.returned);
+      j["candidate_energy_j"] = r.candidate_energy_j;
       nlohmann::ordered_json candidates = nlohmann::ordered_json::array();
       for (int c = 0; c < planner.num_candidates(); ++c) {
         candidates.push_back({{"name", planner.CandidateName(c)}, {"energy_j", r.energies(c)}});
@@ -139,7 +147,7 @@ class PlanCommand : public Command {
       out << std::setprecision(6);
       out << robot.name << " (" << model.kind << ", " << learning::TargetKindName(model.target())
           << "): planned in " << r.plan_time_s * 1e3 << " ms, best of " << planner.num_candidates()
-          << " candidates: " << planner.CandidateName(r.best) << "\n"
+          << " candidates: " << planner.CandidateName(r.returned) << "\n"
           << "  energy " << energy << " J, cubic prior " << prior << " J, saving " << 100.0 * saving
           << " %\n"
           << "  uncertainty " << r.uncertainty << " rad (RMS std), boundary error "

@@ -122,8 +122,10 @@ struct Models {
 
 // One plan of one task: the best and mean candidates' energies by the adaptive evaluator.
 struct PlanOutcome {
-  double best_energy = 0, mean_energy = 0, boundary_error = 0, plan_time_s = 0, uncertainty = 0;
-  double score_error = 0;  ///< |score - adaptive energy| / |adaptive energy| of the best candidate
+  double best_energy = 0;      ///< the best candidate (the paper's planner)
+  double returned_energy = 0;  ///< what the planner returns (polished, PlannerOptions)
+  double mean_energy = 0, boundary_error = 0, plan_time_s = 0, uncertainty = 0;
+  double score_error = 0;  ///< |score - adaptive energy| / |adaptive energy|, worst of the two
   bool ok = false;
 };
 
@@ -137,8 +139,13 @@ PlanOutcome PlanOnce(learning::Planner& planner, const ocp::Task& task) {
   o.uncertainty = r.uncertainty;
   o.best_energy =
       ocp::EvaluateEnergy(planner.model(), *planner.CandidateTrajectory(r.best)).energy_j;
+  o.returned_energy =
+      r.returned == r.best
+          ? o.best_energy
+          : ocp::EvaluateEnergy(planner.model(), *planner.CandidateTrajectory(r.returned)).energy_j;
   o.mean_energy = ocp::EvaluateEnergy(planner.model(), *planner.CandidateTrajectory(0)).energy_j;
-  o.score_error = std::abs(r.energy_j - o.best_energy) / std::abs(o.best_energy);
+  o.score_error = std::max(std::abs(r.candidate_energy_j - o.best_energy) / std::abs(o.best_energy),
+                           std::abs(r.energy_j - o.returned_energy) / std::abs(o.returned_energy));
   return o;
 }
 
@@ -313,7 +320,8 @@ class Chain {
     std::ostringstream per_task;
     per_task.precision(10);
     per_task << "set,task,ocp_saving,nn_saving,mu_nn_saving,gp_saving,mu_gp_saving,nn_uncertainty,"
-                "gp_uncertainty,nn_score_error,gp_score_error\n";
+                "gp_uncertainty,nn_score_error,gp_score_error,nn_polished_saving,"
+                "gp_polished_saving\n";
     Table table({"set",
                  "tasks",
                  {"OCP_%", "%.2f"},
@@ -323,6 +331,8 @@ class Chain {
                  {"muGP_%", "%.2f"},
                  {"NN_share_%", "%.1f"},
                  {"GP_share_%", "%.1f"},
+                 {"NN_polished_share_%", "%.1f"},
+                 {"GP_polished_share_%", "%.1f"},
                  {"max_score_error", "%.2g"},
                  {"paper_OCP_%", "%.1f"},
                  {"paper_NN_%", "%.1f"},
@@ -340,7 +350,7 @@ class Chain {
     bars.groups = {"OCP", "NN", "muNN", "GP", "muGP"};
     for (const std::string set : {"inside", "outside"}) {
       const std::vector<EvalTask>& tasks = set == "inside" ? inside_ : outside_;
-      std::vector<double> ocp, bn, mn, bg, mg, score_error;
+      std::vector<double> ocp, bn, mn, bg, mg, pn, pg, score_error;
       for (size_t k = 0; k < tasks.size(); ++k) {
         const EvalTask& t = tasks[k];
         const PlanOutcome a = PlanOnce(nn, t.task), b = PlanOnce(gp, t.task);
@@ -354,9 +364,12 @@ class Chain {
         mn.push_back(100 * Saving(t.prior_energy, a.mean_energy));
         bg.push_back(100 * Saving(t.prior_energy, b.best_energy));
         mg.push_back(100 * Saving(t.prior_energy, b.mean_energy));
+        pn.push_back(100 * Saving(t.prior_energy, a.returned_energy));
+        pg.push_back(100 * Saving(t.prior_energy, b.returned_energy));
         per_task << set << "," << k << "," << ocp.back() << "," << bn.back() << "," << mn.back()
                  << "," << bg.back() << "," << mg.back() << "," << a.uncertainty << ","
-                 << b.uncertainty << "," << a.score_error << "," << b.score_error << "\n";
+                 << b.uncertainty << "," << a.score_error << "," << b.score_error << ","
+                 << pn.back() << "," << pg.back() << "\n";
         score_error.push_back(std::max(a.score_error, b.score_error));
       }
       PaperSavings p;
@@ -364,7 +377,7 @@ class Chain {
       const auto pc = [&](double v) { return has ? Cell(v) : Cell(); };
       table.AddRow({set, static_cast<int>(ocp.size()), Mean(ocp), Mean(bn), Mean(mn), Mean(bg),
                     Mean(mg), 100 * Mean(bn) / Mean(ocp), 100 * Mean(bg) / Mean(ocp),
-                    Max(score_error), pc(p.ocp), pc(p.nn), pc(p.mu_nn), pc(p.gp), pc(p.mu_gp)});
+                    100 * Mean(pn) / Mean(ocp), 100 * Mean(pg) / Mean(ocp), Max(score_error), pc(p.ocp), pc(p.nn), pc(p.mu_nn), pc(p.gp), pc(p.mu_gp)});
       for (const auto& [name, v] : std::vector<std::pair<std::string, std::vector<double>>>{
                {"OCP", ocp}, {"NN", bn}, {"muNN", mn}, {"GP", bg}, {"muGP", mg}}) {
         violin.samples.push_back({name + " " + set, v});
@@ -535,7 +548,7 @@ class Chain {
           if (p.Plan(task) != learning::PlanStatus::kOk) continue;
           const learning::PlanResult& r = p.result();
           Eigen::MatrixXd q(r.q.rows(), r.points), v = q, a = q;
-          p.EvaluateCandidate(r.best, r.t.data(), r.points, q, v, a);
+          p.EvaluateCandidate(r.returned, r.t.data(), r.points, q, v, a);
           err[0] = std::max(err[0], (r.q.leftCols(r.points) - q).cwiseAbs().maxCoeff());
           err[1] = std::max(err[1], (r.v.leftCols(r.points) - v).cwiseAbs().maxCoeff());
           err[2] = std::max(err[2], (r.a.leftCols(r.points) - a).cwiseAbs().maxCoeff());
@@ -578,7 +591,7 @@ class Chain {
         const EvalTask& t = inside_[k];
         if (nn.Plan(t.task) != learning::PlanStatus::kOk) continue;
         double energy =
-            ocp::EvaluateEnergy(robot_.model, *nn.CandidateTrajectory(nn.result().best)).energy_j;
+            ocp::EvaluateEnergy(robot_.model, *nn.CandidateTrajectory(nn.result().returned)).energy_j;
         double time = nn.result().plan_time_s;
         if (budget > 0) {
           learning::RefineOptions ro;
@@ -684,8 +697,8 @@ class Chain {
       const ocp::OracleSolution s = oracle.Solve(task);
       if (nn.Plan(task) != learning::PlanStatus::kOk || gp.Plan(task) != learning::PlanStatus::kOk)
         continue;
-      const auto traj_nn = nn.CandidateTrajectory(nn.result().best);
-      const auto traj_gp = gp.CandidateTrajectory(gp.result().best);
+      const auto traj_nn = nn.CandidateTrajectory(nn.result().returned);
+      const auto traj_gp = gp.CandidateTrajectory(gp.result().returned);
       const ocp::ResidualSplineTrajectory prior(task, 5, 1);
       LinePlot plot;
       plot.title = system_ + ": example " + set + " task";

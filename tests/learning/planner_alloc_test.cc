@@ -1,5 +1,5 @@
-// Plan() allocates nothing after construction (NN ensemble and GP, with output sampling),
-// counted by tests/allocation_counter.h.
+// Plan() allocates nothing after construction (NN ensemble and GP, with output sampling and
+// the polish), counted by tests/allocation_counter.h.
 #include <gtest/gtest.h>
 
 #include <cstddef>
@@ -39,11 +39,14 @@ TEST(PlannerAllocation, PlanAllocatesNothing) {
   for (Planner& p : planners) {
     ASSERT_EQ(p.Plan(tasks[0]), PlanStatus::kOk);
     const long before = g_allocations;
+    int polished = 0;
     for (int k = 0; k < 5; ++k) {
       EXPECT_EQ(p.Plan(tasks[k % 2]), PlanStatus::kOk);
+      if (p.result().returned == Planner::kPolished) ++polished;
       EXPECT_EQ(p.Plan(bad), PlanStatus::kInvalidTask);
     }
     EXPECT_EQ(g_allocations - before, 0);
+    EXPECT_GT(polished, 0);  // the polish path ran
     ASSERT_EQ(p.Plan(tasks[1]), PlanStatus::kOk);
     EXPECT_EQ(p.result().points, 311);
   }

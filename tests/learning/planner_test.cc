@@ -74,7 +74,8 @@ double WorstCandidateBoundaryError(const Planner& planner) {
   double worst = 0.0;
   Eigen::MatrixXd q(2, 2), v(2, 2), a(2, 2);
   const double ends[2] = {0.0, task.tf};
-  for (int c = 0; c < planner.num_candidates(); ++c) {
+  for (int c = Planner::kPolished; c < planner.num_candidates(); ++c) {
+    if (c == -1) continue;  // not a candidate index
     planner.EvaluateCandidate(c, ends, 2, q, v, a);
     worst = std::max({worst, (q.col(0) - task.q0).cwiseAbs().maxCoeff(),
                       (q.col(1) - task.qf).cwiseAbs().maxCoeff(), v.cwiseAbs().maxCoeff()});
@@ -123,9 +124,13 @@ TEST_F(PlannerTest, BestIsTheLowestScoreAndNoWorseThanTheMean) {
       ASSERT_EQ(p->Plan(task), PlanStatus::kOk);
       const PlanResult& r = p->result();
       EXPECT_EQ(r.energies.size(), p->num_candidates());
-      EXPECT_LE(r.energy_j, r.mean_energy_j);
-      EXPECT_DOUBLE_EQ(r.energy_j, r.energies.minCoeff());
-      EXPECT_DOUBLE_EQ(r.energy_j, r.energies(r.best));
+      EXPECT_LE(r.candidate_energy_j, r.mean_energy_j);
+      EXPECT_DOUBLE_EQ(r.candidate_energy_j, r.energies.minCoeff());
+      EXPECT_DOUBLE_EQ(r.candidate_energy_j, r.energies(r.best));
+      // The polish never returns more than the best candidate.
+      EXPECT_LE(r.energy_j, r.candidate_energy_j);
+      EXPECT_TRUE(r.returned == r.best || r.returned == Planner::kPolished);
+      if (r.returned == r.best) EXPECT_EQ(r.energy_j, r.candidate_energy_j);
       EXPECT_DOUBLE_EQ(r.saving, (r.prior_energy_j - r.energy_j) / std::abs(r.prior_energy_j));
     }
   }
@@ -185,14 +190,87 @@ TEST(PlannerGravityTest, ScoresIncludeThePotentialEnergyExactly) {
       const ocp::EnergyReport prior =
           ocp::EvaluateEnergy(ur5e.model, ocp::ResidualSplineTrajectory(task, 5, 1));
       EXPECT_NEAR(p.result().prior_energy_j, prior.energy_j, 1e-8 * std::abs(prior.energy_j));
+      if (kind == TargetKind::kResidual) {
+        ASSERT_EQ(p.result().returned, Planner::kPolished) << "task " << k;
+        const ocp::EnergyReport ep =
+            ocp::EvaluateEnergy(ur5e.model, *p.CandidateTrajectory(Planner::kPolished));
+        EXPECT_NEAR(p.result().energy_j, ep.energy_j, 1e-6 * std::abs(ep.energy_j));
+      }
       for (int c = 0; c < p.num_candidates(); ++c) {
-        const ocp::EnergyReport e = ocp::EvaluateEnergy(ur5e.model, *p.CandidateTrajectory(c));
-        ASSERT_TRUE(e.converged);
-        EXPECT_NEAR(p.result().energies(c), e.energy_j, 1e-6 * std::abs(e.energy_j))
+        const ocp::EnergyReport ec = ocp::EvaluateEnergy(ur5e.model, *p.CandidateTrajectory(c));
+        ASSERT_TRUE(ec.converged);
+        EXPECT_NEAR(p.result().energies(c), ec.energy_j, 1e-6 * std::abs(ec.energy_j))
             << TargetKindName(kind) << " task " << k << " candidate " << c;
       }
     }
   }
+}
+
+// The polish's gradient (the analytic derivative of the energy score over its directions)
+// against central differences of the score, on the UR5e (gravity, Coulomb and viscous friction)
+// with seeded random ensembles, and on the SCARA fixture's GP (samples as directions).
+TEST(PlannerPolishTest, GradientMatchesCentralDifferences) {
+  const dynamics::Robot ur5e = dynamics::LoadRobot("ur5e");
+  const int n = ur5e.model.nv();
+  NnEnsemble e;
+  e.robot = "ur5e";
+  for (int m = 0; m < 3; ++m) {
+    ResidualNetwork net(TargetKind::kResidual, n, {8, 8});
+    net.parameters = net.mlp().InitialParameters(m + 1);
+    e.members.push_back(net);
+  }
+  Planner p(ur5e.model, e);
+  ASSERT_EQ(p.status(), PlanStatus::kOk);
+  EXPECT_EQ(p.num_polish_directions(), n + 3 + 2 * n);
+  std::mt19937 rng(37);
+  std::uniform_real_distribution<double> u(-2.0, 2.0), t(1.0, 3.0);
+  for (int k = 0; k < 20; ++k) {
+    ocp::Task task{Eigen::VectorXd(n), Eigen::VectorXd(n), t(rng)};
+    for (int i = 0; i < n; ++i) task.q0(i) = u(rng), task.qf(i) = u(rng);
+    ASSERT_EQ(p.Plan(task), PlanStatus::kOk);
+    const Eigen::VectorXd g = p.PolishGradient();
+    ASSERT_EQ(g.size(), p.num_polish_directions());
+    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(g.size());
+    EXPECT_DOUBLE_EQ(p.ScoreCombination(zero), p.result().candidate_energy_j);
+    for (int j = 0; j < g.size(); ++j) {
+      const double h = 1e-5;
+      Eigen::VectorXd xp = zero, xm = zero;
+      xp(j) = h;
+      xm(j) = -h;
+      const double numeric = (p.ScoreCombination(xp) - p.ScoreCombination(xm)) / (2 * h);
+      EXPECT_NEAR(g(j), numeric, 1e-5 * (1.0 + std::abs(numeric) + g.lpNorm<Eigen::Infinity>()))
+          << "task " << k << " direction " << j;
+    }
+  }
+  EXPECT_TRUE(std::isnan(p.ScoreCombination(Eigen::VectorXd::Zero(3))));
+}
+
+TEST_F(PlannerTest, PolishNeverScoresAboveTheBestCandidateAndCanBeTurnedOff) {
+  PlannerOptions o;
+  o.samples = 5;
+  PlannerOptions off = o;
+  off.polish_iterations = 0;
+  Planner nn(robot_->model, *ensemble_, o), gp(robot_->model, *gp_, o);
+  Planner nn_off(robot_->model, *ensemble_, off), gp_off(robot_->model, *gp_, off);
+  int polished = 0, plans = 0;
+  for (double spread : {1.0, 3.0}) {
+    for (const ocp::Task& task : Tasks(40, spread, 29)) {
+      for (auto [p, q] : {std::pair{&nn, &nn_off}, std::pair{&gp, &gp_off}}) {
+        ASSERT_EQ(p->Plan(task), PlanStatus::kOk);
+        ASSERT_EQ(q->Plan(task), PlanStatus::kOk);
+        const PlanResult& r = p->result();
+        // Without the polish the result is the best candidate, as in the paper.
+        EXPECT_EQ(q->result().returned, q->result().best);
+        EXPECT_EQ(q->result().energy_j, r.candidate_energy_j);
+        EXPECT_LE(r.energy_j, r.candidate_energy_j);
+        EXPECT_LE(r.boundary_error, 1e-12);
+        ++plans;
+        if (r.returned == Planner::kPolished) ++polished;
+      }
+    }
+  }
+  // It helps on most tasks (a step that does not lower the score is not taken).
+  EXPECT_GT(polished, plans / 2);
 }
 
 // Velocity and acceleration are the time derivatives of position (central differences).
@@ -370,7 +448,7 @@ TEST_F(PlannerTest, OutputAtAnyRateEndsExactlyAtTheGoal) {
       EXPECT_LE(r.v.col(r.points - 1).cwiseAbs().maxCoeff(), 1e-12);
       if (exact) {
         Eigen::MatrixXd q(2, 1), v(2, 1), a(2, 1);
-        nn.EvaluateCandidate(r.best, &r.t(3), 1, q, v, a);
+        nn.EvaluateCandidate(r.returned, &r.t(3), 1, q, v, a);
         EXPECT_LE((q.col(0) - r.q.col(3)).cwiseAbs().maxCoeff(), 1e-12);
       }
     }
@@ -389,7 +467,7 @@ Eigen::Vector3d RelativeOutputError(Planner& p, const std::vector<ocp::Task>& ta
     EXPECT_EQ(p.Plan(task), PlanStatus::kOk);
     const PlanResult& r = p.result();
     Eigen::MatrixXd q(2, r.points), v(2, r.points), a(2, r.points);
-    p.EvaluateCandidate(r.best, r.t.data(), r.points, q, v, a);
+    p.EvaluateCandidate(r.returned, r.t.data(), r.points, q, v, a);
     const ocp::CubicPrior prior(task.q0, task.qf, task.tf);
     Eigen::MatrixXd rq(2, r.points), rv(2, r.points), ra(2, r.points);
     for (int k = 0; k < r.points; ++k) {
@@ -426,6 +504,7 @@ TEST_F(PlannerTest, InterpolatedOutputMatchesTheRegressor) {
   o.output_rate_hz = 200.0;
   o.max_duration_s = 5.0;
   o.samples = 6;
+  o.polish_iterations = 0;  // the regressor's own candidates (the polish changes with the rule)
   Planner gp(robot_->model, *gp_, o);
   Planner coarse(robot_->model, smooth, o);
   o.score_intervals = 16;
