@@ -428,11 +428,7 @@ constexpr int kMaxPolishBasis = 8;
 
 struct Planner::DynamicsScratch {
   explicit DynamicsScratch(const dynamics::Model& model)
-      : data(model),
-        q(model.nv()),
-        v(model.nv()),
-        a(model.nv()),
-        mv(model.nv()) {}
+      : data(model), q(model.nv()), v(model.nv()), a(model.nv()), mv(model.nv()) {}
   dynamics::Data data;
   Eigen::VectorXd q, v, a, mv;
 };
@@ -543,8 +539,10 @@ void Planner::Init(const std::string& robot, int nv) {
     std::sort(sorted.begin(), sorted.end());
     const double end_interval = 1.0 / options_.score_intervals;
     for (size_t j = 0; j + 1 < sorted.size(); ++j) {
-      const double mid = 0.5 * (sorted[j] + sorted[j + 1]);
-      if (mid < end_interval || mid > 1.0 - end_interval) points.push_back(mid);
+      // The nodes lie strictly inside their intervals: a gap is in an end interval or not.
+      if (sorted[j + 1] <= end_interval || sorted[j] >= 1.0 - end_interval) {
+        points.push_back(0.5 * (sorted[j] + sorted[j + 1]));
+      }
     }
   }
   evaluated_ = static_cast<int>(points.size());
@@ -584,7 +582,7 @@ std::string Planner::CandidateName(int c) const {
 int Planner::Slot(int c) const { return c == kPolished ? num_candidates() : c; }
 
 void Planner::AllocatePolish() {
-  const int n = model_.nv(), m = n + num_candidates() - 1 + n * options_.polish_basis;
+  const int n = model_.nv(), m = num_polish_directions();
   for (Eigen::MatrixXd* d : {&dir_q_, &dir_v_, &dir_a_, &jac_, &rjac_}) d->resize(n, m);
   polish_basis_ = Eigen::MatrixXd::Zero(n, options_.polish_basis);
   normal_.resize(m, m);
@@ -720,17 +718,21 @@ double Planner::Score(int c, double alpha, double task_potential) const {
   return energy;
 }
 
+int Planner::num_polish_span() const {
+  return options_.polish_candidates ? num_candidates() - 1 : 0;
+}
+
 int Planner::num_polish_directions() const {
-  return model_.nv() + num_candidates() - 1 + model_.nv() * options_.polish_basis;
+  return model_.nv() + num_polish_span() + model_.nv() * options_.polish_basis;
 }
 
 void Planner::SetCombination(const Eigen::Ref<const Eigen::VectorXd>& x) const {
   const int n = model_.nv(), candidates = num_candidates(), b = result_.best;
-  const int basis = options_.polish_basis, first_basis = n + candidates - 1;
+  const int basis = options_.polish_basis, first_basis = n + num_polish_span();
   polish_scale_ = Eigen::VectorXd::Ones(n) + x.head(n);
   for (int k = 0, col = n; k < candidates; ++k) {
-    polish_weight_(k) = k == b ? 0.0 : x(col);
-    if (k != b) ++col;
+    polish_weight_(k) = k == b || !options_.polish_candidates ? 0.0 : x(col);
+    if (k != b && options_.polish_candidates) ++col;
   }
   for (int j = 0; j < n; ++j) {
     for (int k = 0; k < basis; ++k) polish_basis_(j, k) = x(first_basis + j * basis + k);
@@ -741,7 +743,7 @@ void Planner::SetCombination(const Eigen::Ref<const Eigen::VectorXd>& x) const {
 void Planner::PolishModel(int at) const {
   DynamicsScratch& s = *dyn_;
   const int n = model_.nv(), candidates = num_candidates(), b = result_.best;
-  const int basis = options_.polish_basis, first_basis = n + candidates - 1;
+  const int basis = options_.polish_basis, first_basis = n + num_polish_span();
   const int nodes = static_cast<int>(unit_nodes_.size());
   const double tf = task_.tf;
   const std::vector<Eigen::MatrixXd>& y = predictor_->y;
@@ -768,7 +770,7 @@ void Planner::PolishModel(int at) const {
       dir_v_(j, j) = dy[b](j, g) / tf;
       dir_a_(j, j) = ddy[b](j, g) / (tf * tf);
     }
-    for (int k = 0, col = n; k < candidates; ++k) {
+    for (int k = 0, col = n; k < candidates && options_.polish_candidates; ++k) {
       if (k == b) continue;
       dir_q_.col(col) = y[k].col(g) - y[b].col(g);
       dir_v_.col(col) = (dy[k].col(g) - dy[b].col(g)) / tf;

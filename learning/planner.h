@@ -1,5 +1,7 @@
 // The real-time planner: a learned regressor turns a task into candidate trajectories, each is
-// scored by its energy, and the lowest-energy one is returned with the regressor's uncertainty.
+// scored by its energy, and the lowest-energy one is returned with the regressor's uncertainty
+// (the paper's planner), then polished by Gauss-Newton steps on the energy around it
+// (PlannerOptions::polish_iterations; on by default, 0 turns it off).
 //
 //   candidates   NN ensemble: the ensemble mean (index 0) and every member (1..M).
 //                GP: the posterior mean (index 0) and `samples` posterior sample functions.
@@ -15,6 +17,13 @@
 //                Gauss-Legendre nodes over [0, tf]. Exact integration gives the same E; the
 //                identity drops the zero-mean term v^T (M a + C v), which a coarse rule resolves
 //                worst for candidates with fast wiggles. The cubic prior is scored the same way.
+//   polish       beyond the paper: r = r_best + sum_j x_j d_j over the directions d_j = each
+//                joint's part of r_best, s(xi) P_k(2 xi - 1) per joint, and optionally
+//                r_k - r_best for the other candidates; x from the Gauss-Newton model of the score
+//                built from the inverse-dynamics derivatives at the score nodes, kept only when it
+//                scores lower. Every direction vanishes with its derivative at xi = 0 and 1.
+//   output       the returned trajectory at any rate, by quintic Hermite interpolation of the
+//                prediction at the evaluation points (PlannerOptions::exact_output).
 //   uncertainty  ensemble standard deviation across members, or the GP posterior standard
 //                deviation, at the score nodes (per joint, rad); the scalar summary is the root
 //                mean square over nodes and joints.
@@ -33,7 +42,7 @@
 // Real time: after construction Plan() allocates nothing, throws nothing, and returns a status
 // for bad input (sizes, NaN, tf <= 0, joints outside their limits, a model for another robot).
 // A Planner is not thread-safe; use one per thread. Refine() (warm-starting the oracle from the
-// best candidate) is outside the real-time path: it runs Ceres and allocates.
+// returned trajectory) is outside the real-time path: it runs Ceres and allocates.
 #pragma once
 
 #include <Eigen/Core>
@@ -61,17 +70,17 @@ struct PlannerOptions {
   /// How the output samples are made. false: quintic Hermite interpolation (quintic_hermite.h)
   /// of the best candidate's prediction from its values and xi-derivatives at the evaluation
   /// points: the score nodes, xi = 0 and 1, and the midpoints between consecutive ones in the
-  /// first and last score interval (48 points for 4 intervals), all computed for scoring anyway,
+  /// first and last score interval (50 points for 4 intervals), all computed for scoring anyway,
   /// so the output costs almost nothing at any rate. The ends, and so the boundary conditions,
   /// are reproduced exactly; elsewhere the output differs from the regressor by the
   /// interpolation error (`ecotraj reproduce` reports it per system). true: the regressor is
   /// evaluated at every output point (for the ensemble mean: every member), which at 50 Hz on
   /// the UR5e costs several times the scoring.
   bool exact_output = false;
-  /// Beyond the paper: Gauss-Newton steps on the energy score over the span of the candidates
-  /// around the best one, q = p + diag(1 + a) r_best + sum_k b_k (r_k - r_best) + basis (a per
-  /// joint, b per other candidate, the basis below), from the inverse-dynamics derivatives at
-  /// the score nodes. A step is
+  /// Beyond the paper: Gauss-Newton steps on the energy score around the best candidate,
+  /// q = p + diag(1 + a) r_best + basis [+ sum_k b_k (r_k - r_best)] (a per joint, the basis
+  /// below, b per other candidate with polish_candidates), from the inverse-dynamics derivatives
+  /// at the score nodes. A step is
   /// kept when it scores lower (else halved, at most twice; no gain ends the iterations), so
   /// the returned trajectory never scores above the best candidate and keeps the boundary
   /// conditions (every direction vanishes with its derivative at both ends). Residual models
@@ -80,6 +89,12 @@ struct PlannerOptions {
   /// More directions for the polish, per joint: s(xi) P_k(2 xi - 1) for k < polish_basis (P_k
   /// the Legendre polynomials, s = xi^2 (1 - xi)^2, so the boundary conditions still hold).
   int polish_basis = 2;
+  /// Whether the other candidates are polish directions too (r_k - r_best). Off by default:
+  /// ensemble members trained on a few rows per trajectory differ by wiggles between their
+  /// samples that the score's nodes do not resolve, and a step along them can lower the score
+  /// while raising the energy (SCARA: 88 % of the OCP's saving without the polish, 94 % with it,
+  /// 60 % with the members as directions); GP samples are smooth and gain about 1.5 points.
+  bool polish_candidates = false;
   bool IsValid(std::string* error) const;
 };
 
@@ -93,8 +108,8 @@ const char* PlanStatusName(PlanStatus status);
 
 struct PlanResult {
   PlanStatus status = PlanStatus::kModelMismatch;
-  int best = -1;                 ///< index of the lowest-score candidate (0 = the mean)
-  Eigen::VectorXd energies;      ///< score of every candidate, J
+  int best = -1;                  ///< index of the lowest-score candidate (0 = the mean)
+  Eigen::VectorXd energies;       ///< score of every candidate, J
   double candidate_energy_j = 0;  ///< score of the best candidate (the paper's planner)
   /// What Plan() returns: the best candidate, or (PlannerOptions::polish_iterations) its polished
   /// version when that scores lower (then returned == Planner::kPolished).
@@ -163,12 +178,14 @@ class Planner {
   /// The cubic prior of the last planned task.
   const ocp::Task& task() const { return task_; }
 
-  /// The refine step on the last plan's best candidate (allocates; not real-time).
+  /// The refine step on the last plan's returned trajectory (allocates; not real-time).
   ocp::OracleSolution Refine(const dynamics::Robot& robot, const RefineOptions& options) const;
 
   /// The polish directions (PlannerOptions::polish_iterations): the joints' parts of the best
-  /// candidate's residual, the other candidates minus it, and the basis (n each per degree).
+  /// candidate's residual, the other candidates minus it (with polish_candidates), and the
+  /// basis (n each per degree).
   int num_polish_directions() const;
+  int num_polish_span() const;  ///< of which the other candidates' (0 without polish_candidates)
   /// For tests and diagnostics (they allocate): the energy score of the last task's
   /// combination r_best + sum_j x_j d_j over the polish directions (NaN for a wrong size or no
   /// plan), and the score's analytic gradient at x = 0, which the polish uses.

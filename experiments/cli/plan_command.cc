@@ -66,6 +66,9 @@ class PlanCommand : public Command {
     app_->add_option("--polish-basis", options_.polish_basis,
                      "extra polish directions per joint, s(xi) P_k(2 xi - 1), k < N")
         ->capture_default_str();
+    app_->add_option("--polish-candidates", options_.polish_candidates,
+                     "use the other candidates as polish directions (true/false)")
+        ->capture_default_str();
     app_->add_option("--refine", refine_,
                      "warm-start the oracle from the best candidate with this budget: "
                      "20it, 5ms or 0.01s");

@@ -306,11 +306,12 @@ class Chain {
   }
 
   learning::Planner MakePlanner(bool gp, bool naive, double rate_hz = 0.0,
-                                bool exact_output = false) const {
+                                bool exact_output = false, bool polish = true) const {
     learning::PlannerOptions p;
     p.samples = s_.gp_samples;
     p.output_rate_hz = rate_hz;
     p.exact_output = exact_output;
+    if (!polish) p.polish_iterations = 0;
     p.max_duration_s = 10.0;
     if (gp) return learning::Planner(robot_.model, naive ? models_.naive_gp : models_.gp, p);
     return learning::Planner(robot_.model, naive ? models_.naive_nn : models_.nn, p);
@@ -377,7 +378,8 @@ class Chain {
       const auto pc = [&](double v) { return has ? Cell(v) : Cell(); };
       table.AddRow({set, static_cast<int>(ocp.size()), Mean(ocp), Mean(bn), Mean(mn), Mean(bg),
                     Mean(mg), 100 * Mean(bn) / Mean(ocp), 100 * Mean(bg) / Mean(ocp),
-                    100 * Mean(pn) / Mean(ocp), 100 * Mean(pg) / Mean(ocp), Max(score_error), pc(p.ocp), pc(p.nn), pc(p.mu_nn), pc(p.gp), pc(p.mu_gp)});
+                    100 * Mean(pn) / Mean(ocp), 100 * Mean(pg) / Mean(ocp), Max(score_error),
+                    pc(p.ocp), pc(p.nn), pc(p.mu_nn), pc(p.gp), pc(p.mu_gp)});
       for (const auto& [name, v] : std::vector<std::pair<std::string, std::vector<double>>>{
                {"OCP", ocp}, {"NN", bn}, {"muNN", mn}, {"GP", bg}, {"muGP", mg}}) {
         violin.samples.push_back({name + " " + set, v});
@@ -534,8 +536,11 @@ class Chain {
                     "limit tf/10"};
     std::vector<double> medians = {1e3 * oracle_median};
     for (bool gp : {false, true}) {
-      for (bool exact : {false, true}) {
-        learning::Planner p = MakePlanner(gp, false, config_.sample_rate_hz, exact);
+      // 0: the planner as shipped; 1: exact output; 2: without the polish (the paper's planner).
+      for (int variant : {0, 1, 2}) {
+        const bool exact = variant == 1;
+        learning::Planner p =
+            MakePlanner(gp, false, config_.sample_rate_hz, exact, /*polish=*/variant != 2);
         std::vector<double> t;
         for (int rep = 0; rep < 3; ++rep) {
           for (const ocp::Task& task : tasks) {
@@ -544,7 +549,7 @@ class Chain {
         }
         // The interpolated output against the regressor at every output point (untimed).
         double err[3] = {0, 0, 0};
-        for (const ocp::Task& task : exact ? std::vector<ocp::Task>{} : tasks) {
+        for (const ocp::Task& task : variant != 0 ? std::vector<ocp::Task>{} : tasks) {
           if (p.Plan(task) != learning::PlanStatus::kOk) continue;
           const learning::PlanResult& r = p.result();
           Eigen::MatrixXd q(r.q.rows(), r.points), v = q, a = q;
@@ -554,13 +559,15 @@ class Chain {
           err[2] = std::max(err[2], (r.a.leftCols(r.points) - a).cwiseAbs().maxCoeff());
         }
         const double med = Quantile(t, 0.5);
-        if (!exact) medians.push_back(1e3 * med);
+        if (variant == 0) medians.push_back(1e3 * med);
         const std::string name = gp ? "GP, " + std::to_string(s_.gp_samples) + " samples"
                                     : "NN ensemble, " + std::to_string(s_.members) + " members";
-        table.AddRow({name + (exact ? ", exact output" : ""), static_cast<int>(t.size()),
-                      1e3 * med, 1e3 * Quantile(t, 0.95), 1e3 * Max(t), oracle_median / med,
-                      1e3 * Quantile(limit, 0.0), exact ? Cell("") : Cell(err[0]),
-                      exact ? Cell("") : Cell(err[1]), exact ? Cell("") : Cell(err[2])});
+        const char* suffix[3] = {"", ", exact output", ", no polish (paper)"};
+        table.AddRow({name + suffix[variant], static_cast<int>(t.size()), 1e3 * med,
+                      1e3 * Quantile(t, 0.95), 1e3 * Max(t), oracle_median / med,
+                      1e3 * Quantile(limit, 0.0), variant != 0 ? Cell("") : Cell(err[0]),
+                      variant != 0 ? Cell("") : Cell(err[1]),
+                      variant != 0 ? Cell("") : Cell(err[2])});
       }
     }
     medians.push_back(1e3 * Quantile(limit, 0.0));
@@ -576,7 +583,7 @@ class Chain {
                  {"median_time_ms", "%.3g"},
                  {"within_tf/10_%", "%.0f"}},
                 system_ +
-                    ": refine (oracle warm-started from the best NN candidate), inside "
+                    ": refine (oracle warm-started from the NN planner's trajectory), inside "
                     "tasks; share of the OCP's saving");
     learning::Planner nn = MakePlanner(false, false);
     LinePlot plot;
@@ -591,7 +598,8 @@ class Chain {
         const EvalTask& t = inside_[k];
         if (nn.Plan(t.task) != learning::PlanStatus::kOk) continue;
         double energy =
-            ocp::EvaluateEnergy(robot_.model, *nn.CandidateTrajectory(nn.result().returned)).energy_j;
+            ocp::EvaluateEnergy(robot_.model, *nn.CandidateTrajectory(nn.result().returned))
+                .energy_j;
         double time = nn.result().plan_time_s;
         if (budget > 0) {
           learning::RefineOptions ro;

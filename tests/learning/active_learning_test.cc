@@ -260,8 +260,8 @@ TEST(ActiveLearningPendulum, EnsembleUncertaintyDropsAtThePickedTasks) {
     std::uniform_real_distribution<double> u(-spread, spread), t(1.0, 1.5);
     std::vector<ocp::Task> out;
     for (int k = 0; k < count; ++k) {
-      out.push_back({Eigen::VectorXd::Constant(1, u(rng)), Eigen::VectorXd::Constant(1, u(rng)),
-                     t(rng)});
+      out.push_back(
+          {Eigen::VectorXd::Constant(1, u(rng)), Eigen::VectorXd::Constant(1, u(rng)), t(rng)});
     }
     return out;
   };

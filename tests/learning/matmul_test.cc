@@ -48,7 +48,9 @@ TEST(TanhLayer, MatchesStdTanhAndItsDerivatives) {
       const double want = std::tanh(z(i)), g = 1.0 - want * want;
       ASSERT_LE(std::abs(h(i) - want), 5e-16) << "z = " << z(i);
       ASSERT_LE(std::abs(h(i)), 1.0);
-      if (z(i) != 0.0) EXPECT_EQ(std::signbit(h(i)), std::signbit(z(i))) << "z = " << z(i);
+      if (z(i) != 0.0) {
+        EXPECT_EQ(std::signbit(h(i)), std::signbit(z(i))) << "z = " << z(i);
+      }
       EXPECT_NEAR(dh(i), g * dz(i), 1e-15 * (1.0 + std::abs(dz(i))));
       EXPECT_NEAR(ddh(i), g * ddz(i) - 2.0 * want * g * dz(i) * dz(i),
                   1e-15 * (1.0 + std::abs(ddz(i)) + dz(i) * dz(i)));

@@ -130,7 +130,9 @@ TEST_F(PlannerTest, BestIsTheLowestScoreAndNoWorseThanTheMean) {
       // The polish never returns more than the best candidate.
       EXPECT_LE(r.energy_j, r.candidate_energy_j);
       EXPECT_TRUE(r.returned == r.best || r.returned == Planner::kPolished);
-      if (r.returned == r.best) EXPECT_EQ(r.energy_j, r.candidate_energy_j);
+      if (r.returned == r.best) {
+        EXPECT_EQ(r.energy_j, r.candidate_energy_j);
+      }
       EXPECT_DOUBLE_EQ(r.saving, (r.prior_energy_j - r.energy_j) / std::abs(r.prior_energy_j));
     }
   }
@@ -219,35 +221,40 @@ TEST(PlannerPolishTest, GradientMatchesCentralDifferences) {
     net.parameters = net.mlp().InitialParameters(m + 1);
     e.members.push_back(net);
   }
-  Planner p(ur5e.model, e);
-  ASSERT_EQ(p.status(), PlanStatus::kOk);
-  EXPECT_EQ(p.num_polish_directions(), n + 3 + 2 * n);
-  std::mt19937 rng(37);
-  std::uniform_real_distribution<double> u(-2.0, 2.0), t(1.0, 3.0);
-  for (int k = 0; k < 20; ++k) {
-    ocp::Task task{Eigen::VectorXd(n), Eigen::VectorXd(n), t(rng)};
-    for (int i = 0; i < n; ++i) task.q0(i) = u(rng), task.qf(i) = u(rng);
-    ASSERT_EQ(p.Plan(task), PlanStatus::kOk);
-    const Eigen::VectorXd g = p.PolishGradient();
-    ASSERT_EQ(g.size(), p.num_polish_directions());
-    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(g.size());
-    EXPECT_DOUBLE_EQ(p.ScoreCombination(zero), p.result().candidate_energy_j);
-    for (int j = 0; j < g.size(); ++j) {
-      const double h = 1e-5;
-      Eigen::VectorXd xp = zero, xm = zero;
-      xp(j) = h;
-      xm(j) = -h;
-      const double numeric = (p.ScoreCombination(xp) - p.ScoreCombination(xm)) / (2 * h);
-      EXPECT_NEAR(g(j), numeric, 1e-5 * (1.0 + std::abs(numeric) + g.lpNorm<Eigen::Infinity>()))
-          << "task " << k << " direction " << j;
+  for (bool span : {false, true}) {
+    PlannerOptions o;
+    o.polish_candidates = span;
+    Planner p(ur5e.model, e, o);
+    ASSERT_EQ(p.status(), PlanStatus::kOk);
+    EXPECT_EQ(p.num_polish_directions(), n + (span ? 3 : 0) + 2 * n);
+    std::mt19937 rng(37);
+    std::uniform_real_distribution<double> u(-2.0, 2.0), t(1.0, 3.0);
+    for (int k = 0; k < 20; ++k) {
+      ocp::Task task{Eigen::VectorXd(n), Eigen::VectorXd(n), t(rng)};
+      for (int i = 0; i < n; ++i) task.q0(i) = u(rng), task.qf(i) = u(rng);
+      ASSERT_EQ(p.Plan(task), PlanStatus::kOk);
+      const Eigen::VectorXd g = p.PolishGradient();
+      ASSERT_EQ(g.size(), p.num_polish_directions());
+      const Eigen::VectorXd zero = Eigen::VectorXd::Zero(g.size());
+      EXPECT_DOUBLE_EQ(p.ScoreCombination(zero), p.result().candidate_energy_j);
+      for (int j = 0; j < g.size(); ++j) {
+        const double h = 1e-5;
+        Eigen::VectorXd xp = zero, xm = zero;
+        xp(j) = h;
+        xm(j) = -h;
+        const double numeric = (p.ScoreCombination(xp) - p.ScoreCombination(xm)) / (2 * h);
+        EXPECT_NEAR(g(j), numeric, 1e-5 * (1.0 + std::abs(numeric) + g.lpNorm<Eigen::Infinity>()))
+            << "task " << k << " direction " << j;
+      }
     }
+    EXPECT_TRUE(std::isnan(p.ScoreCombination(Eigen::VectorXd::Zero(3))));
   }
-  EXPECT_TRUE(std::isnan(p.ScoreCombination(Eigen::VectorXd::Zero(3))));
 }
 
 TEST_F(PlannerTest, PolishNeverScoresAboveTheBestCandidateAndCanBeTurnedOff) {
   PlannerOptions o;
   o.samples = 5;
+  o.polish_candidates = true;  // every direction
   PlannerOptions off = o;
   off.polish_iterations = 0;
   Planner nn(robot_->model, *ensemble_, o), gp(robot_->model, *gp_, o);
@@ -512,9 +519,10 @@ TEST_F(PlannerTest, InterpolatedOutputMatchesTheRegressor) {
   const Eigen::Vector3d gp_error = RelativeOutputError(gp, tasks);
   const Eigen::Vector3d e4 = RelativeOutputError(coarse, tasks);
   const Eigen::Vector3d e16 = RelativeOutputError(fine, tasks);
-  std::printf("relative output error: GP %.2e %.2e %.2e, NN 4 intervals %.2e %.2e %.2e, "
-              "16 intervals %.2e %.2e %.2e\n",
-              gp_error(0), gp_error(1), gp_error(2), e4(0), e4(1), e4(2), e16(0), e16(1), e16(2));
+  std::printf(
+      "relative output error: GP %.2e %.2e %.2e, NN 4 intervals %.2e %.2e %.2e, "
+      "16 intervals %.2e %.2e %.2e\n",
+      gp_error(0), gp_error(1), gp_error(2), e4(0), e4(1), e4(2), e16(0), e16(1), e16(2));
   for (const Eigen::Vector3d& e : {gp_error, e4}) {
     EXPECT_LE(e(0), 1e-6);
     EXPECT_LE(e(1), 1e-5);
