@@ -664,7 +664,12 @@ void Planner::EvaluateCandidate(int c, const double* t, int count, Eigen::Ref<Ei
   const double tf = task_.tf;
   for (int g = 0; g < count; ++g) xi_(g) = std::min(1.0, std::max(0.0, t[g] / tf));
   if (c == kPolished) {
-    predictor_->EvaluateAll(xi_.data(), count);
+    // The combination needs the best candidate, and the others only as polish directions.
+    if (options_.polish_candidates) {
+      predictor_->EvaluateAll(xi_.data(), count);
+    } else {
+      predictor_->EvaluateOne(result_.best, xi_.data(), count);
+    }
     Combine(xi_.data(), count);
   } else {
     predictor_->EvaluateOne(c, xi_.data(), count);
