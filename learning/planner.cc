@@ -681,7 +681,7 @@ void Planner::EvaluateCandidate(int c, const double* t, int count, Eigen::Ref<Ei
   ToTrajectory(xi_.data(), count, q, v, a);
 }
 
-double Planner::Score(int c, double alpha, double task_potential) const {
+double Planner::Score(int c) const {
   DynamicsScratch& s = *dyn_;
   const double tf = task_.tf;
   const int n = model_.nv();
@@ -699,9 +699,9 @@ double Planner::Score(int c, double alpha, double task_potential) const {
       s.a.setZero();
     }
     if (c >= 0) {
-      s.q += alpha * predictor_->y[c].col(g);
-      s.v += (alpha / tf) * predictor_->dy[c].col(g);
-      s.a += (alpha / (tf * tf)) * predictor_->ddy[c].col(g);
+      s.q += predictor_->y[c].col(g);
+      s.v += predictor_->dy[c].col(g) / tf;
+      s.a += predictor_->ddy[c].col(g) / (tf * tf);
     }
     const Eigen::VectorXd& u = dynamics::Rnea(model_, s.data, s.q, s.v, s.a);
     double power = s.v.dot(s.data.tau_friction);
@@ -718,7 +718,7 @@ double Planner::Score(int c, double alpha, double task_potential) const {
       energy += k == 0 ? -end : end;
     }
   } else {
-    energy += task_potential;
+    energy += task_potential_;
   }
   return energy;
 }
@@ -807,7 +807,7 @@ void Planner::PolishModel(int at) const {
   }
 }
 
-void Planner::Polish(double task_potential) {
+void Planner::Polish() {
   PlanResult& res = result_;
   step_.setZero();  // x: r(x) = r_b + sum_j x_j d_j, linear in x; x = 0 is the best candidate
   for (int iteration = 0; iteration < options_.polish_iterations; ++iteration) {
@@ -824,7 +824,7 @@ void Planner::Polish(double task_potential) {
     for (int attempt = 0; attempt < 3 && !improved; ++attempt, gradient_ *= 0.5) {
       trial_ = step_ + gradient_;
       SetCombination(trial_);
-      const double e = Score(Slot(kPolished), 1.0, task_potential);
+      const double e = Score(Slot(kPolished));
       if (std::isfinite(e) && e < res.energy_j) {
         res.energy_j = e;
         res.returned = kPolished;
@@ -850,12 +850,9 @@ double Planner::ScoreCombination(const Eigen::VectorXd& x) const {
   if (result_.status != PlanStatus::kOk || !residual_ || x.size() != num_polish_directions()) {
     return std::numeric_limits<double>::quiet_NaN();
   }
-  DynamicsScratch& s = *dyn_;
-  const double potential = dynamics::PotentialEnergy(model_, s.data, task_.qf) -
-                           dynamics::PotentialEnergy(model_, s.data, task_.q0);
   predictor_->EvaluateAll(eval_xi_.data(), evaluated_);  // the slots may hold other points
   SetCombination(x);
-  const double e = Score(Slot(kPolished), 1.0, potential);
+  const double e = Score(Slot(kPolished));
   if (result_.returned == kPolished) SetCombination(step_);
   return e;
 }
@@ -889,12 +886,12 @@ PlanStatus Planner::Plan(const ocp::Task& task) noexcept {
   // resolves worst, integrates to T(tf) - T(0). T(0) = T(tf) = 0 and the ends are q0, qf for the
   // prior and the residual models.
   DynamicsScratch& s = *dyn_;
-  const double task_potential = dynamics::PotentialEnergy(model_, s.data, task_.qf) -
-                                dynamics::PotentialEnergy(model_, s.data, task_.q0);
+  task_potential_ = dynamics::PotentialEnergy(model_, s.data, task_.qf) -
+                    dynamics::PotentialEnergy(model_, s.data, task_.q0);
   bool finite = true;
   res.prior_energy_j = 0.0;
   for (int c = -1; c < candidates; ++c) {
-    const double energy = Score(c, 1.0, task_potential);
+    const double energy = Score(c);
     finite = finite && std::isfinite(energy);
     if (c < 0) {
       res.prior_energy_j = energy;
@@ -914,7 +911,7 @@ PlanStatus Planner::Plan(const ocp::Task& task) noexcept {
   res.mean_energy_j = res.energies(0);
   res.candidate_energy_j = res.energy_j;
   res.returned = res.best;
-  if (options_.polish_iterations > 0 && residual_) Polish(task_potential);
+  if (options_.polish_iterations > 0 && residual_) Polish();
   res.saving = (res.prior_energy_j - res.energy_j) / std::abs(res.prior_energy_j);
 
   // Boundary conditions of the returned trajectory, from its evaluation at xi = 0 and 1.

@@ -200,8 +200,8 @@ class Planner {
  private:
   void Init(const std::string& robot, int nv);
   bool ValidTask(const ocp::Task& task) const;
-  // Energy score of prediction slot c (-1: the prior) with its residual scaled by alpha.
-  double Score(int c, double alpha, double task_potential) const;
+  // Energy score of prediction slot c (-1: the prior) for the last task.
+  double Score(int c) const;
   // Slot of candidate c (kPolished: the slot after the candidates).
   int Slot(int c) const;
   // The polished combination of the last plan into its slot, at the first `count` points (xi:
@@ -213,7 +213,7 @@ class Planner {
   // The polish's gradient_ and Gauss-Newton normal_ matrix around prediction slot `at`.
   void PolishModel(int at) const;
   // The Gauss-Newton steps of PlannerOptions::polish_iterations; update result_ when they help.
-  void Polish(double task_potential);
+  void Polish();
   void AllocatePolish();
   // Prediction space (the regressor's output and its xi-derivatives, in place) to q, v, a of the
   // last task at the points xi.
@@ -228,6 +228,7 @@ class Planner {
   std::unique_ptr<CandidatePredictor> predictor_;
   PlanResult result_;
   ocp::Task task_;
+  double task_potential_ = 0.0;  // V(qf) - V(q0) of task_
   // Score rule on [0, 1] and the capacity of the evaluation buffers.
   Eigen::VectorXd unit_nodes_, unit_weights_;
   int capacity_ = 0;
