@@ -2,7 +2,10 @@ cmake_minimum_required(VERSION 3.22)
 project(ecotraj VERSION 0.1.0 LANGUAGES CXX)
 
 # Near-minimum-energy, fixed-time point-to-point trajectories for robot manipulators.
-# Modules (one library each, dependencies point one way): dynamics <- ocp <- learning <- experiments.
+# Libraries (one per module; dependencies point one way):
+#   ecotraj::base <- ecotraj::dynamics <- ecotraj::ocp <- ecotraj::learning   (installed, exported)
+#   experiments: the `ecotraj` command line (installed), the reproduction chain, benchmarks.
+# Public headers are included as "ecotraj/<module>/<file>.h" in the tree and when installed.
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -13,11 +16,32 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-option(BUILD_TESTING "Build the gtest suite" ON)
-option(BUILD_BENCHMARKS "Build the Google Benchmark executables" ON)
+option(BUILD_SHARED_LIBS "Build the ecotraj libraries as shared libraries" ON)
+option(ECOTRAJ_BUILD_TESTS "Build the gtest suite" ${PROJECT_IS_TOP_LEVEL})
+option(ECOTRAJ_BUILD_EXPERIMENTS "Build the ecotraj command line and the experiments"
+       ${PROJECT_IS_TOP_LEVEL})
+option(ECOTRAJ_BUILD_BENCHMARKS "Build the Google Benchmark programs (with the experiments)"
+       ${PROJECT_IS_TOP_LEVEL})
 option(ECOTRAJ_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
 
-# Warnings for our own targets only.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+# Build-tree layout mirrors the installed one: lib/, share/ecotraj/{models,datasets}, and
+# include/ecotraj -> the source root, so "ecotraj/..." includes and the data directories are
+# found the same way in both (see dynamics/base/install_paths.h).
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR})
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR})
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/include ${PROJECT_BINARY_DIR}/share/ecotraj)
+file(CREATE_LINK ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/include/ecotraj SYMBOLIC)
+file(CREATE_LINK ${PROJECT_SOURCE_DIR}/dynamics/models ${PROJECT_BINARY_DIR}/share/ecotraj/models
+     SYMBOLIC)
+file(CREATE_LINK ${PROJECT_SOURCE_DIR}/experiments/datasets
+     ${PROJECT_BINARY_DIR}/share/ecotraj/datasets SYMBOLIC)
+set(CMAKE_BUILD_RPATH_USE_ORIGIN ON)
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+
+# Warnings for our own targets only (never exported).
 add_library(ecotraj_warnings INTERFACE)
 target_compile_options(ecotraj_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
                        -Wnon-virtual-dtor -Wno-unused-parameter)
@@ -29,34 +53,104 @@ find_package(orocos_kdl REQUIRED)
 find_package(urdfdom REQUIRED)
 find_package(SUNDIALS 6.4 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
-find_package(CLI11 2.1 REQUIRED)
 find_package(Threads REQUIRED)
 
-# orocos_kdl ships variables, not an imported target.
+# orocos_kdl and urdfdom ship variables, not imported targets. Both stay out of the public
+# headers; the targets are exported only so that a static build links.
 find_library(ECOTRAJ_KDL_LIBRARY NAMES ${orocos_kdl_LIBRARIES} orocos-kdl REQUIRED)
 add_library(ecotraj_kdl INTERFACE)
 target_link_libraries(ecotraj_kdl INTERFACE ${ECOTRAJ_KDL_LIBRARY} Eigen3::Eigen)
 target_include_directories(ecotraj_kdl SYSTEM INTERFACE ${orocos_kdl_INCLUDE_DIRS})
 add_library(ecotraj::kdl ALIAS ecotraj_kdl)
-
-# urdfdom ships variables, not an imported target.
 add_library(ecotraj_urdfdom INTERFACE)
 target_link_libraries(ecotraj_urdfdom INTERFACE ${urdfdom_LIBRARIES})
 target_include_directories(ecotraj_urdfdom SYSTEM INTERFACE ${urdfdom_INCLUDE_DIRS})
 add_library(ecotraj::urdfdom ALIAS ecotraj_urdfdom)
+set_target_properties(ecotraj_kdl PROPERTIES EXPORT_NAME kdl_internal)
+set_target_properties(ecotraj_urdfdom PROPERTIES EXPORT_NAME urdfdom_internal)
+install(TARGETS ecotraj_kdl ecotraj_urdfdom EXPORT ecotrajTargets)
 
 if(ECOTRAJ_NATIVE)
   add_compile_options(-march=native)
 endif()
 
-# Shipped robot models are found here unless a path is given (see dynamics/robot_loader.h).
-set(ECOTRAJ_MODELS_DIR "${PROJECT_SOURCE_DIR}/dynamics/models")
+# ecotraj_add_library(<name> SOURCES <files...> [PUBLIC <libs...>] [PRIVATE <libs...>])
+# A module library: target ecotraj_<name>, alias and export name ecotraj::<name>, "ecotraj/..."
+# includes, installed and exported.
+function(ecotraj_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(ecotraj_${name} ${ARG_SOURCES})
+  add_library(ecotraj::${name} ALIAS ecotraj_${name})
+  set_target_properties(ecotraj_${name} PROPERTIES EXPORT_NAME ${name}
+                                                   VERSION ${PROJECT_VERSION}
+                                                   SOVERSION ${PROJECT_VERSION_MAJOR})
+  target_include_directories(ecotraj_${name} PUBLIC
+      $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+      $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(ecotraj_${name} PUBLIC ${ARG_PUBLIC}
+                        PRIVATE ${ARG_PRIVATE} $<BUILD_INTERFACE:ecotraj::warnings>)
+  install(TARGETS ecotraj_${name} EXPORT ecotrajTargets
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endfunction()
+
+# ecotraj_install_headers(<module dir> [EXCLUDE <internal headers...>])
+# Installs the module's public headers (recursively) to include/ecotraj/<module dir>/.
+function(ecotraj_install_headers dir)
+  cmake_parse_arguments(ARG "" "" "EXCLUDE" ${ARGN})
+  set(excludes)
+  foreach(h ${ARG_EXCLUDE})
+    list(APPEND excludes PATTERN ${h} EXCLUDE)
+  endforeach()
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ecotraj/${dir}
+          FILES_MATCHING PATTERN "*.h" ${excludes} PATTERN "models" EXCLUDE)
+endfunction()
 
 add_subdirectory(dynamics)
 add_subdirectory(ocp)
 add_subdirectory(learning)
 
-if(BUILD_TESTING)
+install(DIRECTORY dynamics/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/ecotraj/models
+        FILES_MATCHING PATTERN "*.urdf" PATTERN "*.json" PATTERN "*.md")
+install(DIRECTORY experiments/datasets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/ecotraj/datasets
+        FILES_MATCHING PATTERN "*.json" PATTERN "*.md")
+install(EXPORT ecotrajTargets NAMESPACE ecotraj:: FILE ecotrajTargets.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ecotraj)
+# The package configuration (kept here: the top level holds only the design card's folders).
+file(WRITE ${PROJECT_BINARY_DIR}/ecotraj-config.cmake.in [=[
+# ecotraj package configuration: find_package(ecotraj REQUIRED) then link
+#   ecotraj::learning (planner, regressors), ecotraj::ocp (oracle, datasets),
+#   ecotraj::dynamics (robots, rigid-body algorithms) or ecotraj::base (files, hashes).
+@PACKAGE_INIT@
+
+include(CMakeFindDependencyMacro)
+find_dependency(Eigen3 3.4 NO_MODULE)
+find_dependency(Threads)
+if(NOT @BUILD_SHARED_LIBS@)
+  # A static build: the private dependencies are linked by the consumer.
+  find_dependency(Ceres 2.1)
+  find_dependency(SUNDIALS 6.4)
+  find_dependency(nlohmann_json 3.10)
+endif()
+
+include("${CMAKE_CURRENT_LIST_DIR}/ecotrajTargets.cmake")
+check_required_components(ecotraj)
+]=])
+configure_package_config_file(${PROJECT_BINARY_DIR}/ecotraj-config.cmake.in
+                              ${PROJECT_BINARY_DIR}/ecotraj-config.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ecotraj)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/ecotraj-config-version.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/ecotraj-config.cmake
+              ${PROJECT_BINARY_DIR}/ecotraj-config-version.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ecotraj)
+
+if(ECOTRAJ_BUILD_EXPERIMENTS)
+  add_subdirectory(experiments)
+endif()
+
+if(ECOTRAJ_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
@@ -66,11 +160,10 @@ if(BUILD_TESTING)
     add_executable(${name} ${ARG_SOURCES})
     target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main
                                           ecotraj::warnings)
+    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
     target_compile_definitions(${name} PRIVATE ECOTRAJ_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
                                                ECOTRAJ_BINARY_DIR="${PROJECT_BINARY_DIR}")
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endfunction()
   add_subdirectory(tests)
 endif()
-
-add_subdirectory(experiments)

@@ -1,4 +1,4 @@
-#include "dynamics/actuator.h"
+#include "ecotraj/dynamics/actuator.h"
 
 #include <cmath>
 #include <sstream>

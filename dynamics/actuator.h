@@ -38,4 +38,4 @@ double JouleCoefficient(double armature_resistance_ohm, double torque_constant_n
 
 }  // namespace ecotraj::dynamics
 
-#include "dynamics/actuator_impl.h"
+#include "ecotraj/dynamics/actuator_impl.h"

@@ -11,7 +11,7 @@
 #include <cmath>
 #include <vector>
 
-#include "dynamics/model.h"
+#include "ecotraj/dynamics/model.h"
 
 namespace ecotraj::dynamics {
 

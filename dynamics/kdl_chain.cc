@@ -1,4 +1,4 @@
-#include "dynamics/kdl_chain.h"
+#include "ecotraj/dynamics/kdl_chain.h"
 
 #include <kdl/frames.hpp>
 #include <kdl/joint.hpp>

@@ -6,7 +6,7 @@
 
 #include <kdl/chain.hpp>
 
-#include "dynamics/urdf_chain.h"
+#include "ecotraj/dynamics/urdf_chain.h"
 
 namespace ecotraj::dynamics {
 

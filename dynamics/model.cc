@@ -1,4 +1,4 @@
-#include "dynamics/model.h"
+#include "ecotraj/dynamics/model.h"
 
 #include <Eigen/Eigenvalues>
 #include <cmath>

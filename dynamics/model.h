@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "dynamics/actuator.h"
+#include "ecotraj/dynamics/actuator.h"
 
 namespace ecotraj::dynamics {
 

@@ -5,7 +5,7 @@
 
 #include <Eigen/Core>
 
-#include "dynamics/model.h"
+#include "ecotraj/dynamics/model.h"
 
 namespace ecotraj::dynamics {
 

@@ -1,4 +1,4 @@
-#include "dynamics/rnea_impl.h"
+#include "ecotraj/dynamics/rnea_impl.h"
 
 namespace ecotraj::dynamics {
 

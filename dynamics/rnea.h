@@ -19,8 +19,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "dynamics/data.h"
-#include "dynamics/model.h"
+#include "ecotraj/dynamics/data.h"
+#include "ecotraj/dynamics/model.h"
 
 namespace ecotraj::dynamics {
 

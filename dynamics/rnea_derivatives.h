@@ -14,7 +14,7 @@
 // central finite differences and against ceres::Jet.
 #pragma once
 
-#include "dynamics/rnea.h"
+#include "ecotraj/dynamics/rnea.h"
 
 namespace ecotraj::dynamics {
 

@@ -5,8 +5,8 @@
 #include <cassert>
 #include <cmath>
 
-#include "dynamics/rnea.h"
-#include "dynamics/rnea_derivatives.h"
+#include "ecotraj/dynamics/rnea.h"
+#include "ecotraj/dynamics/rnea_derivatives.h"
 
 namespace ecotraj::dynamics {
 namespace internal {

@@ -1,4 +1,4 @@
-#include "dynamics/robot_loader.h"
+#include "ecotraj/dynamics/robot_loader.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,8 @@
 #include <set>
 #include <sstream>
 
-#include "dynamics/kdl_chain.h"
+#include "ecotraj/dynamics/base/install_paths.h"
+#include "ecotraj/dynamics/kdl_chain.h"
 
 namespace ecotraj::dynamics {
 namespace {
@@ -188,16 +189,13 @@ Robot LoadRobotFromStrings(const std::string& urdf_xml, const std::string& actua
   robot.name = chain.robot_name;
   robot.model = BuildModel(chain);
   ApplyActuatorJson(actuator_json, "<string>", &robot.model);
-  robot.kdl_chain = ToKdlChain(chain);
+  robot.kdl_chain = std::make_shared<const KDL::Chain>(ToKdlChain(chain));
   std::string why;
   if (!robot.model.IsValid(&why)) throw RobotDescriptionError("robot '" + robot.name + "': " + why);
   return robot;
 }
 
-std::string ModelsDirectory() {
-  if (const char* env = std::getenv("ECOTRAJ_MODELS_DIR"); env && *env) return env;
-  return ECOTRAJ_MODELS_DIR;
-}
+std::string ModelsDirectory() { return DataDirectory("ECOTRAJ_MODELS_DIR", "models"); }
 
 std::vector<std::string> ShippedRobotNames() {
   std::vector<std::string> names;
@@ -237,7 +235,7 @@ Robot LoadRobot(const std::string& name_or_path, const std::string& actuator_pat
   robot.model = BuildModel(chain);
   ApplyActuatorJson(ReadFile(robot.actuator_path, "actuator file"), robot.actuator_path,
                     &robot.model);
-  robot.kdl_chain = ToKdlChain(chain);
+  robot.kdl_chain = std::make_shared<const KDL::Chain>(ToKdlChain(chain));
   std::string why;
   if (!robot.model.IsValid(&why)) {
     throw RobotDescriptionError("robot '" + robot.name + "' (" + robot.urdf_path + "): " + why);

@@ -3,7 +3,7 @@
 // A robot is resolved by name or by path:
 //   - a name such as "ur5e" (no '/', no ".urdf") is looked up in the models directory as
 //     NAME.urdf + NAME.actuators.json. The directory is $ECOTRAJ_MODELS_DIR if set, else the
-//     shipped dynamics/models/ of the source tree.
+//     installed share/ecotraj/models (dynamics/models/ in the source tree; install_paths.h).
 //   - a path to a URDF file; the actuator file is the `actuator_path` argument if given, else
 //     STEM.actuators.json beside the URDF.
 //
@@ -28,12 +28,16 @@
 // file and the problem.
 #pragma once
 
-#include <kdl/chain.hpp>
+#include <memory>
 #include <string>
 #include <vector>
 
-#include "dynamics/model.h"
-#include "dynamics/urdf_chain.h"
+#include "ecotraj/dynamics/model.h"
+#include "ecotraj/dynamics/urdf_chain.h"
+
+namespace KDL {
+class Chain;
+}  // namespace KDL
 
 namespace ecotraj::dynamics {
 
@@ -42,7 +46,10 @@ struct Robot {
   std::string urdf_path;      ///< "" when loaded from strings
   std::string actuator_path;  ///< "" when loaded from strings
   Model model;                ///< fixed joints merged; what our algorithms use
-  KDL::Chain kdl_chain;       ///< the same URDF as KDL segments (fixed joints kept)
+  /// The same URDF as KDL segments (fixed joints kept): the independent reference the tests and
+  /// the verifier use. Opaque here so that KDL stays out of the public headers; include
+  /// <kdl/chain.hpp> to use it.
+  std::shared_ptr<const KDL::Chain> kdl_chain;
 };
 
 /// Loads a robot by name or path (see the file comment). Throws RobotDescriptionError.

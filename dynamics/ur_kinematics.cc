@@ -9,7 +9,7 @@
 //    (two signs: elbow).
 // Branch signs: shoulder_left takes +acos(d4 / r) in theta1, elbow_up takes theta3 = +acos(c3),
 // wrist_flip takes theta5 = -acos(c5). Every acos is evaluated as an atan2 of (sine, cosine).
-#include "dynamics/ur_kinematics.h"
+#include "ecotraj/dynamics/ur_kinematics.h"
 
 #include <algorithm>
 #include <cctype>

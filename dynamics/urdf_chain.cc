@@ -1,4 +1,4 @@
-#include "dynamics/urdf_chain.h"
+#include "ecotraj/dynamics/urdf_chain.h"
 
 #include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>

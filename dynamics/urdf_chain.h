@@ -12,14 +12,15 @@
 #include <string>
 #include <vector>
 
-#include "dynamics/model.h"
+#include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/dynamics/model.h"
 
 namespace ecotraj::dynamics {
 
 /// Error raised for any unusable robot description (URDF or actuator file).
-class RobotDescriptionError : public std::runtime_error {
+class RobotDescriptionError : public Error {
  public:
-  using std::runtime_error::runtime_error;
+  using Error::Error;
 };
 
 /// One joint of the chain and the link it carries.

@@ -9,8 +9,8 @@
 #include <thread>
 #include <vector>
 
-#include "dynamics/robot_loader.h"
-#include "ocp/dataset.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/ocp/dataset.h"
 
 using namespace ecotraj;
 
@@ -63,8 +63,8 @@ int main(int argc, char** argv) {
            "generation [s] |\n|---|---|---|---|---|---|---|---|---|---|\n";
   try {
     for (const std::string& system : systems) {
-      const ocp::DatasetConfig config = ocp::ReadDatasetConfig(
-          std::string(ECOTRAJ_SOURCE_DIR) + "/experiments/datasets/" + system + ".json");
+      const ocp::DatasetConfig config =
+          ocp::ReadDatasetConfig(ocp::DatasetConfigDirectory() + "/" + system + ".json");
       const dynamics::Robot robot = dynamics::LoadRobot(config.robot);
       const ocp::GridExpansion tasks = ocp::ExpandGrid(config, robot);
       ocp::GenerateOptions options;

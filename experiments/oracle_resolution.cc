@@ -11,8 +11,8 @@
 #include <sstream>
 #include <vector>
 
-#include "experiments/common/task_sampler.h"
-#include "ocp/min_energy_problem.h"
+#include "ecotraj/experiments/common/task_sampler.h"
+#include "ecotraj/ocp/min_energy_problem.h"
 
 using namespace ecotraj;
 

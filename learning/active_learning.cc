@@ -1,4 +1,4 @@
-#include "learning/active_learning.h"
+#include "ecotraj/learning/active_learning.h"
 
 #include <algorithm>
 #include <atomic>
@@ -14,27 +14,25 @@
 #include <thread>
 #include <utility>
 
-#include "ocp/dataset.h"
-#include "ocp/prior.h"
-#include "ocp/residual_spline.h"
+#include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/dynamics/base/format.h"
+#include "ecotraj/dynamics/base/hash.h"
+#include "ecotraj/dynamics/base/parallel_for.h"
+#include "ecotraj/ocp/dataset.h"
+#include "ecotraj/ocp/prior.h"
+#include "ecotraj/ocp/residual_spline.h"
 
 namespace ecotraj::learning {
 namespace {
-
-std::string Format17(double x) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", x);
-  return buf;
-}
 
 // The rows as text (what the data hash covers): traj, inputs, q, residual per line, %.17g.
 std::string RowsText(const ResidualDataset& d) {
   std::string text;
   for (int k = 0; k < d.size(); ++k) {
     text += std::to_string(d.trajectory[k]);
-    for (int c = 0; c < d.inputs.cols(); ++c) text += "," + Format17(d.inputs(k, c));
-    for (int c = 0; c < d.q.cols(); ++c) text += "," + Format17(d.q(k, c));
-    for (int c = 0; c < d.residual.cols(); ++c) text += "," + Format17(d.residual(k, c));
+    for (int c = 0; c < d.inputs.cols(); ++c) text += "," + FormatExact(d.inputs(k, c));
+    for (int c = 0; c < d.q.cols(); ++c) text += "," + FormatExact(d.q(k, c));
+    for (int c = 0; c < d.residual.cols(); ++c) text += "," + FormatExact(d.residual(k, c));
     text += "\n";
   }
   return text;
@@ -64,11 +62,10 @@ std::vector<double> Uncertainties(Planner* planner, const std::vector<ocp::Task>
     } else if (status == PlanStatus::kNumericalFailure) {
       u[j] = std::numeric_limits<double>::infinity();
     } else if (status == PlanStatus::kInvalidTask) {
-      throw std::invalid_argument("ActiveLearn: pool task " + std::to_string(j) +
-                                  " cannot be planned: " + planner->DescribeInvalidTask(pool[j]));
+      throw InvalidArgument("ActiveLearn: pool task " + std::to_string(j) +
+                            " cannot be planned: " + planner->DescribeInvalidTask(pool[j]));
     } else {
-      throw std::invalid_argument("ActiveLearn: the planner refuses the model: " +
-                                  planner->message());
+      throw InvalidArgument("ActiveLearn: the planner refuses the model: " + planner->message());
     }
   }
   return u;
@@ -83,33 +80,10 @@ std::string Rejection(const ocp::OracleSolution& s, double max_terminal_position
   }
   if (s.verified && !(s.verification.terminal_position_error <= max_terminal_position_error)) {
     return "verification terminal position error " +
-           Format17(s.verification.terminal_position_error) + " rad > " +
-           Format17(max_terminal_position_error);
+           FormatExact(s.verification.terminal_position_error) + " rad > " +
+           FormatExact(max_terminal_position_error);
   }
   return "";
-}
-
-// Runs f(i) for i in [0, count) on up to `threads` threads; rethrows the first exception.
-template <typename F>
-void ParallelFor(int count, int threads, F&& f) {
-  std::atomic<int> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&] {
-    for (int i = next++; i < count; i = next++) {
-      try {
-        f(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < std::min(threads, count); ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
 }
 
 // The shared steps; `update(train)` updates the model on the enlarged data.
@@ -121,24 +95,24 @@ ActiveLearningReport ActiveLearnImpl(const dynamics::Robot& robot,
                                      Update&& update) {
   const auto start = std::chrono::steady_clock::now();
   std::string why;
-  if (!options.IsValid(&why)) throw std::invalid_argument("ActiveLearn: " + why);
+  if (!options.IsValid(&why)) throw InvalidArgument("ActiveLearn: " + why);
   if (model == nullptr || train == nullptr || test == nullptr) {
-    throw std::invalid_argument("ActiveLearn: model, train and test must not be null");
+    throw InvalidArgument("ActiveLearn: model, train and test must not be null");
   }
   if (options.k > static_cast<int>(pool.size())) {
-    throw std::invalid_argument("ActiveLearn: k = " + std::to_string(options.k) +
-                                " exceeds the pool size " + std::to_string(pool.size()));
+    throw InvalidArgument("ActiveLearn: k = " + std::to_string(options.k) +
+                          " exceeds the pool size " + std::to_string(pool.size()));
   }
   for (size_t j = 0; j < pool.size(); ++j) {
     if (!ocp::CheckTask(robot.model, pool[j], &why)) {
-      throw std::invalid_argument("ActiveLearn: pool task " + std::to_string(j) + ": " + why);
+      throw InvalidArgument("ActiveLearn: pool task " + std::to_string(j) + ": " + why);
     }
   }
   const int n = robot.model.nv();
   for (const ResidualDataset* d : {train, test}) {
     if (d->size() > 0 && d->nv != n) {
-      throw std::invalid_argument("ActiveLearn: the data has " + std::to_string(d->nv) +
-                                  " joints, the " + robot.name + " has " + std::to_string(n));
+      throw InvalidArgument("ActiveLearn: the data has " + std::to_string(d->nv) + " joints, the " +
+                            robot.name + " has " + std::to_string(n));
     }
   }
 
@@ -146,8 +120,7 @@ ActiveLearningReport ActiveLearnImpl(const dynamics::Robot& robot,
   {
     Planner planner(robot.model, *model, options.planner);
     if (planner.status() != PlanStatus::kOk) {
-      throw std::invalid_argument("ActiveLearn: the planner refuses the model: " +
-                                  planner.message());
+      throw InvalidArgument("ActiveLearn: the planner refuses the model: " + planner.message());
     }
     report.uncertainty_before = Uncertainties(&planner, pool);
   }
@@ -207,7 +180,7 @@ ActiveLearningReport ActiveLearnImpl(const dynamics::Robot& robot,
         to->robot = share.robot;
       }
       Append(to, share);
-      to->hash = ocp::HashBytes(to->hash + "\n" + RowsText(share));
+      to->hash = HashBytes(to->hash + "\n" + RowsText(share));
     }
     report.samples_added = static_cast<int>(split.train.size());
     report.test_samples_added = static_cast<int>(split.test.size());
@@ -217,8 +190,8 @@ ActiveLearningReport ActiveLearnImpl(const dynamics::Robot& robot,
   {
     Planner planner(robot.model, *model, options.planner);
     if (planner.status() != PlanStatus::kOk) {
-      throw std::invalid_argument("ActiveLearn: the planner refuses the updated model: " +
-                                  planner.message());
+      throw InvalidArgument("ActiveLearn: the planner refuses the updated model: " +
+                            planner.message());
     }
     report.uncertainty_after = Uncertainties(&planner, pool);
   }
@@ -284,22 +257,22 @@ ResidualDataset SamplesOf(const ocp::Task& task, const ocp::Trajectory& optimum,
                           int trajectory_id, const ResidualDataset& like) {
   const int n = static_cast<int>(task.q0.size());
   if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) {
-    throw std::invalid_argument("SamplesOf: rate_hz = " + Format17(rate_hz) +
-                                " must be finite and > 0");
+    throw InvalidArgument("SamplesOf: rate_hz = " + FormatExact(rate_hz) +
+                          " must be finite and > 0");
   }
   if (task.qf.size() != n || optimum.nv() != n || (like.nv > 0 && like.nv != n)) {
-    throw std::invalid_argument("SamplesOf: the task has " + std::to_string(n) + "/" +
-                                std::to_string(task.qf.size()) +
-                                " (q0/qf) entries, the trajectory " + std::to_string(optimum.nv()) +
-                                " and the data " + std::to_string(like.nv) + " joints");
+    throw InvalidArgument("SamplesOf: the task has " + std::to_string(n) + "/" +
+                          std::to_string(task.qf.size()) + " (q0/qf) entries, the trajectory " +
+                          std::to_string(optimum.nv()) + " and the data " +
+                          std::to_string(like.nv) + " joints");
   }
   if (!(task.tf > 0.0) || optimum.tf() != task.tf) {
-    throw std::invalid_argument("SamplesOf: the trajectory lasts " + Format17(optimum.tf()) +
-                                " s, the task " + Format17(task.tf) + " s");
+    throw InvalidArgument("SamplesOf: the trajectory lasts " + FormatExact(optimum.tf()) +
+                          " s, the task " + FormatExact(task.tf) + " s");
   }
   const auto* spline = dynamic_cast<const ocp::ResidualSplineTrajectory*>(&optimum);
   if (spline != nullptr && (spline->task().q0 != task.q0 || spline->task().qf != task.qf)) {
-    throw std::invalid_argument("SamplesOf: the trajectory is of another task (q0 or qf differ)");
+    throw InvalidArgument("SamplesOf: the trajectory is of another task (q0 or qf differ)");
   }
   const ocp::CubicPrior prior(task.q0, task.qf, task.tf);
   const int steps = std::max(1, static_cast<int>(std::ceil(task.tf * rate_hz - 1e-9)));
@@ -327,7 +300,7 @@ ResidualDataset SamplesOf(const ocp::Task& task, const ocp::Trajectory& optimum,
     d.residual.row(k) = r.transpose();
     d.q.row(k) = (p + r).transpose();
   }
-  d.hash = ocp::HashBytes(RowsText(d));
+  d.hash = HashBytes(RowsText(d));
   return d;
 }
 

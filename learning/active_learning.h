@@ -30,7 +30,7 @@
 //             the iterate that best preserves the old test error, often the starting one (no
 //             update at all); an empty `test` keeps the last iterate instead.
 //
-// The hashes of train and test become ocp::HashBytes(old hash + the rows added to it, as text),
+// The hashes of train and test become HashBytes(old hash + the rows added to it, as text),
 // and the model's data_hash is set to train's, so a model file saved afterwards names the data
 // it was fitted on. The ensemble's `training` settings (its original training run) are left as they
 // were.
@@ -39,14 +39,14 @@
 #include <string>
 #include <vector>
 
-#include "dynamics/robot_loader.h"
-#include "learning/gp_regressor.h"
-#include "learning/nn_ensemble.h"
-#include "learning/planner.h"
-#include "learning/residual_dataset.h"
-#include "ocp/min_energy_problem.h"
-#include "ocp/task.h"
-#include "ocp/trajectory.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/learning/gp_regressor.h"
+#include "ecotraj/learning/nn_ensemble.h"
+#include "ecotraj/learning/planner.h"
+#include "ecotraj/learning/residual_dataset.h"
+#include "ecotraj/ocp/min_energy_problem.h"
+#include "ecotraj/ocp/task.h"
+#include "ecotraj/ocp/trajectory.h"
 
 namespace ecotraj::learning {
 
@@ -102,7 +102,7 @@ struct ActiveLearningReport {
 /// One active-learning step for an NN ensemble (see the file comment). `train` and `test` are
 /// enlarged in place and `model` updated; `test` is the early-stopping set of the fine-tuning.
 /// Input errors are found before anything is changed. Throws
-/// std::invalid_argument for invalid options, k > pool size, a pool task that fails
+/// InvalidArgument for invalid options, k > pool size, a pool task that fails
 /// ocp::CheckTask (the message names the task index), a model the planner refuses (another
 /// robot or joint count), or data of another joint count.
 ActiveLearningReport ActiveLearn(const dynamics::Robot& robot, const std::vector<ocp::Task>& pool,
@@ -120,7 +120,7 @@ ActiveLearningReport ActiveLearn(const dynamics::Robot& robot, const std::vector
 /// input (xi, q0, qf, tf), residual r and q = prior + r, all under `trajectory_id`. For the
 /// oracle's ocp::ResidualSplineTrajectory r is its spline residual, exactly 0 at xi = 0 and 1;
 /// for any other trajectory r = q(t) - prior(t). The metadata (nv, system, robot) is copied from
-/// `like`; `hash` is ocp::HashBytes of the rows as text. Throws std::invalid_argument for
+/// `like`; `hash` is HashBytes of the rows as text. Throws InvalidArgument for
 /// rate_hz <= 0, or a task or trajectory whose joint count differs from `like`'s (when
 /// like.nv > 0) or from each other, or whose tf differ.
 ResidualDataset SamplesOf(const ocp::Task& task, const ocp::Trajectory& optimum, double rate_hz,

@@ -1,4 +1,4 @@
-#include "learning/gp_regressor.h"
+#include "ecotraj/learning/gp_regressor.h"
 
 #include <algorithm>
 #include <chrono>
@@ -7,7 +7,8 @@
 #include <random>
 #include <stdexcept>
 
-#include "learning/model_file.h"
+#include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/learning/model_file.h"
 
 namespace ecotraj::learning {
 
@@ -65,12 +66,12 @@ Eigen::MatrixXd AddInducing(const Normalizer& input, const GpHyperparameters& h,
 
 GpTrainReport TrainGp(GpRegressor* gp, TargetKind kind, const ResidualDataset& train,
                       const ResidualDataset& test, const GpTrainOptions& options) {
-  if (train.size() == 0) throw std::invalid_argument("TrainGp: empty training set");
+  if (train.size() == 0) throw InvalidArgument("TrainGp: empty training set");
   if (options.inducing < 1 || options.max_iterations < 0 || options.hyperparameter_rows < 0 ||
       options.added_inducing < 0 || options.initial_noise_variances.empty() ||
       *std::min_element(options.initial_noise_variances.begin(),
                         options.initial_noise_variances.end()) <= 0.0) {
-    throw std::invalid_argument(
+    throw InvalidArgument(
         "TrainGp: inducing >= 1, max_iterations, hyperparameter_rows, added_inducing >= 0 and "
         "positive initial noise variances required");
   }
@@ -81,8 +82,8 @@ GpTrainReport TrainGp(GpRegressor* gp, TargetKind kind, const ResidualDataset& t
   if (options.warm_start) {
     if (gp->nv() != n || gp->kind != kind || gp->input.shift.size() != d ||
         gp->output.shift.size() != n) {
-      throw std::invalid_argument("TrainGp: a warm start needs a regressor of this kind with " +
-                                  std::to_string(n) + " trained joints");
+      throw InvalidArgument("TrainGp: a warm start needs a regressor of this kind with " +
+                            std::to_string(n) + " trained joints");
     }
   } else {
     gp->kind = kind;

@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "learning/model_file_error.h"
-#include "learning/residual_dataset.h"
-#include "learning/residual_network.h"
-#include "learning/svgp.h"
+#include "ecotraj/learning/model_file_error.h"
+#include "ecotraj/learning/residual_dataset.h"
+#include "ecotraj/learning/residual_network.h"
+#include "ecotraj/learning/svgp.h"
 
 namespace ecotraj::learning {
 
@@ -61,7 +61,7 @@ struct GpTrainReport {
 };
 
 /// Fits `gp` to `train` (one sparse GP per joint) and reports the mean's RMSE on `train` and
-/// `test` (0 for an empty set). Throws std::invalid_argument for an empty training set, invalid
+/// `test` (0 for an empty set). Throws InvalidArgument for an empty training set, invalid
 /// options, or a warm start whose `gp` is not a trained regressor of this kind and joint count.
 GpTrainReport TrainGp(GpRegressor* gp, TargetKind kind, const ResidualDataset& train,
                       const ResidualDataset& test, const GpTrainOptions& options);

@@ -1,4 +1,4 @@
-#include "learning/matmul.h"
+#include "ecotraj/learning/matmul.h"
 
 #include <Eigen/Core>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "learning/mlp.h"
+#include "ecotraj/learning/mlp.h"
 
 #include <algorithm>
 #include <cassert>

@@ -1,11 +1,12 @@
-#include "learning/model_file.h"
+#include "ecotraj/learning/model_file.h"
 
 #include <cmath>
 #include <fstream>
 #include <sstream>
 
-#include "ocp/atomic_file.h"
-#include "ocp/dataset.h"
+#include "ecotraj/dynamics/base/atomic_file.h"
+#include "ecotraj/dynamics/base/hash.h"
+#include "ecotraj/ocp/dataset.h"
 
 namespace ecotraj::learning::model_file {
 
@@ -13,9 +14,9 @@ void Write(const std::string& path, const Json& model, int indent) {
   Json file;
   file["format"] = "ecotraj-model";
   file["version"] = 1;
-  file["checksum"] = ocp::HashBytes(model.dump());
+  file["checksum"] = HashBytes(model.dump());
   file["model"] = model;
-  ocp::WriteFileAtomically(path, file.dump(indent) + "\n");
+  WriteFileAtomically(path, file.dump(indent) + "\n");
 }
 
 Json Read(const std::string& path, const std::string& kind) {
@@ -38,7 +39,7 @@ Json Read(const std::string& path, const std::string& kind) {
       throw ModelFileError("unsupported version (this build reads 1)");
     }
     const Json& m = file.at("model");
-    if (file.at("checksum").get<std::string>() != ocp::HashBytes(m.dump())) {
+    if (file.at("checksum").get<std::string>() != HashBytes(m.dump())) {
       throw ModelFileError("checksum mismatch: the file was modified after it was written");
     }
     if (!kind.empty() && m.at("kind") != kind) throw ModelFileError("kind is not " + kind);

@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "learning/model_file_error.h"
+#include "ecotraj/learning/model_file_error.h"
 
 namespace ecotraj::learning {
 namespace model_file {

@@ -3,11 +3,13 @@
 
 #include <stdexcept>
 
+#include "ecotraj/dynamics/base/error.h"
+
 namespace ecotraj::learning {
 
-class ModelFileError : public std::runtime_error {
+class ModelFileError : public Error {
  public:
-  using std::runtime_error::runtime_error;
+  using Error::Error;
 };
 
 }  // namespace ecotraj::learning

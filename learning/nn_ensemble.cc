@@ -1,4 +1,4 @@
-#include "learning/nn_ensemble.h"
+#include "ecotraj/learning/nn_ensemble.h"
 
 #include <atomic>
 #include <chrono>
@@ -6,7 +6,9 @@
 #include <mutex>
 #include <thread>
 
-#include "learning/model_file.h"
+#include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/dynamics/base/parallel_for.h"
+#include "ecotraj/learning/model_file.h"
 
 namespace ecotraj::learning {
 namespace {
@@ -64,8 +66,7 @@ EnsembleTrainReport TrainEnsemble(NnEnsemble* ensemble, TargetKind kind,
                                   const std::vector<int>& hidden, int members,
                                   const ResidualDataset& train, const ResidualDataset& test,
                                   const NnTrainOptions& options, int threads) {
-  if (members < 1 || threads < 1)
-    throw std::invalid_argument("TrainEnsemble: members, threads >= 1");
+  if (members < 1 || threads < 1) throw InvalidArgument("TrainEnsemble: members, threads >= 1");
   const auto start = std::chrono::steady_clock::now();
   ensemble->robot = train.robot;
   ensemble->data_hash = train.hash;
@@ -73,26 +74,11 @@ EnsembleTrainReport TrainEnsemble(NnEnsemble* ensemble, TargetKind kind,
   ensemble->members.assign(members, ResidualNetwork(kind, train.nv, hidden));
   EnsembleTrainReport report;
   report.members.resize(members);
-  std::atomic<int> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&] {
-    for (int k = next++; k < members; k = next++) {
-      try {
-        NnTrainOptions o = options;
-        o.seed = options.seed + k;
-        report.members[k] = TrainNetwork(&ensemble->members[k], train, test, o);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < std::min(threads, members); ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  ParallelFor(members, threads, [&](int k) {
+    NnTrainOptions o = options;
+    o.seed = options.seed + k;
+    report.members[k] = TrainNetwork(&ensemble->members[k], train, test, o);
+  });
   auto rmse = [&](const ResidualDataset& d) {
     if (d.size() == 0) return 0.0;
     Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(d.size(), d.nv);

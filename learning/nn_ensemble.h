@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "learning/model_file_error.h"
-#include "learning/nn_trainer.h"
-#include "learning/residual_network.h"
+#include "ecotraj/learning/model_file_error.h"
+#include "ecotraj/learning/nn_trainer.h"
+#include "ecotraj/learning/residual_network.h"
 
 namespace ecotraj::learning {
 

@@ -1,4 +1,4 @@
-#include "learning/nn_trainer.h"
+#include "ecotraj/learning/nn_trainer.h"
 
 #include <ceres/gradient_problem.h>
 #include <ceres/gradient_problem_solver.h>
@@ -12,7 +12,8 @@
 #include <random>
 #include <stdexcept>
 
-#include "ocp/prior.h"
+#include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/ocp/prior.h"
 
 namespace ecotraj::learning {
 namespace {
@@ -155,11 +156,11 @@ double Rmse(const ResidualNetwork& net, const ResidualDataset& data) {
 std::vector<int> SubsampleTrajectories(const ResidualDataset& data, int max_per_trajectory,
                                        unsigned seed) {
   if (max_per_trajectory < 0) {
-    throw std::invalid_argument("SubsampleTrajectories: max_per_trajectory must be >= 0");
+    throw InvalidArgument("SubsampleTrajectories: max_per_trajectory must be >= 0");
   }
   if (static_cast<int>(data.trajectory.size()) != data.size()) {
-    throw std::invalid_argument("SubsampleTrajectories: " + std::to_string(data.trajectory.size()) +
-                                " trajectory ids for " + std::to_string(data.size()) + " rows");
+    throw InvalidArgument("SubsampleTrajectories: " + std::to_string(data.trajectory.size()) +
+                          " trajectory ids for " + std::to_string(data.size()) + " rows");
   }
   std::vector<int> rows;
   if (max_per_trajectory == 0) {
@@ -201,19 +202,19 @@ double NetworkLoss(const ResidualNetwork& network, const ResidualDataset& data, 
 
 NnTrainReport TrainNetwork(ResidualNetwork* network, const ResidualDataset& train,
                            const ResidualDataset& test, const NnTrainOptions& options) {
-  if (train.size() == 0) throw std::invalid_argument("TrainNetwork: empty training set");
+  if (train.size() == 0) throw InvalidArgument("TrainNetwork: empty training set");
   if (train.nv != network->nv() || (test.size() > 0 && test.nv != network->nv())) {
-    throw std::invalid_argument("TrainNetwork: the data has " + std::to_string(train.nv) +
-                                " joints, the network " + std::to_string(network->nv()));
+    throw InvalidArgument("TrainNetwork: the data has " + std::to_string(train.nv) +
+                          " joints, the network " + std::to_string(network->nv()));
   }
   auto check_data = [&](const ResidualDataset& d, const char* which) {
     const int n = network->nv();
     if (d.size() == 0) return;
     if (d.inputs.cols() != 2 * n + 2 || d.residual.rows() != d.inputs.rows() ||
         d.residual.cols() != n || d.q.rows() != d.inputs.rows() || d.q.cols() != n) {
-      throw std::invalid_argument(std::string("TrainNetwork: the ") + which +
-                                  " set's matrices do not have N x " + std::to_string(2 * n + 2) +
-                                  " inputs and N x " + std::to_string(n) + " targets");
+      throw InvalidArgument(std::string("TrainNetwork: the ") + which +
+                            " set's matrices do not have N x " + std::to_string(2 * n + 2) +
+                            " inputs and N x " + std::to_string(n) + " targets");
     }
   };
   check_data(train, "training");
@@ -223,14 +224,14 @@ NnTrainReport TrainNetwork(ResidualNetwork* network, const ResidualDataset& trai
                             network->input.scale.size() != 2 * network->nv() + 2 ||
                             network->output.shift.size() != network->nv() ||
                             network->output.scale.size() != network->nv())) {
-    throw std::invalid_argument(
+    throw InvalidArgument(
         "TrainNetwork: fine-tuning needs parameters and normalisers of "
         "the network's sizes");
   }
   if (!(options.weight_decay >= 0.0) || options.max_iterations < 1 || options.patience < 0 ||
       options.lbfgs_rank < 1 || options.max_samples_per_trajectory < 0 ||
       options.test_interval < 1) {
-    throw std::invalid_argument("TrainNetwork: invalid options");
+    throw InvalidArgument("TrainNetwork: invalid options");
   }
   const auto start = std::chrono::steady_clock::now();
   if (!options.fine_tune) {

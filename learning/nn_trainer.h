@@ -19,8 +19,8 @@
 #include <string>
 #include <vector>
 
-#include "learning/residual_dataset.h"
-#include "learning/residual_network.h"
+#include "ecotraj/learning/residual_dataset.h"
+#include "ecotraj/learning/residual_network.h"
 
 namespace ecotraj::learning {
 
@@ -50,7 +50,7 @@ struct NnTrainReport {
 };
 
 /// Trains `network` on `train`, early-stopping on `test` (may be empty: no early stopping).
-/// Throws std::invalid_argument for mismatched sizes or invalid options.
+/// Throws InvalidArgument for mismatched sizes or invalid options.
 NnTrainReport TrainNetwork(ResidualNetwork* network, const ResidualDataset& train,
                            const ResidualDataset& test, const NnTrainOptions& options);
 
@@ -59,7 +59,7 @@ NnTrainReport TrainNetwork(ResidualNetwork* network, const ResidualDataset& trai
 /// consecutive strata of floor((j+1) m / K) - floor(j m / K) rows, j = 0..K-1, and one row is drawn
 /// uniformly from each stratum (std::mt19937 seeded with `seed`, trajectories in increasing id):
 /// the kept rows cover the whole xi range. Trajectories with m <= K keep all their rows;
-/// K = 0 keeps every row. Deterministic for a seed. Throws std::invalid_argument for K < 0 or a
+/// K = 0 keeps every row. Deterministic for a seed. Throws InvalidArgument for K < 0 or a
 /// trajectory column whose size is not the number of rows.
 std::vector<int> SubsampleTrajectories(const ResidualDataset& data, int max_per_trajectory,
                                        unsigned seed);

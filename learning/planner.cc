@@ -1,4 +1,4 @@
-#include "learning/planner.h"
+#include "ecotraj/learning/planner.h"
 
 #include <Eigen/Cholesky>
 #include <algorithm>
@@ -8,14 +8,14 @@
 #include <random>
 #include <sstream>
 
-#include "dynamics/data.h"
-#include "dynamics/rnea.h"
-#include "dynamics/rnea_derivatives.h"
-#include "learning/matmul.h"
-#include "learning/model_file.h"
-#include "learning/quintic_hermite.h"
-#include "ocp/energy.h"
-#include "ocp/prior.h"
+#include "ecotraj/dynamics/data.h"
+#include "ecotraj/dynamics/rnea.h"
+#include "ecotraj/dynamics/rnea_derivatives.h"
+#include "ecotraj/learning/matmul.h"
+#include "ecotraj/learning/model_file.h"
+#include "ecotraj/learning/quintic_hermite.h"
+#include "ecotraj/ocp/energy.h"
+#include "ecotraj/ocp/prior.h"
 
 namespace ecotraj::learning {
 

@@ -50,12 +50,12 @@
 #include <string>
 #include <vector>
 
-#include "dynamics/model.h"
-#include "learning/gp_regressor.h"
-#include "learning/nn_ensemble.h"
-#include "ocp/min_energy_problem.h"
-#include "ocp/task.h"
-#include "ocp/trajectory.h"
+#include "ecotraj/dynamics/model.h"
+#include "ecotraj/learning/gp_regressor.h"
+#include "ecotraj/learning/nn_ensemble.h"
+#include "ecotraj/ocp/min_energy_problem.h"
+#include "ecotraj/ocp/task.h"
+#include "ecotraj/ocp/trajectory.h"
 
 namespace ecotraj::learning {
 

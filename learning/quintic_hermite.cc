@@ -1,4 +1,4 @@
-#include "learning/quintic_hermite.h"
+#include "ecotraj/learning/quintic_hermite.h"
 
 #include <algorithm>
 

@@ -1,4 +1,4 @@
-#include "learning/residual_dataset.h"
+#include "ecotraj/learning/residual_dataset.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,7 +11,8 @@
 #include <set>
 #include <sstream>
 
-#include "ocp/dataset.h"
+#include "ecotraj/dynamics/base/hash.h"
+#include "ecotraj/ocp/dataset.h"
 
 namespace ecotraj::learning {
 namespace {
@@ -62,7 +63,7 @@ ResidualDataset LoadResidualDataset(const std::string& dir) {
   const int n = data.nv;
   const std::string csv_path = dir + "/samples.csv";
   const std::string text = ReadText(csv_path);
-  data.hash = ocp::HashBytes(text);
+  data.hash = HashBytes(text);
   std::istringstream in(text);
   std::string header;
   std::getline(in, header);

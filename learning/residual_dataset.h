@@ -9,11 +9,13 @@
 #include <string>
 #include <vector>
 
+#include "ecotraj/dynamics/base/error.h"
+
 namespace ecotraj::learning {
 
-class LearningDataError : public std::runtime_error {
+class LearningDataError : public Error {
  public:
-  using std::runtime_error::runtime_error;
+  using Error::Error;
 };
 
 struct ResidualDataset {

@@ -1,8 +1,8 @@
-#include "learning/residual_network.h"
+#include "ecotraj/learning/residual_network.h"
 
 #include <cmath>
 
-#include "ocp/prior.h"
+#include "ecotraj/ocp/prior.h"
 
 namespace ecotraj::learning {
 

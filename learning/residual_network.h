@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "learning/mlp.h"
+#include "ecotraj/learning/mlp.h"
 
 namespace ecotraj::learning {
 

@@ -1,4 +1,4 @@
-#include "learning/svgp.h"
+#include "ecotraj/learning/svgp.h"
 
 #include <ceres/gradient_problem.h>
 #include <ceres/gradient_problem_solver.h>
@@ -11,7 +11,7 @@
 #include <random>
 #include <vector>
 
-#include "ocp/prior.h"
+#include "ecotraj/ocp/prior.h"
 
 namespace ecotraj::learning {
 namespace {

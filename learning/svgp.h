@@ -23,7 +23,7 @@
 #include <cmath>
 #include <string>
 
-#include "learning/residual_network.h"
+#include "ecotraj/learning/residual_network.h"
 
 namespace ecotraj::learning {
 

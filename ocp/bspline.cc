@@ -1,4 +1,4 @@
-#include "ocp/bspline.h"
+#include "ecotraj/ocp/bspline.h"
 
 #include <algorithm>
 #include <cassert>

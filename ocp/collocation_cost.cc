@@ -1,9 +1,9 @@
-#include "ocp/collocation_cost.h"
+#include "ecotraj/ocp/collocation_cost.h"
 
 #include <cmath>
 
-#include "dynamics/rnea_derivatives.h"
-#include "ocp/prior.h"
+#include "ecotraj/dynamics/rnea_derivatives.h"
+#include "ecotraj/ocp/prior.h"
 
 namespace ecotraj::ocp {
 

@@ -7,10 +7,10 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "dynamics/data.h"
-#include "dynamics/model.h"
-#include "ocp/bspline.h"
-#include "ocp/task.h"
+#include "ecotraj/dynamics/data.h"
+#include "ecotraj/dynamics/model.h"
+#include "ecotraj/ocp/bspline.h"
+#include "ecotraj/ocp/task.h"
 
 namespace ecotraj::ocp {
 

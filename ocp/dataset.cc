@@ -1,4 +1,4 @@
-#include "ocp/dataset.h"
+#include "ecotraj/ocp/dataset.h"
 
 #include <algorithm>
 #include <atomic>
@@ -16,9 +16,14 @@
 #include <sstream>
 #include <thread>
 
-#include "dynamics/rnea.h"
-#include "dynamics/ur_kinematics.h"
-#include "ocp/atomic_file.h"
+#include "ecotraj/dynamics/base/atomic_file.h"
+#include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/dynamics/base/format.h"
+#include "ecotraj/dynamics/base/hash.h"
+#include "ecotraj/dynamics/base/install_paths.h"
+#include "ecotraj/dynamics/base/parallel_for.h"
+#include "ecotraj/dynamics/rnea.h"
+#include "ecotraj/dynamics/ur_kinematics.h"
 
 namespace ecotraj::ocp {
 namespace {
@@ -35,12 +40,6 @@ std::string ReadText(const std::string& path, const char* what) {
   std::ostringstream buffer;
   buffer << in.rdbuf();
   return buffer.str();
-}
-
-std::string Format17(double x) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", x);
-  return buf;
 }
 
 // A number, or a string "[-][k*]pi[/d]" such as "pi/4", "-3*pi/4".
@@ -63,15 +62,15 @@ double ParseNumber(const Json& j, const std::string& where) {
     if (pi != std::string::npos) {
       try {
         if (pi > 0) {
-          if (s[pi - 1] != '*') throw std::invalid_argument("no *");
+          if (s[pi - 1] != '*') throw InvalidArgument("no *");
           k = std::stod(s.substr(0, pi - 1));
         }
         const std::string rest = s.substr(pi + 2);
         if (!rest.empty()) {
-          if (rest[0] != '/') throw std::invalid_argument("no /");
+          if (rest[0] != '/') throw InvalidArgument("no /");
           d = std::stod(rest.substr(1));
         }
-        if (d == 0.0) throw std::invalid_argument("zero");
+        if (d == 0.0) throw InvalidArgument("zero");
         return sign * k * M_PI / d;
       } catch (const std::exception&) {
       }
@@ -322,8 +321,8 @@ TrajectoryResult SolveOne(const DatasetConfig& config, const dynamics::Robot& ro
     result.failure = "verification failed: " + s.verification.message;
   } else if (!(s.verification.terminal_position_error <= config.max_terminal_position_error)) {
     result.failure = "verification terminal position error " +
-                     Format17(s.verification.terminal_position_error) + " rad > " +
-                     Format17(config.max_terminal_position_error);
+                     FormatExact(s.verification.terminal_position_error) + " rad > " +
+                     FormatExact(config.max_terminal_position_error);
   }
   if (!result.failure.empty()) {
     m["failure"] = result.failure;
@@ -339,12 +338,13 @@ TrajectoryResult SolveOne(const DatasetConfig& config, const dynamics::Robot& ro
     const double xi = k == steps ? 1.0 : t / task.tf;
     s.trajectory->EvaluateResidual(xi, r, dr, ddr);
     s.trajectory->prior().Evaluate(t, p, pv, pa);
-    os << grid_task.index << "," << Format17(xi) << "," << Format17(t) << "," << Format17(task.tf);
-    for (int i = 0; i < n; ++i) os << "," << Format17(task.q0(i));
-    for (int i = 0; i < n; ++i) os << "," << Format17(task.qf(i));
-    for (int i = 0; i < n; ++i) os << "," << Format17(p(i) + r(i));
-    for (int i = 0; i < n; ++i) os << "," << Format17(p(i));
-    for (int i = 0; i < n; ++i) os << "," << Format17(r(i));
+    os << grid_task.index << "," << FormatExact(xi) << "," << FormatExact(t) << ","
+       << FormatExact(task.tf);
+    for (int i = 0; i < n; ++i) os << "," << FormatExact(task.q0(i));
+    for (int i = 0; i < n; ++i) os << "," << FormatExact(task.qf(i));
+    for (int i = 0; i < n; ++i) os << "," << FormatExact(p(i) + r(i));
+    for (int i = 0; i < n; ++i) os << "," << FormatExact(p(i));
+    for (int i = 0; i < n; ++i) os << "," << FormatExact(r(i));
     os << "\n";
   }
   result.ok = true;
@@ -429,7 +429,7 @@ Json ConfigIdentity(const DatasetConfig& config, const dynamics::Robot& robot,
   for (const GridTask& t : tasks.tasks) {
     all << t.index << ":" << t.task.tf;
     for (int i = 0; i < t.task.q0.size(); ++i)
-      all << "," << Format17(t.task.q0(i)) << "," << Format17(t.task.qf(i));
+      all << "," << FormatExact(t.task.q0(i)) << "," << FormatExact(t.task.qf(i));
     all << ";";
   }
   id["tasks_hash"] = HashBytes(all.str());
@@ -459,17 +459,6 @@ bool Requirement::Holds(const Eigen::VectorXd& start, const Eigen::VectorXd& goa
   if (type == "increase") return greater(goal(index) - start(index), value);
   if (type == "min_l1_delta") return greater((goal - start).cwiseAbs().sum(), value);
   return false;
-}
-
-std::string HashBytes(const std::string& bytes) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
 }
 
 DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string& source) {
@@ -591,6 +580,8 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
   }
   return c;
 }
+
+std::string DatasetConfigDirectory() { return DataDirectory("ECOTRAJ_DATASETS_DIR", "datasets"); }
 
 DatasetConfig ReadDatasetConfig(const std::string& path) {
   DatasetConfig c = ParseDatasetConfig(ReadText(path, "dataset config"), path);
@@ -770,40 +761,21 @@ DatasetSummary GenerateDataset(const DatasetConfig& config, const dynamics::Robo
 
   // Solve what is left, in parallel; each finished trajectory goes to the partial store.
   const MinEnergyOracle oracle(robot, config.oracle);
-  std::atomic<size_t> next{0};
   std::atomic<int> done{0};
   std::mutex progress_mutex;
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&]() {
-    while (true) {
-      const size_t k = next.fetch_add(1);
-      if (k >= todo.size()) return;
-      try {
-        const int index = todo[k];
-        TrajectoryResult r = SolveOne(config, robot, oracle, tasks.tasks[index]);
-        WritePartial(out_dir, r);
-        results[index] = std::move(r);
-        have[index] = 1;  // distinct indices per thread; read after join
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        next = todo.size();
-        return;
-      }
-      const int d = ++done;
-      if (options.progress) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        options.progress(d, static_cast<int>(todo.size()));
-      }
+  const int count = static_cast<int>(todo.size());
+  ParallelFor(count, options.threads, [&](int k) {
+    const int index = todo[k];
+    TrajectoryResult r = SolveOne(config, robot, oracle, tasks.tasks[index]);
+    WritePartial(out_dir, r);
+    results[index] = std::move(r);
+    have[index] = 1;  // distinct indices per thread; read after the join
+    const int d = ++done;
+    if (options.progress) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      options.progress(d, count);
     }
-  };
-  const int threads = std::min<int>(options.threads, std::max<size_t>(1, todo.size()));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  });
 
   DatasetSummary summary;
   summary.computed = static_cast<int>(todo.size());

@@ -30,16 +30,17 @@
 #include <string>
 #include <vector>
 
-#include "dynamics/robot_loader.h"
-#include "ocp/min_energy_problem.h"
-#include "ocp/task.h"
+#include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/ocp/min_energy_problem.h"
+#include "ecotraj/ocp/task.h"
 
 namespace ecotraj::ocp {
 
 /// Any unusable dataset config, grid, directory or partial file.
-class DatasetError : public std::runtime_error {
+class DatasetError : public Error {
  public:
-  using std::runtime_error::runtime_error;
+  using Error::Error;
 };
 
 /// `samples` evenly spaced values from `lo` to `hi` inclusive (lo alone when samples == 1).
@@ -96,6 +97,10 @@ struct DatasetConfig {
 
 /// Reads and validates a config (throws DatasetError naming the file and the problem).
 DatasetConfig ReadDatasetConfig(const std::string& path);
+
+/// The folder of the shipped dataset configs (SYSTEM.json): $ECOTRAJ_DATASETS_DIR if set, else the
+/// installed share/ecotraj/datasets (experiments/datasets/ in the source tree).
+std::string DatasetConfigDirectory();
 DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string& source);
 
 /// One task of the grid (or of an evaluation set), with its Cartesian positions when cartesian.
@@ -145,8 +150,5 @@ DatasetSummary GenerateDataset(const DatasetConfig& config, const dynamics::Robo
 /// Copies the finished trajectories of shard directories into out_dir's partial store; then
 /// GenerateDataset on out_dir assembles the files without recomputing anything.
 void MergeShards(const std::vector<std::string>& shard_dirs, const std::string& out_dir);
-
-/// 64-bit FNV-1a hash of bytes, as 16 hex digits (identifies files; not cryptographic).
-std::string HashBytes(const std::string& bytes);
 
 }  // namespace ecotraj::ocp

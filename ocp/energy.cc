@@ -1,11 +1,11 @@
-#include "ocp/energy.h"
+#include "ecotraj/ocp/energy.h"
 
 #include <algorithm>
 #include <cmath>
 #include <vector>
 
-#include "dynamics/rnea.h"
-#include "ocp/bspline.h"
+#include "ecotraj/dynamics/rnea.h"
+#include "ecotraj/ocp/bspline.h"
 
 namespace ecotraj::ocp {
 namespace {

@@ -8,8 +8,8 @@
 
 #include <Eigen/Core>
 
-#include "dynamics/model.h"
-#include "ocp/trajectory.h"
+#include "ecotraj/dynamics/model.h"
+#include "ecotraj/ocp/trajectory.h"
 
 namespace ecotraj::ocp {
 

@@ -1,4 +1,4 @@
-#include "ocp/min_energy_problem.h"
+#include "ecotraj/ocp/min_energy_problem.h"
 
 #include <ceres/ceres.h>
 
@@ -8,8 +8,9 @@
 #include <stdexcept>
 #include <vector>
 
-#include "dynamics/rnea_derivatives.h"
-#include "ocp/collocation_cost.h"
+#include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/dynamics/rnea_derivatives.h"
+#include "ecotraj/ocp/collocation_cost.h"
 
 namespace ecotraj::ocp {
 
@@ -59,7 +60,7 @@ const char* StatusName(OracleSolution::Status status) {
 MinEnergyOracle::MinEnergyOracle(const dynamics::Robot& robot, const OracleOptions& options)
     : robot_(robot), options_(options) {
   std::string why;
-  if (!options.IsValid(&why)) throw std::invalid_argument(why);
+  if (!options.IsValid(&why)) throw InvalidArgument(why);
 }
 
 OracleSolution MinEnergyOracle::Solve(const Task& task) const {
@@ -70,10 +71,10 @@ OracleSolution MinEnergyOracle::Solve(const Task& task) const {
 
 OracleSolution MinEnergyOracle::Solve(const Task& task, const Trajectory& warm_start) const {
   std::string why;
-  if (!CheckTask(robot_.model, task, &why)) throw std::invalid_argument(why);
+  if (!CheckTask(robot_.model, task, &why)) throw InvalidArgument(why);
   if (warm_start.nv() != robot_.model.nv() ||
       std::abs(warm_start.tf() - task.tf) > 1e-12 * task.tf) {
-    throw std::invalid_argument("warm start does not match the task (size or tf)");
+    throw InvalidArgument("warm start does not match the task (size or tf)");
   }
   ResidualSplineTrajectory fit(task, options_.degree, options_.segments, options_.knot_grading);
   fit.FitTo(warm_start);
@@ -84,14 +85,14 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
                                                       const Eigen::MatrixXd& free) const {
   const dynamics::Model& model = robot_.model;
   std::string why;
-  if (!CheckTask(model, task, &why)) throw std::invalid_argument(why);
+  if (!CheckTask(model, task, &why)) throw InvalidArgument(why);
   const int n = model.nv();
   auto trajectory = std::make_shared<ResidualSplineTrajectory>(
       task, options_.degree, options_.segments, options_.knot_grading);
   const int num_free = trajectory->num_free();
   if (free.rows() != n || free.cols() != num_free || !free.allFinite()) {
-    throw std::invalid_argument("initial coefficients must be a finite " + std::to_string(n) +
-                                " x " + std::to_string(num_free) + " matrix");
+    throw InvalidArgument("initial coefficients must be a finite " + std::to_string(n) + " x " +
+                          std::to_string(num_free) + " matrix");
   }
 
   OracleSolution solution;

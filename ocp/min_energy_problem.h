@@ -25,11 +25,11 @@
 #include <memory>
 #include <string>
 
-#include "dynamics/robot_loader.h"
-#include "ocp/energy.h"
-#include "ocp/residual_spline.h"
-#include "ocp/task.h"
-#include "ocp/verifier.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/ocp/energy.h"
+#include "ecotraj/ocp/residual_spline.h"
+#include "ecotraj/ocp/task.h"
+#include "ecotraj/ocp/verifier.h"
 
 namespace ecotraj::ocp {
 
@@ -87,10 +87,10 @@ const char* StatusName(OracleSolution::Status status);
 
 class MinEnergyOracle {
  public:
-  /// Throws std::invalid_argument when !options.IsValid().
+  /// Throws InvalidArgument when !options.IsValid().
   MinEnergyOracle(const dynamics::Robot& robot, const OracleOptions& options = {});
 
-  /// Solves from the cubic prior (zero residual). Throws std::invalid_argument for a task that
+  /// Solves from the cubic prior (zero residual). Throws InvalidArgument for a task that
   /// fails CheckTask; numerical trouble is reported in the status.
   OracleSolution Solve(const Task& task) const;
 

@@ -1,4 +1,4 @@
-#include "ocp/residual_spline.h"
+#include "ecotraj/ocp/residual_spline.h"
 
 #include <Eigen/QR>
 #include <cassert>

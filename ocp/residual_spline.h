@@ -8,10 +8,10 @@
 
 #include <Eigen/Core>
 
-#include "ocp/bspline.h"
-#include "ocp/prior.h"
-#include "ocp/task.h"
-#include "ocp/trajectory.h"
+#include "ecotraj/ocp/bspline.h"
+#include "ecotraj/ocp/prior.h"
+#include "ecotraj/ocp/task.h"
+#include "ecotraj/ocp/trajectory.h"
 
 namespace ecotraj::ocp {
 

@@ -1,4 +1,4 @@
-#include "ocp/task.h"
+#include "ecotraj/ocp/task.h"
 
 #include <cmath>
 #include <sstream>

@@ -1,4 +1,4 @@
-#include "ocp/verifier.h"
+#include "ecotraj/ocp/verifier.h"
 
 #include <cvodes/cvodes.h>
 #include <nvector/nvector_serial.h>
@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <kdl/chain.hpp>
 #include <kdl/chaindynparam.hpp>
 #include <kdl/chainidsolver_recursive_newton_euler.hpp>
 #include <kdl/jntarray.hpp>
@@ -24,8 +25,9 @@
 #include <type_traits>
 #include <vector>
 
-#include "dynamics/data.h"
-#include "dynamics/rnea.h"
+#include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/dynamics/data.h"
+#include "ecotraj/dynamics/rnea.h"
 
 namespace ecotraj::ocp {
 
@@ -98,12 +100,12 @@ class Simulation {
         n_(robot.model.nv()),
         tf_(planned.tf()),
         data_(robot.model),
-        chain_(robot.kdl_chain),
+        chain_(*robot.kdl_chain),
         dyn_param_(chain_, KDL::Vector(robot.model.gravity(0), robot.model.gravity(1),
                                        robot.model.gravity(2))),
         id_solver_(chain_, KDL::Vector(robot.model.gravity(0), robot.model.gravity(1),
                                        robot.model.gravity(2))),
-        no_wrenches_(robot.kdl_chain.getNrOfSegments(), KDL::Wrench::Zero()),
+        no_wrenches_(robot.kdl_chain->getNrOfSegments(), KDL::Wrench::Zero()),
         kdl_q_(n_),
         kdl_v_(n_),
         kdl_zero_(n_),
@@ -263,26 +265,29 @@ Verification VerifyBySimulation(const dynamics::Robot& robot, const Trajectory& 
                                 const VerificationOptions& options) {
   const int n = robot.model.nv();
   if (planned.nv() != n) {
-    throw std::invalid_argument(
-        "VerifyBySimulation: planned.nv() = " + std::to_string(planned.nv()) +
-        " but the robot's model.nv() = " + std::to_string(n));
+    throw InvalidArgument("VerifyBySimulation: planned.nv() = " + std::to_string(planned.nv()) +
+                          " but the robot's model.nv() = " + std::to_string(n));
   }
-  if (static_cast<int>(robot.kdl_chain.getNrOfJoints()) != n) {
-    throw std::invalid_argument("VerifyBySimulation: robot.kdl_chain has " +
-                                std::to_string(robot.kdl_chain.getNrOfJoints()) +
-                                " joints but model.nv() = " + std::to_string(n));
+  if (!robot.kdl_chain) {
+    throw InvalidArgument(
+        "VerifyBySimulation: the robot has no KDL chain (load it with LoadRobot)");
+  }
+  if (static_cast<int>(robot.kdl_chain->getNrOfJoints()) != n) {
+    throw InvalidArgument("VerifyBySimulation: robot.kdl_chain has " +
+                          std::to_string(robot.kdl_chain->getNrOfJoints()) +
+                          " joints but model.nv() = " + std::to_string(n));
   }
   if (static_cast<int>(robot.model.actuators.size()) != n) {
-    throw std::invalid_argument("VerifyBySimulation: model.actuators has " +
-                                std::to_string(robot.model.actuators.size()) +
-                                " entries but model.nv() = " + std::to_string(n));
+    throw InvalidArgument("VerifyBySimulation: model.actuators has " +
+                          std::to_string(robot.model.actuators.size()) +
+                          " entries but model.nv() = " + std::to_string(n));
   }
   std::string error;
-  if (!options.IsValid(&error)) throw std::invalid_argument("VerifyBySimulation: " + error);
+  if (!options.IsValid(&error)) throw InvalidArgument("VerifyBySimulation: " + error);
   const double tf = planned.tf();
   if (!(std::isfinite(tf) && tf > 0.0)) {
-    throw std::invalid_argument("VerifyBySimulation: planned.tf() = " + FormatDouble(tf) +
-                                " must be finite and > 0");
+    throw InvalidArgument("VerifyBySimulation: planned.tf() = " + FormatDouble(tf) +
+                          " must be finite and > 0");
   }
 
   Verification result;

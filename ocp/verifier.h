@@ -10,8 +10,8 @@
 
 #include <string>
 
-#include "dynamics/robot_loader.h"
-#include "ocp/trajectory.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/ocp/trajectory.h"
 
 namespace ecotraj::ocp {
 
@@ -35,7 +35,7 @@ struct Verification {
 };
 
 /// Simulates `planned` on `robot` and compares. Never throws for numerical failure (reported in
-/// the result); throws std::invalid_argument for size mismatches or invalid options.
+/// the result); throws InvalidArgument for size mismatches or invalid options.
 Verification VerifyBySimulation(const dynamics::Robot& robot, const Trajectory& planned,
                                 const VerificationOptions& options = {});
 

@@ -12,6 +12,7 @@
 // clang-format on
 #include <benchmark/benchmark.h>
 
+#include <kdl/chain.hpp>
 #include <kdl/chaindynparam.hpp>
 #include <kdl/chainidsolver_recursive_newton_euler.hpp>
 #include <random>
@@ -22,9 +23,9 @@
 #define ECOTRAJ_HAVE_KDL_FD 1
 #endif
 
-#include "dynamics/rnea.h"
-#include "dynamics/rnea_derivatives.h"
-#include "dynamics/robot_loader.h"
+#include "ecotraj/dynamics/rnea.h"
+#include "ecotraj/dynamics/rnea_derivatives.h"
+#include "ecotraj/dynamics/robot_loader.h"
 
 namespace ecotraj::dynamics {
 namespace {
@@ -68,7 +69,7 @@ struct Setup {
     return KDL::Vector(g.x(), g.y(), g.z());
   }
   KDL::Wrenches NoWrenches() const {
-    return KDL::Wrenches(robot.kdl_chain.getNrOfSegments(), KDL::Wrench::Zero());
+    return KDL::Wrenches(robot.kdl_chain->getNrOfSegments(), KDL::Wrench::Zero());
   }
 
   Robot robot;
@@ -140,7 +141,7 @@ void BM_MassMatrix(benchmark::State& state, const char* name) {
 
 void BM_KdlRne(benchmark::State& state, const char* name) {
   const Setup s(name);
-  KDL::ChainIdSolver_RNE solver(s.robot.kdl_chain, s.Gravity());
+  KDL::ChainIdSolver_RNE solver(*s.robot.kdl_chain, s.Gravity());
   const KDL::Wrenches no_wrenches = s.NoWrenches();
   KDL::JntArray tau(s.nv());
   const auto call = [&](int k) {
@@ -151,7 +152,7 @@ void BM_KdlRne(benchmark::State& state, const char* name) {
 
 void BM_KdlDynParamMass(benchmark::State& state, const char* name) {
   const Setup s(name);
-  KDL::ChainDynParam solver(s.robot.kdl_chain, s.Gravity());
+  KDL::ChainDynParam solver(*s.robot.kdl_chain, s.Gravity());
   KDL::JntSpaceInertiaMatrix mass(s.nv());
   const auto call = [&](int k) { return solver.JntToMass(s.kq[k], mass); };
   Loop(state, name, call);
@@ -160,7 +161,7 @@ void BM_KdlDynParamMass(benchmark::State& state, const char* name) {
 #ifdef ECOTRAJ_HAVE_KDL_FD
 void BM_KdlForwardDynamics(benchmark::State& state, const char* name) {
   const Setup s(name);
-  KDL::ChainFdSolver_RNE solver(s.robot.kdl_chain, s.Gravity());
+  KDL::ChainFdSolver_RNE solver(*s.robot.kdl_chain, s.Gravity());
   const KDL::Wrenches no_wrenches = s.NoWrenches();
   KDL::JntArray ddq(s.nv());
   const auto call = [&](int k) {

@@ -10,8 +10,8 @@
 //       --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
-#include "experiments/common/task_sampler.h"
-#include "ocp/min_energy_problem.h"
+#include "ecotraj/experiments/common/task_sampler.h"
+#include "ecotraj/ocp/min_energy_problem.h"
 
 namespace {
 

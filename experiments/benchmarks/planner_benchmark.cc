@@ -13,9 +13,9 @@
 #include <map>
 #include <random>
 
-#include "experiments/common/task_sampler.h"
-#include "learning/planner.h"
-#include "ocp/min_energy_problem.h"
+#include "ecotraj/experiments/common/task_sampler.h"
+#include "ecotraj/learning/planner.h"
+#include "ecotraj/ocp/min_energy_problem.h"
 
 namespace {
 

@@ -1,9 +1,9 @@
-#include "experiments/cli/cli.h"
+#include "ecotraj/experiments/cli/cli.h"
 
 #include <CLI/CLI.hpp>
 #include <ostream>
 
-#include "experiments/cli/commands.h"
+#include "ecotraj/experiments/cli/commands.h"
 
 namespace ecotraj::cli {
 
@@ -32,7 +32,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       return command->Run(out, err);
     } catch (const std::exception& e) {
       // Refused input (InputError, RobotDescriptionError, DatasetError, LearningDataError,
-      // ModelFileError, std::invalid_argument) and failed runs: one line naming the problem.
+      // ModelFileError, InvalidArgument) and failed runs: one line naming the problem.
       err << "error: " << e.what() << "\n";
       return 1;
     }

@@ -11,10 +11,10 @@
 #include <sstream>
 #include <thread>
 
-#include "dynamics/robot_loader.h"
-#include "experiments/cli/commands.h"
-#include "experiments/cli/parse.h"
-#include "ocp/dataset.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/experiments/cli/commands.h"
+#include "ecotraj/experiments/cli/parse.h"
+#include "ecotraj/ocp/dataset.h"
 
 namespace ecotraj::cli {
 namespace {
@@ -77,9 +77,7 @@ class DatasetCommand : public Command {
   int Run(std::ostream& out, std::ostream& err) const override {
     const dynamics::Robot robot = dynamics::LoadRobot(robot_, actuators_);
     const std::string config_path =
-        config_.empty()
-            ? std::string(ECOTRAJ_SOURCE_DIR) + "/experiments/datasets/" + robot.name + ".json"
-            : config_;
+        config_.empty() ? ocp::DatasetConfigDirectory() + "/" + robot.name + ".json" : config_;
     const ocp::DatasetConfig config = ocp::ReadDatasetConfig(config_path);
     ocp::GenerateOptions options;
     if (threads_ < 1) throw InputError("--threads must be >= 1");

@@ -4,11 +4,11 @@
 #include <nlohmann/json.hpp>
 #include <ostream>
 
-#include "dynamics/power.h"
-#include "dynamics/rnea.h"
-#include "dynamics/robot_loader.h"
-#include "experiments/cli/commands.h"
-#include "experiments/cli/parse.h"
+#include "ecotraj/dynamics/power.h"
+#include "ecotraj/dynamics/rnea.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/experiments/cli/commands.h"
+#include "ecotraj/experiments/cli/parse.h"
 
 namespace ecotraj::cli {
 namespace {

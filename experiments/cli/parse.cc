@@ -1,4 +1,4 @@
-#include "experiments/cli/parse.h"
+#include "ecotraj/experiments/cli/parse.h"
 
 #include <cerrno>
 #include <cmath>

@@ -5,11 +5,13 @@
 #include <stdexcept>
 #include <string>
 
+#include "ecotraj/dynamics/base/error.h"
+
 namespace ecotraj::cli {
 
-class InputError : public std::runtime_error {
+class InputError : public Error {
  public:
-  using std::runtime_error::runtime_error;
+  using Error::Error;
 };
 
 /// Parses "a,b,c" into finite doubles. `what` names the option in messages ("--q").

@@ -5,13 +5,13 @@
 #include <nlohmann/json.hpp>
 #include <ostream>
 
-#include "dynamics/robot_loader.h"
-#include "experiments/cli/commands.h"
-#include "experiments/cli/parse.h"
-#include "experiments/cli/trajectory_csv.h"
-#include "learning/planner.h"
-#include "ocp/atomic_file.h"
-#include "ocp/energy.h"
+#include "ecotraj/dynamics/base/atomic_file.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/experiments/cli/commands.h"
+#include "ecotraj/experiments/cli/parse.h"
+#include "ecotraj/experiments/cli/trajectory_csv.h"
+#include "ecotraj/learning/planner.h"
+#include "ecotraj/ocp/energy.h"
 
 namespace ecotraj::cli {
 namespace {
@@ -124,7 +124,7 @@ class PlanCommand : public Command {
     const ocp::Trajectory& returned = refined ? *refined : *best;
     const double saving = (prior - energy) / std::abs(prior);
     if (!out_csv_.empty()) {
-      ocp::WriteFileAtomically(out_csv_, TrajectoryCsv(robot.model, returned, rate_hz_));
+      WriteFileAtomically(out_csv_, TrajectoryCsv(robot.model, returned, rate_hz_));
     }
     if (json_) {
       nlohmann::ordered_json j;

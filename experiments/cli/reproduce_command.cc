@@ -5,9 +5,10 @@
 #include <ostream>
 #include <thread>
 
-#include "experiments/cli/commands.h"
-#include "experiments/cli/parse.h"
-#include "experiments/reproduce/reproduce.h"
+#include "ecotraj/experiments/cli/commands.h"
+#include "ecotraj/experiments/cli/parse.h"
+#include "ecotraj/experiments/reproduce/reproduce.h"
+#include "ecotraj/ocp/dataset.h"
 
 namespace ecotraj::cli {
 namespace {
@@ -34,7 +35,7 @@ class ReproduceCommand : public Command {
   int Run(std::ostream& out, std::ostream& err) const override {
     experiments::ReproduceOptions options = options_;
     if (options.config_dir.empty()) {
-      options.config_dir = std::string(ECOTRAJ_SOURCE_DIR) + "/experiments/datasets";
+      options.config_dir = ocp::DatasetConfigDirectory();
     }
     if (options.threads < 1) throw InputError("--threads must be >= 1");
     if (options.bc_tasks < 1) throw InputError("--bc-tasks must be >= 1");

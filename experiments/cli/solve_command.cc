@@ -6,13 +6,13 @@
 #include <ostream>
 #include <sstream>
 
-#include "dynamics/robot_loader.h"
-#include "experiments/cli/commands.h"
-#include "experiments/cli/parse.h"
-#include "experiments/cli/trajectory_csv.h"
-#include "ocp/atomic_file.h"
-#include "ocp/min_energy_problem.h"
-#include "ocp/verifier.h"
+#include "ecotraj/dynamics/base/atomic_file.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/experiments/cli/commands.h"
+#include "ecotraj/experiments/cli/parse.h"
+#include "ecotraj/experiments/cli/trajectory_csv.h"
+#include "ecotraj/ocp/min_energy_problem.h"
+#include "ecotraj/ocp/verifier.h"
 
 namespace ecotraj::cli {
 namespace {
@@ -54,7 +54,7 @@ class SolveCommand : public Command {
     const ocp::OracleSolution s = oracle.Solve(task);
     const ocp::Verification& ver = s.verification;
     if (!out_csv_.empty()) {
-      ocp::WriteFileAtomically(out_csv_, TrajectoryCsv(robot.model, *s.trajectory, rate_hz_));
+      WriteFileAtomically(out_csv_, TrajectoryCsv(robot.model, *s.trajectory, rate_hz_));
     }
     if (json_) {
       nlohmann::ordered_json j;

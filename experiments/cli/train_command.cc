@@ -5,12 +5,12 @@
 #include <sstream>
 #include <thread>
 
-#include "experiments/cli/commands.h"
-#include "experiments/cli/parse.h"
-#include "experiments/common/paper_settings.h"
-#include "learning/gp_regressor.h"
-#include "learning/nn_ensemble.h"
-#include "ocp/atomic_file.h"
+#include "ecotraj/dynamics/base/atomic_file.h"
+#include "ecotraj/experiments/cli/commands.h"
+#include "ecotraj/experiments/cli/parse.h"
+#include "ecotraj/experiments/common/paper_settings.h"
+#include "ecotraj/learning/gp_regressor.h"
+#include "ecotraj/learning/nn_ensemble.h"
 
 namespace ecotraj::cli {
 namespace {
@@ -144,7 +144,7 @@ class TrainCommand : public Command {
               << (k < r.test_loss.size() ? r.test_loss[k] : 0.0) << "\n";
         }
       }
-      ocp::WriteFileAtomically(curves_, csv.str());
+      WriteFileAtomically(curves_, csv.str());
     }
     out << std::setprecision(4) << data.system << " " << model_ << ": " << d.members
         << " members, hidden";

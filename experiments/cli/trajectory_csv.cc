@@ -1,10 +1,10 @@
-#include "experiments/cli/trajectory_csv.h"
+#include "ecotraj/experiments/cli/trajectory_csv.h"
 
 #include <cmath>
 #include <sstream>
 
-#include "dynamics/power.h"
-#include "dynamics/rnea.h"
+#include "ecotraj/dynamics/power.h"
+#include "ecotraj/dynamics/rnea.h"
 
 namespace ecotraj::cli {
 

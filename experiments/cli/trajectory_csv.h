@@ -5,8 +5,8 @@
 
 #include <string>
 
-#include "dynamics/model.h"
-#include "ocp/trajectory.h"
+#include "ecotraj/dynamics/model.h"
+#include "ecotraj/ocp/trajectory.h"
 
 namespace ecotraj::cli {
 

@@ -1,4 +1,4 @@
-#include "experiments/common/report.h"
+#include "ecotraj/experiments/common/report.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -20,7 +20,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "ocp/atomic_file.h"
+#include "ecotraj/dynamics/base/atomic_file.h"
+#include "ecotraj/dynamics/base/error.h"
 
 namespace ecotraj::experiments {
 namespace {
@@ -135,7 +136,7 @@ std::string Comment(const std::string& s) {
 
 Status WriteText(const std::string& path, const std::string& content) {
   try {
-    ocp::WriteFileAtomically(path, content);
+    WriteFileAtomically(path, content);
   } catch (const std::exception& e) {
     return Status::Error(e.what());
   }
@@ -340,20 +341,20 @@ Cell::Cell(std::string text) : kind_(Kind::kText), text_(std::move(text)) {}
 
 Table::Table(std::vector<Column> columns, std::string title)
     : columns_(std::move(columns)), title_(std::move(title)) {
-  if (columns_.empty()) throw std::invalid_argument("a table needs at least one column");
+  if (columns_.empty()) throw InvalidArgument("a table needs at least one column");
   for (const Column& c : columns_) {
     if (!IsNumberFormat(c.format)) {
-      throw std::invalid_argument("column '" + c.name + "': format '" + c.format +
-                                  "' is not a single floating-point conversion (e.g. \"%.3f\")");
+      throw InvalidArgument("column '" + c.name + "': format '" + c.format +
+                            "' is not a single floating-point conversion (e.g. \"%.3f\")");
     }
   }
 }
 
 void Table::AddRow(std::vector<Cell> cells) {
   if (cells.size() != columns_.size()) {
-    throw std::invalid_argument("row " + std::to_string(rows_.size() + 1) + " has " +
-                                std::to_string(cells.size()) + " cells, the table has " +
-                                std::to_string(columns_.size()) + " columns");
+    throw InvalidArgument("row " + std::to_string(rows_.size() + 1) + " has " +
+                          std::to_string(cells.size()) + " cells, the table has " +
+                          std::to_string(columns_.size()) + " columns");
   }
   rows_.push_back(std::move(cells));
 }

@@ -4,7 +4,7 @@
 // intact), and every plot leaves its data file and gnuplot script beside the PNG so it can be
 // edited and re-rendered with `cd DIR && gnuplot NAME.gp`.
 //
-// Errors: building a Table with inconsistent input throws std::invalid_argument (a programming
+// Errors: building a Table with inconsistent input throws InvalidArgument (a programming
 // error). Writing and rendering never throw: they return a Status whose message names the file
 // and the cause (unwritable folder, gnuplot missing or failing), so a long experiment can report a
 // lost plot and keep its other results.
@@ -84,13 +84,13 @@ struct Column {
 ///   Status s = t.Write(out_dir, "savings");  // savings.csv, savings.md
 class Table {
  public:
-  /// Throws std::invalid_argument when there are no columns or a column's format is not a single
+  /// Throws InvalidArgument when there are no columns or a column's format is not a single
   /// floating-point conversion (the message names the column).
   explicit Table(std::vector<Column> columns, std::string title = {});
   Table(std::initializer_list<Column> columns, std::string title = {})
       : Table(std::vector<Column>(columns), std::move(title)) {}
 
-  /// Appends a row. Throws std::invalid_argument unless it has one cell per column.
+  /// Appends a row. Throws InvalidArgument unless it has one cell per column.
   void AddRow(std::vector<Cell> cells);
 
   const std::string& title() const { return title_; }

@@ -10,8 +10,8 @@
 #include <random>
 #include <string>
 
-#include "dynamics/robot_loader.h"
-#include "ocp/task.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/ocp/task.h"
 
 namespace ecotraj::experiments {
 

@@ -1,4 +1,4 @@
-#include "experiments/reproduce/reproduce.h"
+#include "ecotraj/experiments/reproduce/reproduce.h"
 
 #include <algorithm>
 #include <chrono>
@@ -13,18 +13,18 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "dynamics/robot_loader.h"
-#include "experiments/common/paper_settings.h"
-#include "experiments/common/report.h"
-#include "learning/active_learning.h"
-#include "learning/gp_regressor.h"
-#include "learning/nn_ensemble.h"
-#include "learning/planner.h"
-#include "ocp/atomic_file.h"
-#include "ocp/dataset.h"
-#include "ocp/energy.h"
-#include "ocp/min_energy_problem.h"
-#include "ocp/residual_spline.h"
+#include "ecotraj/dynamics/base/atomic_file.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/experiments/common/paper_settings.h"
+#include "ecotraj/experiments/common/report.h"
+#include "ecotraj/learning/active_learning.h"
+#include "ecotraj/learning/gp_regressor.h"
+#include "ecotraj/learning/nn_ensemble.h"
+#include "ecotraj/learning/planner.h"
+#include "ecotraj/ocp/dataset.h"
+#include "ecotraj/ocp/energy.h"
+#include "ecotraj/ocp/min_energy_problem.h"
+#include "ecotraj/ocp/residual_spline.h"
 
 namespace ecotraj::experiments {
 namespace {
@@ -388,7 +388,7 @@ class Chain {
     }
     Print(table, "savings");
     try {
-      ocp::WriteFileAtomically(results_ + "/per_task.csv", per_task.str());
+      WriteFileAtomically(results_ + "/per_task.csv", per_task.str());
     } catch (const std::exception& e) {
       log_ << "  warning: " << e.what() << "\n";
     }

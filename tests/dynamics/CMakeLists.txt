@@ -1,4 +1,4 @@
-set(_libs ecotraj::dynamics Ceres::ceres)
+set(_libs ecotraj::dynamics ecotraj::kdl Ceres::ceres)
 ecotraj_add_test(rnea_test SOURCES rnea_test.cc LIBS ${_libs})
 ecotraj_add_test(rnea_derivatives_test SOURCES rnea_derivatives_test.cc LIBS ${_libs})
 ecotraj_add_test(robot_loader_test SOURCES robot_loader_test.cc LIBS ${_libs})

@@ -2,8 +2,8 @@
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
-#include "dynamics/rnea_impl.h"
-#include "dynamics/robot_loader.h"
+#include "ecotraj/dynamics/rnea_impl.h"
+#include "ecotraj/dynamics/robot_loader.h"
 #include "tests/dynamics/test_states.h"
 
 namespace ecotraj::dynamics {

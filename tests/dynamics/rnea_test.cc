@@ -1,17 +1,18 @@
 // Inverse dynamics, mass matrix, forward dynamics and kinematics against KDL and closed forms.
-#include "dynamics/rnea.h"
+#include "ecotraj/dynamics/rnea.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <kdl/chain.hpp>
 #include <kdl/chaindynparam.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainidsolver_recursive_newton_euler.hpp>
 #include <new>
 
-#include "dynamics/power.h"
-#include "dynamics/rnea_derivatives.h"
-#include "dynamics/robot_loader.h"
+#include "ecotraj/dynamics/power.h"
+#include "ecotraj/dynamics/rnea_derivatives.h"
+#include "ecotraj/dynamics/robot_loader.h"
 #include "tests/allocation_counter.h"
 #include "tests/dynamics/test_states.h"
 
@@ -40,8 +41,8 @@ TEST_P(RobotTest, RneaMatchesKdlRne) {
   const Model& model = robot_.model;
   Data data(model);
   const Eigen::Vector3d g = model.gravity;
-  KDL::ChainIdSolver_RNE kdl(robot_.kdl_chain, KDL::Vector(g(0), g(1), g(2)));
-  const KDL::Wrenches no_wrench(robot_.kdl_chain.getNrOfSegments(), KDL::Wrench::Zero());
+  KDL::ChainIdSolver_RNE kdl(*robot_.kdl_chain, KDL::Vector(g(0), g(1), g(2)));
+  const KDL::Wrenches no_wrench(robot_.kdl_chain->getNrOfSegments(), KDL::Wrench::Zero());
   StateSampler sampler(model, kSeed);
   double worst = 0.0;
   for (int k = 0; k < kStates; ++k) {
@@ -60,7 +61,7 @@ TEST_P(RobotTest, MassCoriolisGravityMatchKdlDynParam) {
   const Model& model = robot_.model;
   Data data(model);
   const Eigen::Vector3d g = model.gravity;
-  KDL::ChainDynParam kdl(robot_.kdl_chain, KDL::Vector(g(0), g(1), g(2)));
+  KDL::ChainDynParam kdl(*robot_.kdl_chain, KDL::Vector(g(0), g(1), g(2)));
   StateSampler sampler(model, kSeed + 1);
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.nv());
   for (int k = 0; k < kStates; ++k) {
@@ -83,7 +84,7 @@ TEST_P(RobotTest, MassCoriolisGravityMatchKdlDynParam) {
 TEST_P(RobotTest, ToolPoseMatchesKdlForwardKinematics) {
   const Model& model = robot_.model;
   Data data(model);
-  KDL::ChainFkSolverPos_recursive fk(robot_.kdl_chain);
+  KDL::ChainFkSolverPos_recursive fk(*robot_.kdl_chain);
   StateSampler sampler(model, kSeed + 2);
   for (int k = 0; k < kStates; ++k) {
     const auto s = sampler.Next();

@@ -1,11 +1,12 @@
 // Loading robots: shipped models, user paths, and refusal of bad descriptions.
-#include "dynamics/robot_loader.h"
+#include "ecotraj/dynamics/robot_loader.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <kdl/chain.hpp>
 
 namespace ecotraj::dynamics {
 namespace {
@@ -51,8 +52,8 @@ TEST(RobotLoader, ShippedRobotsLoad) {
   const Robot ur5e = LoadRobot("ur5e");
   EXPECT_EQ(ur5e.model.nv(), 6);
   EXPECT_EQ(ur5e.model.tool_frame, "tool0");
-  EXPECT_EQ(ur5e.kdl_chain.getNrOfJoints(), 6u);
-  EXPECT_EQ(ur5e.kdl_chain.getNrOfSegments(), 9u);  // 6 joints + 3 fixed
+  EXPECT_EQ(ur5e.kdl_chain->getNrOfJoints(), 6u);
+  EXPECT_EQ(ur5e.kdl_chain->getNrOfSegments(), 9u);  // 6 joints + 3 fixed
   EXPECT_NEAR(ur5e.model.limits[2].upper, M_PI, 1e-15);
   EXPECT_NEAR(ur5e.model.limits[3].effort, 28.0, 1e-15);
   // r = R_a / (k_t N)^2 from the motor values.

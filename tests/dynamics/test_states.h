@@ -6,7 +6,7 @@
 #include <cmath>
 #include <random>
 
-#include "dynamics/model.h"
+#include "ecotraj/dynamics/model.h"
 
 namespace ecotraj::dynamics::testing {
 

@@ -4,9 +4,9 @@
 
 #include <random>
 
-#include "dynamics/rnea.h"
-#include "dynamics/robot_loader.h"
-#include "dynamics/ur_kinematics.h"
+#include "ecotraj/dynamics/rnea.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/dynamics/ur_kinematics.h"
 
 namespace ecotraj::dynamics {
 namespace {

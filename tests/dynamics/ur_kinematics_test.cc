@@ -1,4 +1,4 @@
-#include "dynamics/ur_kinematics.h"
+#include "ecotraj/dynamics/ur_kinematics.h"
 
 #include <gtest/gtest.h>
 

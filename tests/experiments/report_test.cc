@@ -1,4 +1,4 @@
-#include "experiments/common/report.h"
+#include "ecotraj/experiments/common/report.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -12,6 +12,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "ecotraj/dynamics/base/error.h"
 
 namespace ecotraj::experiments {
 namespace {
@@ -117,18 +119,18 @@ TEST(ReportTableTest, FormatCellUsesTheColumnFormatForNumbersOnly) {
 }
 
 TEST(ReportTableTest, RefusesBadFormatsAndRowSizes) {
-  EXPECT_THROW(Table({{"a", "%d"}}), std::invalid_argument);
-  EXPECT_THROW(Table({{"a", "%s"}}), std::invalid_argument);
-  EXPECT_THROW(Table({{"a", "%f %f"}}), std::invalid_argument);
-  EXPECT_THROW(Table({{"a", "no conversion"}}), std::invalid_argument);
-  EXPECT_THROW(Table({{"a", "%*f"}}), std::invalid_argument);
-  EXPECT_THROW(Table(std::vector<Column>{}), std::invalid_argument);
+  EXPECT_THROW(Table({{"a", "%d"}}), ecotraj::InvalidArgument);
+  EXPECT_THROW(Table({{"a", "%s"}}), ecotraj::InvalidArgument);
+  EXPECT_THROW(Table({{"a", "%f %f"}}), ecotraj::InvalidArgument);
+  EXPECT_THROW(Table({{"a", "no conversion"}}), ecotraj::InvalidArgument);
+  EXPECT_THROW(Table({{"a", "%*f"}}), ecotraj::InvalidArgument);
+  EXPECT_THROW(Table(std::vector<Column>{}), ecotraj::InvalidArgument);
   EXPECT_NO_THROW(Table({{"a", "%.1f%%"}, {"b", "%-10.4g"}, {"c", "~%lf ms"}}));
   Table t({"a", "b"});
   try {
     t.AddRow({1.0});
     FAIL() << "a short row was accepted";
-  } catch (const std::invalid_argument& e) {
+  } catch (const ecotraj::InvalidArgument& e) {
     EXPECT_STREQ(e.what(), "row 1 has 1 cells, the table has 2 columns");
   }
   EXPECT_EQ(t.num_rows(), 0u);

@@ -8,7 +8,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "experiments/common/report.h"
+#include "ecotraj/experiments/common/report.h"
 #include "tests/experiments/cli/run_cli.h"
 
 namespace ecotraj::cli {

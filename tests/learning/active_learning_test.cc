@@ -5,7 +5,7 @@
 // the oracle's, ensembles are fine-tuned from their weights (and, on the pendulum, their spread
 // drops at the added tasks), the added rows are the oracle's
 // trajectory (and exactly what the dataset generator writes), and bad input is refused by name.
-#include "learning/active_learning.h"
+#include "ecotraj/learning/active_learning.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -20,9 +20,10 @@
 #include <string>
 #include <vector>
 
-#include "dynamics/robot_loader.h"
-#include "ocp/dataset.h"
-#include "ocp/prior.h"
+#include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/ocp/dataset.h"
+#include "ecotraj/ocp/prior.h"
 
 namespace ecotraj::learning {
 namespace {
@@ -405,13 +406,13 @@ TEST_F(ActiveLearningTest, SamplesOfIsWhatTheDatasetGeneratorWrites) {
   EXPECT_LE(zero.residual.cwiseAbs().maxCoeff(), 1e-15);
   EXPECT_EQ(zero.trajectory, std::vector<int>(24, 5));
 
-  EXPECT_THROW(SamplesOf(task, *s.trajectory, 0.0, 0, written), std::invalid_argument);
+  EXPECT_THROW(SamplesOf(task, *s.trajectory, 0.0, 0, written), ecotraj::InvalidArgument);
   ocp::Task other = task;
   other.tf = 2.0;
-  EXPECT_THROW(SamplesOf(other, *s.trajectory, 17.0, 0, written), std::invalid_argument);
+  EXPECT_THROW(SamplesOf(other, *s.trajectory, 17.0, 0, written), ecotraj::InvalidArgument);
   other = task;
   other.qf(0) += 0.1;
-  EXPECT_THROW(SamplesOf(other, *s.trajectory, 17.0, 0, written), std::invalid_argument);
+  EXPECT_THROW(SamplesOf(other, *s.trajectory, 17.0, 0, written), ecotraj::InvalidArgument);
 }
 
 // A pool of tasks inside the data and one far outside it: the GP picks the far one, and after
@@ -474,7 +475,7 @@ TEST_F(ActiveLearningTest, BadInputIsRefusedWithAMessage) {
       } else {
         ActiveLearn(*robot_, tasks, o, &nn, &train, &test);
       }
-    } catch (const std::invalid_argument& e) {
+    } catch (const ecotraj::InvalidArgument& e) {
       return e.what();
     }
     return "(no exception)";
@@ -506,7 +507,7 @@ TEST_F(ActiveLearningTest, BadInputIsRefusedWithAMessage) {
   NnEnsemble other = *ensemble_;
   other.robot = "ur5e";
   EXPECT_THROW(ActiveLearn(*robot_, pool, Options(1), &other, &train, &test),
-               std::invalid_argument);
+               ecotraj::InvalidArgument);
   // Nothing was changed by the refused calls.
   EXPECT_EQ(train.size(), train_->size());
   EXPECT_EQ(train.hash, train_->hash);

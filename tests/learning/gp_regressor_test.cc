@@ -1,6 +1,6 @@
 // The GP regressor: the boundary property of its mean and standard deviation for every joint,
 // its absence in the naive variant, and a fit to a synthetic residual.
-#include "learning/gp_regressor.h"
+#include "ecotraj/learning/gp_regressor.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -13,7 +13,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include "learning/nn_ensemble.h"
+#include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/learning/nn_ensemble.h"
 #include "tests/learning/synthetic_residuals.h"
 
 namespace ecotraj::learning {
@@ -147,8 +148,9 @@ TEST(GpRegressor, WarmStartRefitOnAddedDataLearnsTheNewTask) {
   // A warm start needs a trained regressor of the same kind.
   GpRegressor empty;
   EXPECT_THROW(TrainGp(&empty, TargetKind::kResidual, enlarged, added, options),
-               std::invalid_argument);
-  EXPECT_THROW(TrainGp(&gp, TargetKind::kNaive, enlarged, added, options), std::invalid_argument);
+               ecotraj::InvalidArgument);
+  EXPECT_THROW(TrainGp(&gp, TargetKind::kNaive, enlarged, added, options),
+               ecotraj::InvalidArgument);
 }
 
 TEST(GpRegressor, SaveLoadGivesIdenticalPredictionsAndRefusesEdits) {

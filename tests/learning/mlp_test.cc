@@ -2,7 +2,7 @@
 // count, the block size for blocked evaluation, seeded Glorot initialisation with zero biases,
 // back-propagation against central finite differences for several architectures, and the
 // forward-mode input derivatives (first and second) against finite differences.
-#include "learning/mlp.h"
+#include "ecotraj/learning/mlp.h"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // NN ensembles: parallel training is deterministic, mean/std are those of the members, and model
 // files round-trip exactly and refuse truncation or edits.
-#include "learning/nn_ensemble.h"
+#include "ecotraj/learning/nn_ensemble.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>

@@ -3,7 +3,7 @@
 // decay), a known-answer synthetic fit, early stopping keeping the best test-loss iterate,
 // fine-tuning from given parameters and normalisers, determinism, the per-trajectory subsample
 // and training on it, and invalid arguments.
-#include "learning/nn_trainer.h"
+#include "ecotraj/learning/nn_trainer.h"
 
 #include <gtest/gtest.h>
 
@@ -16,7 +16,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include "ocp/prior.h"
+#include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/ocp/prior.h"
 
 namespace ecotraj::learning {
 namespace {
@@ -385,10 +386,10 @@ template <typename F>
 void ExpectInvalidArgument(F&& f, const char* what) {
   try {
     f();
-    ADD_FAILURE() << what << ": no std::invalid_argument";
-  } catch (const std::invalid_argument&) {
+    ADD_FAILURE() << what << ": no ecotraj::InvalidArgument";
+  } catch (const ecotraj::InvalidArgument&) {
   } catch (const std::exception& e) {
-    ADD_FAILURE() << what << ": not std::invalid_argument: " << e.what();
+    ADD_FAILURE() << what << ": not ecotraj::InvalidArgument: " << e.what();
   }
 }
 
@@ -529,13 +530,13 @@ TEST(NnTrainer, TrainingOnATrajectorySubsampleFitsTheSyntheticResidual) {
   EXPECT_EQ(TrainNetwork(&fresh, train, test, full).train_samples, train.size());
 }
 
-// Exit code of running `f` in a death-test child: 0 for std::invalid_argument, 1 when nothing
+// Exit code of running `f` in a death-test child: 0 for ecotraj::InvalidArgument, 1 when nothing
 // is thrown, 2 for another exception (a crash shows as a signal).
 template <typename F>
 void ExitCodeOfTraining(F&& f) {
   try {
     f();
-  } catch (const std::invalid_argument&) {
+  } catch (const ecotraj::InvalidArgument&) {
     std::exit(0);
   } catch (...) {
     std::exit(2);

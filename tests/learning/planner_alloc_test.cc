@@ -4,8 +4,8 @@
 
 #include <cstddef>
 
-#include "dynamics/robot_loader.h"
-#include "learning/planner.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/learning/planner.h"
 #include "tests/allocation_counter.h"
 #include "tests/learning/synthetic_residuals.h"
 

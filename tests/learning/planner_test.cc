@@ -1,14 +1,14 @@
-#include "learning/planner.h"
+#include "ecotraj/learning/planner.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
-#include "dynamics/robot_loader.h"
-#include "ocp/energy.h"
-#include "ocp/prior.h"
-#include "ocp/residual_spline.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/ocp/energy.h"
+#include "ecotraj/ocp/prior.h"
+#include "ecotraj/ocp/residual_spline.h"
 #include "tests/learning/synthetic_residuals.h"
 
 namespace ecotraj::learning {

@@ -2,7 +2,7 @@
 // xi-derivative vanish at xi = 0 and 1 for any weights (also large ones), its xi-derivatives
 // agree with finite differences, Predict agrees with an independent computation through the MLP
 // and with PredictBatch; the naive model has no boundary property; Normalizer::Fit.
-#include "learning/residual_network.h"
+#include "ecotraj/learning/residual_network.h"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "ocp/prior.h"
+#include "ecotraj/ocp/prior.h"
 
 namespace ecotraj::learning {
 namespace {

@@ -1,6 +1,6 @@
 // Sparse GP with the boundary kernel: the boundary property, equality with the exact GP when the
 // inducing points are the data, exact xi-derivatives, the collapsed bound, and the Ceres fit.
-#include "learning/svgp.h"
+#include "ecotraj/learning/svgp.h"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include <cmath>
 #include <random>
 
-#include "ocp/prior.h"
+#include "ecotraj/ocp/prior.h"
 
 namespace ecotraj::learning {
 namespace {

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <random>
 
-#include "learning/residual_dataset.h"
-#include "ocp/prior.h"
+#include "ecotraj/learning/residual_dataset.h"
+#include "ecotraj/ocp/prior.h"
 
 namespace ecotraj::learning::testing {
 

@@ -1,7 +1,7 @@
 // Clamped uniform B-spline basis and Gauss-Legendre rule: partition of unity, derivatives against
 // finite differences and an independent Cox-de Boor recursion, the clamping that makes the
 // oracle's residual boundary-preserving, symmetry, and exactness of the quadrature.
-#include "ocp/bspline.h"
+#include "ecotraj/ocp/bspline.h"
 
 #include <gtest/gtest.h>
 

@@ -2,7 +2,7 @@
 // RNEA), analytic Jacobians agree with ceres::GradientChecker for every shipped robot (the UR5e
 // with Coulomb friction, with sigma = +-1 and sigma = 0 joints), and the Coulomb residual pair has
 // the documented square and derivative.
-#include "ocp/collocation_cost.h"
+#include "ecotraj/ocp/collocation_cost.h"
 
 #include <ceres/gradient_checker.h>
 #include <ceres/manifold.h>
@@ -15,10 +15,10 @@
 #include <string>
 #include <vector>
 
-#include "dynamics/data.h"
-#include "dynamics/rnea.h"
-#include "dynamics/robot_loader.h"
-#include "ocp/residual_spline.h"
+#include "ecotraj/dynamics/data.h"
+#include "ecotraj/dynamics/rnea.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/ocp/residual_spline.h"
 
 namespace ecotraj::ocp {
 namespace {

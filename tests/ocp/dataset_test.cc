@@ -2,7 +2,7 @@
 // row checked against the cubic prior, byte-identical files for any number of threads, resume
 // after an interruption, shards merged into the whole, corrupted partial files, the UR5e
 // Cartesian grid through our forward kinematics, bad input, and the evaluation sets.
-#include "ocp/dataset.h"
+#include "ecotraj/ocp/dataset.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -23,9 +23,9 @@
 #include <string>
 #include <vector>
 
-#include "dynamics/rnea.h"
-#include "dynamics/robot_loader.h"
-#include "dynamics/ur_kinematics.h"
+#include "ecotraj/dynamics/rnea.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/dynamics/ur_kinematics.h"
 
 namespace ecotraj::ocp {
 namespace {

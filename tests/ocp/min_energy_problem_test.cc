@@ -1,7 +1,7 @@
 // The minimum-energy oracle: closed-form optima (pure inertia: the cubic; viscous friction: the
 // cosh/sinh Euler-Lagrange solution), optimality and resolution-independence on the shipped
 // robots with verification by simulation, warm starts, and refusal of bad input.
-#include "ocp/min_energy_problem.h"
+#include "ecotraj/ocp/min_energy_problem.h"
 
 #include <gtest/gtest.h>
 
@@ -15,11 +15,12 @@
 #include <string>
 #include <vector>
 
-#include "dynamics/robot_loader.h"
-#include "ocp/bspline.h"
-#include "ocp/energy.h"
-#include "ocp/residual_spline.h"
-#include "ocp/verifier.h"
+#include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/ocp/bspline.h"
+#include "ecotraj/ocp/energy.h"
+#include "ecotraj/ocp/residual_spline.h"
+#include "ecotraj/ocp/verifier.h"
 
 namespace ecotraj::ocp {
 namespace {
@@ -388,8 +389,9 @@ template <typename F>
 void ExpectInvalidArgument(F&& call, const std::string& needle) {
   try {
     call();
-    ADD_FAILURE() << "no exception; expected std::invalid_argument mentioning '" << needle << "'";
-  } catch (const std::invalid_argument& e) {
+    ADD_FAILURE() << "no exception; expected ecotraj::InvalidArgument mentioning '" << needle
+                  << "'";
+  } catch (const ecotraj::InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)
         << "'" << e.what() << "' lacks '" << needle << "'";
   } catch (const std::exception& e) {

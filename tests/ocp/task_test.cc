@@ -1,6 +1,6 @@
 // CheckTask: valid tasks pass; wrong sizes, non-finite values, bad durations and configurations
 // outside the joint limits are refused with a message naming the problem, and it never throws.
-#include "ocp/task.h"
+#include "ecotraj/ocp/task.h"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include <limits>
 #include <string>
 
-#include "dynamics/robot_loader.h"
+#include "ecotraj/dynamics/robot_loader.h"
 
 namespace ecotraj::ocp {
 namespace {

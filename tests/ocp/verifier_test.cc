@@ -1,7 +1,7 @@
 // Verification by simulation (CVODES + KDL): consistent plans pass with tiny errors and the energy
 // of an independent quadrature, a closed-form energy is reproduced, an inconsistent plan fails,
 // and bad input is refused.
-#include "ocp/verifier.h"
+#include "ecotraj/ocp/verifier.h"
 
 #include <gtest/gtest.h>
 
@@ -11,11 +11,12 @@
 #include <stdexcept>
 #include <string>
 
-#include "dynamics/data.h"
-#include "dynamics/power.h"
-#include "dynamics/rnea.h"
-#include "dynamics/robot_loader.h"
-#include "ocp/prior.h"
+#include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/dynamics/data.h"
+#include "ecotraj/dynamics/power.h"
+#include "ecotraj/dynamics/rnea.h"
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/ocp/prior.h"
 
 namespace ecotraj::ocp {
 namespace {
@@ -275,7 +276,7 @@ void ExpectInvalidArgument(const dynamics::Robot& robot, const Trajectory& plan,
   try {
     VerifyBySimulation(robot, plan, options);
     FAIL() << "no exception; expected one mentioning '" << needle << "'";
-  } catch (const std::invalid_argument& e) {
+  } catch (const ecotraj::InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
   }
 }

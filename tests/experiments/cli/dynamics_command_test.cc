@@ -6,9 +6,9 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "dynamics/power.h"
-#include "dynamics/rnea.h"
-#include "dynamics/robot_loader.h"
+#include "ecotraj/dynamics/power.h"
+#include "ecotraj/dynamics/rnea.h"
+#include "ecotraj/dynamics/robot_loader.h"
 #include "tests/experiments/cli/run_cli.h"
 
 namespace ecotraj::cli {

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "experiments/cli/cli.h"
+#include "ecotraj/experiments/cli/cli.h"
 
 namespace ecotraj::cli::testing {
 

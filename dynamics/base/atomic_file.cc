@@ -1,4 +1,4 @@
-#include "ocp/atomic_file.h"
+#include "ecotraj/dynamics/base/atomic_file.h"
 
 #include <unistd.h>
 
@@ -6,9 +6,10 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <stdexcept>
 
-namespace ecotraj::ocp {
+#include "ecotraj/dynamics/base/error.h"
+
+namespace ecotraj {
 
 void WriteFileAtomically(const std::string& path, const std::string& content) {
   namespace fs = std::filesystem;
@@ -17,14 +18,14 @@ void WriteFileAtomically(const std::string& path, const std::string& content) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (!fs::is_directory(dir)) {
-    throw std::runtime_error("cannot write '" + path + "': cannot create directory '" +
-                             dir.string() + "'" + (ec ? ": " + ec.message() : ""));
+    throw FileError("cannot write '" + path + "': cannot create directory '" + dir.string() + "'" +
+                    (ec ? ": " + ec.message() : ""));
   }
   const std::string tmp =
       (dir / ("." + target.filename().string() + ".tmp." + std::to_string(::getpid()))).string();
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) {
-    throw std::runtime_error("cannot write '" + path + "': " + std::strerror(errno));
+    throw FileError("cannot write '" + path + "': " + std::strerror(errno));
   }
   const bool ok = std::fwrite(content.data(), 1, content.size(), f) == content.size() &&
                   std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
@@ -33,8 +34,8 @@ void WriteFileAtomically(const std::string& path, const std::string& content) {
   if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
     const int err = ok ? errno : saved;
     std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write '" + path + "': " + std::strerror(err));
+    throw FileError("cannot write '" + path + "': " + std::strerror(err));
   }
 }
 
-}  // namespace ecotraj::ocp
+}  // namespace ecotraj

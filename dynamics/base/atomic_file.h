@@ -5,10 +5,10 @@
 
 #include <string>
 
-namespace ecotraj::ocp {
+namespace ecotraj {
 
 /// Writes `content` to `path` atomically, creating missing parent directories. Throws
-/// std::runtime_error naming the path on failure.
+/// FileError (error.h) naming the path on failure.
 void WriteFileAtomically(const std::string& path, const std::string& content);
 
-}  // namespace ecotraj::ocp
+}  // namespace ecotraj
