@@ -12,9 +12,9 @@ std::string ShareDirectory() {
   Dl_info info{};
   if (dladdr(reinterpret_cast<void*>(&ShareDirectory), &info) != 0 && info.dli_fname) {
     std::error_code ec;
-    const fs::path image = fs::weakly_canonical(fs::path(info.dli_fname), ec);
+    const fs::path image = fs::weakly_canonical(fs::path(info.dli_fname), ec).lexically_normal();
     if (!ec) {
-      const fs::path share = image.parent_path().parent_path() / "share" / "ecotraj";
+      const fs::path share = image.parent_path() / ECOTRAJ_LIB_TO_SHARE / "ecotraj";
       if (fs::is_directory(share, ec)) return share.string();
     }
   }

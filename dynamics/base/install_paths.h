@@ -10,8 +10,8 @@
 
 namespace ecotraj {
 
-/// The share/ecotraj directory: <directory of this library>/../share/ecotraj when it exists, else
-/// the build tree's. Never empty.
+/// The share/ecotraj directory: found from the directory of this library (LIBDIR/../share/ecotraj
+/// for the usual layout) when it exists, else the build tree's. Never empty.
 std::string ShareDirectory();
 
 /// $`variable` when set and non-empty, else ShareDirectory() + "/" + `sub`.
