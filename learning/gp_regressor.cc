@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/dynamics/base/format.h"
 #include "ecotraj/learning/model_file.h"
 
 namespace ecotraj::learning {
@@ -64,17 +65,28 @@ Eigen::MatrixXd AddInducing(const Normalizer& input, const GpHyperparameters& h,
 
 }  // namespace
 
+bool GpTrainOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (inducing < 1) return fail("inducing must be >= 1");
+  if (max_iterations < 0) return fail("max_iterations must be >= 0");
+  if (hyperparameter_rows < 0) return fail("hyperparameter_rows must be >= 0");
+  if (added_inducing < 0) return fail("added_inducing must be >= 0");
+  if (initial_noise_variances.empty()) return fail("initial_noise_variances is empty");
+  for (double v : initial_noise_variances) {
+    if (!(std::isfinite(v) && v > 0.0)) {
+      return fail("initial noise variance " + FormatExact(v) + " must be finite and > 0");
+    }
+  }
+  return true;
+}
+
 GpTrainReport TrainGp(GpRegressor* gp, TargetKind kind, const ResidualDataset& train,
                       const ResidualDataset& test, const GpTrainOptions& options) {
   if (train.size() == 0) throw InvalidArgument("TrainGp: empty training set");
-  if (options.inducing < 1 || options.max_iterations < 0 || options.hyperparameter_rows < 0 ||
-      options.added_inducing < 0 || options.initial_noise_variances.empty() ||
-      *std::min_element(options.initial_noise_variances.begin(),
-                        options.initial_noise_variances.end()) <= 0.0) {
-    throw InvalidArgument(
-        "TrainGp: inducing >= 1, max_iterations, hyperparameter_rows, added_inducing >= 0 and "
-        "positive initial noise variances required");
-  }
+  if (std::string why; !options.IsValid(&why)) throw InvalidArgument("TrainGp: " + why);
   const auto start = std::chrono::steady_clock::now();
   const int n = train.nv;
   const int d = static_cast<int>(train.inputs.cols());

@@ -52,6 +52,11 @@ struct GpTrainOptions {
   /// a pivoted Cholesky of Knn); the joints' inducing inputs may then differ. 0 keeps them
   /// unchanged.
   int added_inducing = 0;
+
+  /// False (with a message naming the field) unless inducing >= 1, max_iterations,
+  /// hyperparameter_rows and added_inducing >= 0, and initial_noise_variances is non-empty with
+  /// finite positive entries.
+  bool IsValid(std::string* error) const;
 };
 
 struct GpTrainReport {

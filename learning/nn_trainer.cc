@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/dynamics/base/format.h"
 #include "ecotraj/ocp/prior.h"
 
 namespace ecotraj::learning {
@@ -200,6 +201,22 @@ double NetworkLoss(const ResidualNetwork& network, const ResidualDataset& data, 
   return cost;
 }
 
+bool NnTrainOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (!(std::isfinite(weight_decay) && weight_decay >= 0.0)) {
+    return fail("weight_decay = " + FormatExact(weight_decay) + " must be finite and >= 0");
+  }
+  if (max_iterations < 1) return fail("max_iterations must be >= 1");
+  if (patience < 0) return fail("patience must be >= 0");
+  if (test_interval < 1) return fail("test_interval must be >= 1");
+  if (lbfgs_rank < 1) return fail("lbfgs_rank must be >= 1");
+  if (max_samples_per_trajectory < 0) return fail("max_samples_per_trajectory must be >= 0");
+  return true;
+}
+
 NnTrainReport TrainNetwork(ResidualNetwork* network, const ResidualDataset& train,
                            const ResidualDataset& test, const NnTrainOptions& options) {
   if (train.size() == 0) throw InvalidArgument("TrainNetwork: empty training set");
@@ -228,11 +245,7 @@ NnTrainReport TrainNetwork(ResidualNetwork* network, const ResidualDataset& trai
         "TrainNetwork: fine-tuning needs parameters and normalisers of "
         "the network's sizes");
   }
-  if (!(options.weight_decay >= 0.0) || options.max_iterations < 1 || options.patience < 0 ||
-      options.lbfgs_rank < 1 || options.max_samples_per_trajectory < 0 ||
-      options.test_interval < 1) {
-    throw InvalidArgument("TrainNetwork: invalid options");
-  }
+  if (std::string why; !options.IsValid(&why)) throw InvalidArgument("TrainNetwork: " + why);
   const auto start = std::chrono::steady_clock::now();
   if (!options.fine_tune) {
     network->input = Normalizer::Fit(train.inputs, false);

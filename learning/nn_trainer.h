@@ -35,6 +35,11 @@ struct NnTrainOptions {
   /// Rows per trajectory the data term uses (SubsampleTrajectories, seeded by `seed`, also when
   /// fine-tuning); 0 uses every training row.
   int max_samples_per_trajectory = 0;
+
+  /// False (with a message naming the field) unless weight_decay is finite and >= 0,
+  /// max_iterations, test_interval and lbfgs_rank >= 1, and patience and
+  /// max_samples_per_trajectory >= 0.
+  bool IsValid(std::string* error) const;
 };
 
 struct NnTrainReport {

@@ -79,6 +79,19 @@ void AccumulatePower(const dynamics::Model& model, double w,
   report->peak_power_w = std::max(report->peak_power_w, std::abs(joule + mech));
 }
 
+bool EnergyOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (initial_intervals < 1) return fail("initial_intervals must be >= 1");
+  if (max_intervals < initial_intervals) return fail("max_intervals must be >= initial_intervals");
+  if (!(std::isfinite(relative_tolerance) && relative_tolerance > 0.0)) {
+    return fail("relative_tolerance must be finite and > 0");
+  }
+  return true;
+}
+
 EnergyReport EvaluateEnergy(const dynamics::Model& model, const Trajectory& trajectory,
                             const EnergyOptions& options) {
   // Intervals are split evenly over the trajectory's smooth pieces (no interval straddles a knot).

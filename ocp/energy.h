@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <string>
 
 #include "ecotraj/dynamics/model.h"
 #include "ecotraj/ocp/trajectory.h"
@@ -17,6 +18,10 @@ struct EnergyOptions {
   int initial_intervals = 32;
   int max_intervals = 1 << 14;
   double relative_tolerance = 1e-10;  ///< on |E_2N - E_N| / max(|E_2N|, joule_2N)
+
+  /// False (with a message naming the field) unless 1 <= initial_intervals <= max_intervals and
+  /// relative_tolerance is finite and > 0.
+  bool IsValid(std::string* error) const;
 };
 
 struct EnergyReport {

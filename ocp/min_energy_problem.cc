@@ -34,10 +34,7 @@ bool OracleOptions::IsValid(std::string* error) const {
   std::string why;
   if (!verification.IsValid(&why)) return fail(why);
   if (num_threads < 1) return fail("num_threads must be >= 1");
-  if (energy.initial_intervals < 1 || energy.max_intervals < energy.initial_intervals ||
-      !(energy.relative_tolerance > 0.0)) {
-    return fail("energy options are inconsistent");
-  }
+  if (!energy.IsValid(&why)) return fail("energy: " + why);
   return true;
 }
 

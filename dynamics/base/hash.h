@@ -6,7 +6,10 @@
 
 namespace ecotraj {
 
-/// 64-bit FNV-1a hash of `bytes`, as 16 lower-case hex digits.
+/// 64-bit FNV-1a-style hash of `bytes`, as 16 lower-case hex digits: h = 1469598103934665603,
+/// then for each byte h = (h xor byte) * 1099511628211 mod 2^64. (The offset basis differs from
+/// the published FNV one; it is kept because every dataset and model file written so far
+/// carries hashes made with it.)
 std::string HashBytes(const std::string& bytes);
 
 }  // namespace ecotraj

@@ -4,3 +4,4 @@ ecotraj_add_test(rnea_derivatives_test SOURCES rnea_derivatives_test.cc LIBS ${_
 ecotraj_add_test(robot_loader_test SOURCES robot_loader_test.cc LIBS ${_libs})
 ecotraj_add_test(ur_kinematics_test SOURCES ur_kinematics_test.cc LIBS ${_libs})
 ecotraj_add_test(ur5e_model_test SOURCES ur5e_model_test.cc LIBS ${_libs})
+add_subdirectory(base)

@@ -189,3 +189,38 @@ TEST(GpRegressor, SaveLoadGivesIdenticalPredictionsAndRefusesEdits) {
 
 }  // namespace
 }  // namespace ecotraj::learning
+
+namespace ecotraj::learning {
+namespace {
+
+TEST(GpTrainOptions, IsValidNamesTheBadField) {
+  std::string error;
+  EXPECT_TRUE(GpTrainOptions{}.IsValid(&error)) << error;
+  struct Case {
+    const char* field;
+    void (*spoil)(GpTrainOptions*);
+  };
+  const Case cases[] = {
+      {"inducing", [](GpTrainOptions* o) { o->inducing = 0; }},
+      {"max_iterations", [](GpTrainOptions* o) { o->max_iterations = -1; }},
+      {"hyperparameter_rows", [](GpTrainOptions* o) { o->hyperparameter_rows = -1; }},
+      {"added_inducing", [](GpTrainOptions* o) { o->added_inducing = -1; }},
+      {"initial_noise_variances", [](GpTrainOptions* o) { o->initial_noise_variances.clear(); }},
+      {"noise variance",
+       [](GpTrainOptions* o) {
+         o->initial_noise_variances = {0.1, 0.0};
+       }},
+      {"noise variance", [](GpTrainOptions* o) { o->initial_noise_variances = {std::nan("")}; }},
+  };
+  for (const Case& c : cases) {
+    GpTrainOptions o;
+    c.spoil(&o);
+    error.clear();
+    EXPECT_FALSE(o.IsValid(&error)) << c.field;
+    EXPECT_NE(error.find(c.field), std::string::npos) << error;
+    EXPECT_FALSE(o.IsValid(nullptr));
+  }
+}
+
+}  // namespace
+}  // namespace ecotraj::learning

@@ -590,3 +590,37 @@ TEST(NnTrainerDeathTest, MismatchedMatrixSizesThrow) {
 
 }  // namespace
 }  // namespace ecotraj::learning
+
+namespace ecotraj::learning {
+namespace {
+
+TEST(NnTrainOptions, IsValidNamesTheBadField) {
+  std::string error;
+  EXPECT_TRUE(NnTrainOptions{}.IsValid(&error)) << error;
+  EXPECT_TRUE(NnTrainOptions{}.IsValid(nullptr));
+  struct Case {
+    const char* field;
+    void (*spoil)(NnTrainOptions*);
+  };
+  const Case cases[] = {
+      {"weight_decay", [](NnTrainOptions* o) { o->weight_decay = -1; }},
+      {"weight_decay", [](NnTrainOptions* o) { o->weight_decay = std::nan(""); }},
+      {"weight_decay", [](NnTrainOptions* o) { o->weight_decay = HUGE_VAL; }},
+      {"max_iterations", [](NnTrainOptions* o) { o->max_iterations = 0; }},
+      {"patience", [](NnTrainOptions* o) { o->patience = -5; }},
+      {"test_interval", [](NnTrainOptions* o) { o->test_interval = -3; }},
+      {"lbfgs_rank", [](NnTrainOptions* o) { o->lbfgs_rank = 0; }},
+      {"max_samples_per_trajectory", [](NnTrainOptions* o) { o->max_samples_per_trajectory = -2; }},
+  };
+  for (const Case& c : cases) {
+    NnTrainOptions o;
+    c.spoil(&o);
+    error.clear();
+    EXPECT_FALSE(o.IsValid(&error)) << c.field;
+    EXPECT_NE(error.find(c.field), std::string::npos) << error;
+    EXPECT_FALSE(o.IsValid(nullptr));
+  }
+}
+
+}  // namespace
+}  // namespace ecotraj::learning

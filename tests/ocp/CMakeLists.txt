@@ -5,3 +5,4 @@ ecotraj_add_test(collocation_cost_test SOURCES collocation_cost_test.cc LIBS ${_
 ecotraj_add_test(min_energy_problem_test SOURCES min_energy_problem_test.cc LIBS ${_libs})
 ecotraj_add_test(task_test SOURCES task_test.cc LIBS ${_libs})
 ecotraj_add_test(dataset_test SOURCES dataset_test.cc LIBS ${_libs} nlohmann_json::nlohmann_json)
+ecotraj_add_test(energy_test SOURCES energy_test.cc LIBS ${_libs})
