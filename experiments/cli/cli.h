@@ -8,6 +8,12 @@
 //   ecotraj train --robot NAME --data DIR --model nn|naive-nn|gp|naive-gp --out FILE [--members M]
 //                 [--hidden 50,50] [--weight-decay W] [--split sample|trajectory] [--threads K]
 //                 [--curves FILE]
+//   ecotraj plan --model FILE --q0 ... --qf ... --tf T [--robot NAME|PATH] [--rate HZ]
+//                [--samples N] [--refine 20it|5ms] [--json] [--out traj.csv]
+//   ecotraj reproduce pendulum|scara|ur5e|all --out DIR [--threads K] [--bc-tasks N] [--al-k K]
+//                     [--quick]
+//
+// `ecotraj COMMAND --help` lists every option; experiments/README.md documents the outputs.
 //
 // Exit status: 0 on success, 1 when the input is refused (bad robot, wrong sizes, NaN, ...) or a
 // run fails, 2 for command-line usage errors, 3 when a solve did not converge or its
