@@ -23,6 +23,8 @@ option(ECOTRAJ_BUILD_EXPERIMENTS "Build the ecotraj command line and the experim
 option(ECOTRAJ_BUILD_BENCHMARKS "Build the Google Benchmark programs (with the experiments)"
        ${PROJECT_IS_TOP_LEVEL})
 option(ECOTRAJ_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
+set(ECOTRAJ_SANITIZE "" CACHE STRING
+    "Sanitizers for every target, e.g. address,undefined (the CI's second build)")
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -72,6 +74,11 @@ install(TARGETS ecotraj_kdl ecotraj_urdfdom EXPORT ecotrajTargets)
 
 if(ECOTRAJ_NATIVE)
   add_compile_options(-march=native)
+endif()
+if(ECOTRAJ_SANITIZE)
+  add_compile_options(-fsanitize=${ECOTRAJ_SANITIZE} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${ECOTRAJ_SANITIZE})
 endif()
 
 # ecotraj_add_library(<name> SOURCES <files...> [PUBLIC <libs...>] [PRIVATE <libs...>])

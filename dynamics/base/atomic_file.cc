@@ -1,40 +1,98 @@
 #include "ecotraj/dynamics/base/atomic_file.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
-#include <cstdio>
 #include <cstring>
 #include <filesystem>
 
 #include "ecotraj/dynamics/base/error.h"
 
 namespace ecotraj {
+namespace {
+
+namespace fs = std::filesystem;
+
+[[noreturn]] void Fail(const std::string& path, const std::string& why) {
+  throw FileError("cannot write '" + path + "': " + why);
+}
+
+// Writes all of `content` to fd; false on an error (errno set).
+bool WriteAll(int fd, const std::string& content) {
+  const char* p = content.data();
+  size_t left = content.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    p += n;
+    left -= static_cast<size_t>(n);
+  }
+  return true;
+}
+
+// The final target of `path` after following symbolic links.
+fs::path FollowLinks(const std::string& original) {
+  fs::path p(original);
+  for (int hops = 0; hops < 32; ++hops) {
+    std::error_code ec;
+    if (!fs::is_symlink(fs::symlink_status(p, ec))) return p;
+    const fs::path next = fs::read_symlink(p, ec);
+    if (ec) Fail(original, "cannot read the symbolic link '" + p.string() + "': " + ec.message());
+    p = next.is_absolute() ? next : p.parent_path() / next;
+  }
+  Fail(original, "more than 32 symbolic links");
+}
+
+void WriteStraight(const std::string& original, const fs::path& target,
+                   const std::string& content) {
+  const int fd = ::open(target.c_str(), O_WRONLY | O_CLOEXEC);
+  if (fd < 0) Fail(original, std::strerror(errno));
+  const bool ok = WriteAll(fd, content);
+  const int saved = errno;
+  ::close(fd);
+  if (!ok) Fail(original, std::strerror(saved));
+}
+
+}  // namespace
 
 void WriteFileAtomically(const std::string& path, const std::string& content) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
+  if (path.empty()) Fail(path, "the path is empty");
+  const fs::path target = FollowLinks(path);
+  struct stat st {};
+  const bool exists = ::stat(target.c_str(), &st) == 0;
+  if (exists && S_ISDIR(st.st_mode)) Fail(path, "it is a directory");
+  if (exists && !S_ISREG(st.st_mode)) {
+    WriteStraight(path, target, content);  // a device, FIFO or socket: never replaced
+    return;
+  }
+
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (!fs::is_directory(dir)) {
-    throw FileError("cannot write '" + path + "': cannot create directory '" + dir.string() + "'" +
-                    (ec ? ": " + ec.message() : ""));
+    Fail(path, "cannot create directory '" + dir.string() + "'" + (ec ? ": " + ec.message() : ""));
   }
-  const std::string tmp =
-      (dir / ("." + target.filename().string() + ".tmp." + std::to_string(::getpid()))).string();
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) {
-    throw FileError("cannot write '" + path + "': " + std::strerror(errno));
-  }
-  const bool ok = std::fwrite(content.data(), 1, content.size(), f) == content.size() &&
-                  std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
-  const int saved = errno;
-  std::fclose(f);
-  if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int err = ok ? errno : saved;
-    std::remove(tmp.c_str());
-    throw FileError("cannot write '" + path + "': " + std::strerror(err));
+  static std::atomic<unsigned> counter{0};
+  const std::string tmp = (dir / ("." + target.filename().string() + ".tmp." +
+                                  std::to_string(::getpid()) + "." + std::to_string(counter++)))
+                              .string();
+  // A new file gets 0666 less the umask, as open() gives; a replaced one keeps its permissions.
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (fd < 0) Fail(path, std::strerror(errno));
+  bool ok = WriteAll(fd, content) && (!exists || ::fchmod(fd, st.st_mode & 07777) == 0) &&
+            ::fsync(fd) == 0;
+  int saved = errno;
+  if (::close(fd) != 0 && ok) ok = false, saved = errno;
+  if (ok && std::rename(tmp.c_str(), target.c_str()) != 0) ok = false, saved = errno;
+  if (!ok) {
+    ::unlink(tmp.c_str());
+    Fail(path, std::strerror(saved));
   }
 }
 

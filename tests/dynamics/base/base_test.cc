@@ -1,6 +1,7 @@
 // The base library (dynamics/base/): atomic files, content hashes, exact number formatting, the
 // parallel loop, the error hierarchy and the data directories.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <atomic>
 #include <cmath>
@@ -12,6 +13,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "ecotraj/dynamics/base/atomic_file.h"
@@ -137,6 +139,64 @@ TEST_F(AtomicFileTest, AFailedWriteIsAFileErrorNamingThePath) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
   }
   EXPECT_EQ(Slurp(blocker), "x");
+}
+
+TEST_F(AtomicFileTest, NeverReplacesADeviceAndWritesStraightToIt) {
+  ASSERT_TRUE(fs::is_character_file("/dev/null"));
+  WriteFileAtomically("/dev/null", "discarded");
+  EXPECT_TRUE(fs::is_character_file(fs::symlink_status("/dev/null")));
+  // /dev/full fails every write: a FileError, and the device is still there.
+  if (fs::exists("/dev/full")) {
+    EXPECT_THROW(WriteFileAtomically("/dev/full", "x"), FileError);
+    EXPECT_TRUE(fs::is_character_file(fs::symlink_status("/dev/full")));
+  }
+}
+
+TEST_F(AtomicFileTest, WritesThroughAFifoWithoutReplacingIt) {
+  fs::create_directories(dir_);
+  const fs::path fifo = dir_ / "pipe";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::string received;
+  std::thread reader([&] { received = Slurp(fifo); });
+  WriteFileAtomically(fifo.string(), "through the pipe");
+  reader.join();
+  EXPECT_EQ(received, "through the pipe");
+  EXPECT_TRUE(fs::is_fifo(fs::symlink_status(fifo)));
+}
+
+TEST_F(AtomicFileTest, FollowsSymbolicLinksAndKeepsThem) {
+  fs::create_directories(dir_ / "real");
+  const fs::path target = dir_ / "real" / "data.csv";
+  WriteFileAtomically(target.string(), "old");
+  fs::create_symlink("real/data.csv", dir_ / "link.csv");     // relative
+  fs::create_symlink(dir_ / "link.csv", dir_ / "link2.csv");  // absolute, to a link
+  WriteFileAtomically((dir_ / "link2.csv").string(), "new");
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(dir_ / "link.csv")));
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(dir_ / "link2.csv")));
+  EXPECT_EQ(Slurp(target), "new");
+  // A dangling link creates its target.
+  fs::create_symlink("real/later.csv", dir_ / "dangling.csv");
+  WriteFileAtomically((dir_ / "dangling.csv").string(), "made");
+  EXPECT_EQ(Slurp(dir_ / "real" / "later.csv"), "made");
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(dir_ / "dangling.csv")));
+  // A loop is refused.
+  fs::create_symlink("loop_b", dir_ / "loop_a");
+  fs::create_symlink("loop_a", dir_ / "loop_b");
+  EXPECT_THROW(WriteFileAtomically((dir_ / "loop_a").string(), "x"), FileError);
+}
+
+TEST_F(AtomicFileTest, KeepsPermissionsAndRefusesDirectories) {
+  fs::create_directories(dir_);
+  const fs::path file = dir_ / "script.sh";
+  WriteFileAtomically(file.string(), "a");
+  fs::permissions(file, fs::perms::owner_all | fs::perms::group_read);
+  WriteFileAtomically(file.string(), "b");
+  EXPECT_EQ(fs::status(file).permissions() & fs::perms::all,
+            fs::perms::owner_all | fs::perms::group_read);
+  EXPECT_EQ(Slurp(file), "b");
+  EXPECT_THROW(WriteFileAtomically(dir_.string(), "x"), FileError);
+  EXPECT_TRUE(fs::is_directory(dir_));
+  EXPECT_THROW(WriteFileAtomically("", "x"), FileError);
 }
 
 TEST(InstallPaths, TheShareDirectoryHoldsTheModelsAndTheEnvironmentWins) {
