@@ -6,11 +6,16 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <set>
 #include <sstream>
+#include <vector>
 
 #include "ecotraj/dynamics/base/install_paths.h"
+#include "ecotraj/dynamics/base/json_keys.h"
+#include "ecotraj/dynamics/data.h"
 #include "ecotraj/dynamics/kdl_chain.h"
+#include "ecotraj/dynamics/rnea.h"
 
 namespace ecotraj::dynamics {
 namespace {
@@ -71,6 +76,11 @@ Model BuildModel(const UrdfChain& chain) {
     throw RobotDescriptionError("robot '" + chain.robot_name +
                                 "' has no revolute or continuous joint");
   }
+  if (model.nv() > kMaxMovableJoints) {
+    throw RobotDescriptionError("robot '" + chain.robot_name + "' has " +
+                                std::to_string(model.nv()) + " movable joints, more than the " +
+                                std::to_string(kMaxMovableJoints) + " accepted");
+  }
   model.tool_placement = pending;
   model.tool_frame = chain.elements.back().child_link;
   return model;
@@ -84,6 +94,9 @@ void ApplyActuatorJson(const std::string& json_text, const std::string& source, 
     throw RobotDescriptionError("actuator file '" + source + "' is not valid JSON: " + e.what());
   }
   const std::string where = "actuator file '" + source + "'";
+  if (const std::string dup = FindDuplicateJsonKey(json_text); !dup.empty()) {
+    throw RobotDescriptionError(where + ": " + dup);
+  }
   if (!doc.is_object()) throw RobotDescriptionError(where + ": top level must be an object");
   static const std::set<std::string> kTopKeys = {"format", "version", "gravity_m_s2",
                                                  "joints", "comment", "sources"};
@@ -183,6 +196,39 @@ void ApplyActuatorJson(const std::string& json_text, const std::string& source, 
   }
 }
 
+// The checks every loaded robot passes: a valid model, and a mass matrix that is positive
+// definite (every joint moves some inertia) at q = 0 and at seeded configurations within the
+// limits; a singular one (e.g. links without <inertial>) has no forward dynamics.
+void CheckLoaded(const Robot& robot, const std::string& where) {
+  constexpr double kPi = 3.14159265358979323846;
+  std::string why;
+  if (!robot.model.IsValid(&why)) throw RobotDescriptionError(where + ": " + why);
+  const Model& model = robot.model;
+  const int n = model.nv();
+  Data data(model);
+  std::mt19937 rng(1);
+  for (int trial = 0; trial < 4; ++trial) {
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(n);
+    for (int i = 0; trial > 0 && i < n; ++i) {
+      const double lo = std::max(model.limits[i].lower, -kPi);
+      const double hi = std::min(model.limits[i].upper, kPi);
+      q(i) = std::uniform_real_distribution<double>(lo, hi)(rng);
+    }
+    const Eigen::MatrixXd& mass = ComputeMassMatrix<double>(model, data, q);
+    for (int i = 0; i < n; ++i) {
+      if (!(mass(i, i) > 1e-12 * std::max(1.0, mass.diagonal().maxCoeff()))) {
+        throw RobotDescriptionError(
+            where + ": joint '" + model.joint_names[i] +
+            "' moves no inertia (the links it carries have no <inertial>, or all their mass "
+            "lies on its axis): the mass matrix is singular");
+      }
+    }
+    if (Eigen::LLT<Eigen::MatrixXd>(mass).info() != Eigen::Success) {
+      throw RobotDescriptionError(where + ": the mass matrix is singular at some configuration");
+    }
+  }
+}
+
 Robot LoadRobotFromStrings(const std::string& urdf_xml, const std::string& actuator_json) {
   Robot robot;
   const UrdfChain chain = ParseUrdfChain(urdf_xml, "<string>");
@@ -190,8 +236,7 @@ Robot LoadRobotFromStrings(const std::string& urdf_xml, const std::string& actua
   robot.model = BuildModel(chain);
   ApplyActuatorJson(actuator_json, "<string>", &robot.model);
   robot.kdl_chain = std::make_shared<const KDL::Chain>(ToKdlChain(chain));
-  std::string why;
-  if (!robot.model.IsValid(&why)) throw RobotDescriptionError("robot '" + robot.name + "': " + why);
+  CheckLoaded(robot, "robot '" + robot.name + "'");
   return robot;
 }
 
@@ -236,10 +281,7 @@ Robot LoadRobot(const std::string& name_or_path, const std::string& actuator_pat
   ApplyActuatorJson(ReadFile(robot.actuator_path, "actuator file"), robot.actuator_path,
                     &robot.model);
   robot.kdl_chain = std::make_shared<const KDL::Chain>(ToKdlChain(chain));
-  std::string why;
-  if (!robot.model.IsValid(&why)) {
-    throw RobotDescriptionError("robot '" + robot.name + "' (" + robot.urdf_path + "): " + why);
-  }
+  CheckLoaded(robot, "robot '" + robot.name + "' (" + robot.urdf_path + ")");
   return robot;
 }
 

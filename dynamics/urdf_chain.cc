@@ -20,8 +20,14 @@ class CaptureOutput : public console_bridge::OutputHandler {
       if (!messages.empty()) messages += "; ";
       messages += text;
     }
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR) {
+      if (!errors.empty()) errors += "; ";
+      errors += text;
+    }
   }
-  std::string messages;
+  std::string messages;  // warnings and errors
+  std::string errors;    // errors only: urdfdom logs some (e.g. a malformed <inertial>) and
+                         // goes on with defaults, which would silently change the robot
 };
 
 Eigen::Isometry3d ToIsometry(const urdf::Pose& pose) {
@@ -68,6 +74,11 @@ std::string TypeName(int type) {
 }  // namespace
 
 UrdfChain ParseUrdfChain(const std::string& xml, const std::string& source) {
+  if (xml.size() > kMaxUrdfBytes) {
+    throw RobotDescriptionError("URDF '" + source + "' has " + std::to_string(xml.size()) +
+                                " bytes, more than the " + std::to_string(kMaxUrdfBytes) +
+                                " accepted");
+  }
   // console_bridge's handler is process-global.
   static std::mutex mutex;
   urdf::ModelInterfaceSharedPtr model;
@@ -81,6 +92,9 @@ UrdfChain ParseUrdfChain(const std::string& xml, const std::string& source) {
   if (!model) {
     throw RobotDescriptionError("URDF '" + source + "' is not valid URDF" +
                                 (capture.messages.empty() ? "" : ": " + capture.messages));
+  }
+  if (!capture.errors.empty()) {
+    throw RobotDescriptionError("URDF '" + source + "' is not valid URDF: " + capture.errors);
   }
   UrdfChain chain;
   chain.robot_name = model->getName();
@@ -98,6 +112,10 @@ UrdfChain ParseUrdfChain(const std::string& xml, const std::string& source) {
                                   names + "); only serial chains are supported");
     }
     const urdf::JointSharedPtr& joint = link->child_joints.front();
+    if (chain.elements.size() >= static_cast<size_t>(kMaxChainJoints)) {
+      throw RobotDescriptionError("URDF '" + source + "' has more than " +
+                                  std::to_string(kMaxChainJoints) + " joints in its chain");
+    }
     UrdfChainElement e;
     e.joint_name = joint->name;
     e.child_link = joint->child_link_name;

@@ -17,6 +17,13 @@
 
 namespace ecotraj::dynamics {
 
+/// Sizes refused before anything is built (a chain of this length is far beyond any arm; the
+/// oracle's cost grows with the cube of the joint count): the URDF text, the joints of the chain
+/// (fixed ones included) and its movable joints (checked when the Model is built).
+constexpr size_t kMaxUrdfBytes = size_t{16} << 20;
+constexpr int kMaxChainJoints = 256;
+constexpr int kMaxMovableJoints = 64;
+
 /// Error raised for any unusable robot description (URDF or actuator file).
 class RobotDescriptionError : public Error {
  public:

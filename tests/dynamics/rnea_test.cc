@@ -153,6 +153,7 @@ TEST_P(RobotTest, GravityTorqueIsThePotentialEnergyGradient) {
 }
 
 TEST_P(RobotTest, AlgorithmsDoNotAllocate) {
+  if (!ECOTRAJ_ALLOCATIONS_COUNTED) GTEST_SKIP() << "allocations are not counted under ASan";
   const Model& model = robot_.model;
   Data data(model);
   StateSampler sampler(model, kSeed + 5);

@@ -135,3 +135,58 @@ TEST(RobotLoader, RefusesBadActuatorFiles) {
 
 }  // namespace
 }  // namespace ecotraj::dynamics
+
+namespace ecotraj::dynamics {
+namespace {
+
+std::string OneJointUrdf(const std::string& child_link) {
+  return Urdf("<link name=\"base\"/>" + child_link + Joint("j1", "revolute", "base", "l1", kLimit));
+}
+
+TEST(RobotLoader, RefusesAMalformedInertialInsteadOfDroppingIt) {
+  std::string link = Link("l1");
+  link.replace(link.find("value=\"1\""), 9, "value=\"nan\"");
+  ExpectError(OneJointUrdf(link), kOneJointActuators, "mass [nan]");
+}
+
+TEST(RobotLoader, RefusesAJointThatMovesNoInertia) {
+  // No <inertial>: M = 0, no forward dynamics.
+  ExpectError(OneJointUrdf("<link name=\"l1\"/>"), kOneJointActuators, "moves no inertia");
+  // A point mass on the joint's own axis: no inertia about it either.
+  const std::string on_axis = R"(<link name="l1"><inertial><origin xyz="0 0 0.3"/><mass value="2"/>
+    <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0"/></inertial></link>)";
+  ExpectError(OneJointUrdf(on_axis), kOneJointActuators, "moves no inertia");
+  // Rotor inertia alone makes it a valid (if odd) actuator-only joint.
+  EXPECT_NO_THROW(LoadRobotFromStrings(OneJointUrdf("<link name=\"l1\"/>"),
+                                       R"({"format": "ecotraj-actuators", "version": 1,
+      "joints": {"j1": {"r": 1.0, "gear_ratio": 10, "rotor_inertia_kgm2": 1e-4}}})"));
+}
+
+TEST(RobotLoader, RefusesDuplicateKeysInTheActuatorFile) {
+  ExpectError(OneJointUrdf(Link("l1")), R"({"format": "ecotraj-actuators", "version": 1,
+      "joints": {"j1": {"r": 1.0, "r": 2.0}}})",
+              "key 'r' appears twice in /joints/j1");
+  ExpectError(OneJointUrdf(Link("l1")), R"({"format": "ecotraj-actuators", "version": 1,
+      "version": 1, "joints": {"j1": {"r": 1.0}}})",
+              "key 'version' appears twice in the top-level object");
+}
+
+TEST(RobotLoader, RefusesChainsBeyondTheDocumentedSizes) {
+  auto chain = [](int joints) {
+    std::string body = "<link name=\"l0\"/>";
+    for (int i = 1; i <= joints; ++i) {
+      body += Link("l" + std::to_string(i)) + Joint("j" + std::to_string(i), "continuous",
+                                                    "l" + std::to_string(i - 1),
+                                                    "l" + std::to_string(i));
+    }
+    return Urdf(body);
+  };
+  ExpectError(chain(kMaxMovableJoints + 1), kOneJointActuators,
+              std::to_string(kMaxMovableJoints + 1) + " movable joints");
+  ExpectError(chain(kMaxChainJoints + 50), kOneJointActuators,
+              "more than " + std::to_string(kMaxChainJoints) + " joints");
+  ExpectError(std::string(kMaxUrdfBytes + 1, ' '), kOneJointActuators, "bytes");
+}
+
+}  // namespace
+}  // namespace ecotraj::dynamics

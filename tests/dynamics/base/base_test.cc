@@ -21,6 +21,7 @@
 #include "ecotraj/dynamics/base/format.h"
 #include "ecotraj/dynamics/base/hash.h"
 #include "ecotraj/dynamics/base/install_paths.h"
+#include "ecotraj/dynamics/base/json_keys.h"
 #include "ecotraj/dynamics/base/parallel_for.h"
 
 namespace ecotraj {
@@ -91,6 +92,19 @@ TEST(ParallelFor, RethrowsTheFirstErrorAndStartsNoNewIndexAfterIt) {
     // Indices are handed out in order; after the failure at most one more per thread starts.
     EXPECT_LE(ran.load(), 4 + 2 * threads) << threads << " threads";
   }
+}
+
+TEST(FindDuplicateJsonKey, NamesTheKeyAndItsObject) {
+  EXPECT_EQ(FindDuplicateJsonKey(R"({"a": 1, "b": {"c": 2, "d": [1, {"e": 1}]}})"), "");
+  EXPECT_EQ(FindDuplicateJsonKey(R"({"a": 1, "a": 2})"),
+            "key 'a' appears twice in the top-level object");
+  EXPECT_EQ(FindDuplicateJsonKey(R"({"j": {"x": {"r": 1, "r": 1}}})"),
+            "key 'r' appears twice in /j/x");
+  EXPECT_EQ(FindDuplicateJsonKey(R"({"l": [{"k": 1}, {"k": 1, "k": 2}]})"),
+            "key 'k' appears twice in /l[]");
+  // The same key in sibling objects is fine; invalid JSON is left to the parser.
+  EXPECT_EQ(FindDuplicateJsonKey(R"({"p": {"k": 1}, "q": {"k": 1}})"), "");
+  EXPECT_EQ(FindDuplicateJsonKey("{\"a\": "), "");
 }
 
 TEST(Error, OneHierarchy) {
