@@ -19,8 +19,12 @@ bool OracleOptions::IsValid(std::string* error) const {
     if (error) *error = "OracleOptions: " + m;
     return false;
   };
-  if (degree < 1 || degree > BSplineBasis::kMaxDegree) return fail("degree must be in [1, 7]");
-  if (segments < 1) return fail("segments must be >= 1");
+  // Degree 1 has velocity jumps at the knots: no trajectory an arm can follow.
+  if (degree < 2 || degree > BSplineBasis::kMaxDegree) return fail("degree must be in [2, 7]");
+  if (segments < 1 || segments > kMaxSegments) {
+    return fail("segments = " + std::to_string(segments) + " must be in [1, " +
+                std::to_string(kMaxSegments) + "]");
+  }
   if (!(knot_grading >= 0.0 && knot_grading < 1.0)) return fail("knot_grading must be in [0, 1)");
   if (segments + degree < 5) return fail("segments + degree must be >= 5 (no free coefficient)");
   if (quadrature_points < 0 || quadrature_points > 16) {

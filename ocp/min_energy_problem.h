@@ -34,8 +34,12 @@
 namespace ecotraj::ocp {
 
 struct OracleOptions {
-  int degree = 5;             ///< B-spline degree of the residual
-  int segments = 12;          ///< B-spline intervals on [0, 1] (the resolution)
+  /// The largest resolution accepted: far past where the energy stops changing (the default's
+  /// energy is within the README's tolerance of 48 segments), and its memory stays bounded.
+  static constexpr int kMaxSegments = 1000;
+
+  int degree = 5;             ///< B-spline degree of the residual, in [2, 7]
+  int segments = 12;          ///< B-spline intervals on [0, 1] (the resolution), <= kMaxSegments
   double knot_grading = 0.9;  ///< in [0, 1): end intervals shrink by 1 - grading (bspline.h)
   /// Gauss points per interval; 0 = max(2, degree - 1), which integrates v exactly (needed by
   /// the Coulomb residual's shift) and u^2 exactly for a linear system.
@@ -78,7 +82,9 @@ struct OracleSolution {
   bool converged() const { return status == Status::kConverged; }
   /// (prior_energy - energy) / |prior_energy|: 1 - energy / prior_energy for the usual positive
   /// prior energy, and still positive when the optimum regenerates more than the prior does.
+  /// 0 when the prior needs no energy at all (q0 = qf without gravity: nothing to save).
   double saving() const {
+    if (prior_energy.energy_j == 0.0) return 0.0;
     return (prior_energy.energy_j - energy.energy_j) / std::abs(prior_energy.energy_j);
   }
 };

@@ -1,5 +1,6 @@
 // ecotraj dynamics: inverse dynamics, mass matrix and electrical power at one state.
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <iomanip>
 #include <nlohmann/json.hpp>
 #include <ostream>
@@ -47,6 +48,11 @@ class DynamicsCommand : public Command {
     const Eigen::VectorXd tau = data.tau;
     const Eigen::MatrixXd mass = ComputeMassMatrix(model, data, q);
     const Power power = ElectricalPower<double>(model, v, tau);
+    if (!tau.allFinite() || !mass.allFinite() || !std::isfinite(power.total())) {
+      throw InputError(
+          "the dynamics at this state are not finite (overflow): check the magnitudes of --q, "
+          "--v and --a");
+    }
 
     if (json_) {
       nlohmann::ordered_json j;

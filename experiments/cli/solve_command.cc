@@ -48,13 +48,17 @@ class SolveCommand : public Command {
     std::string why;
     if (!ocp::CheckTask(robot.model, task, &why)) throw InputError(why);
     if (!options_.IsValid(&why)) throw InputError(why);
-    if (!(rate_hz_ > 0.0) || !std::isfinite(rate_hz_)) throw InputError("--rate must be > 0");
+    if (!out_csv_.empty()) CsvRows(task.tf, rate_hz_, "--rate");  // before solving
 
     const ocp::MinEnergyOracle oracle(robot, options_);
     const ocp::OracleSolution s = oracle.Solve(task);
     const ocp::Verification& ver = s.verification;
     if (!out_csv_.empty()) {
-      WriteFileAtomically(out_csv_, TrajectoryCsv(robot.model, *s.trajectory, rate_hz_));
+      const std::string note = !s.converged() ? std::string("not an optimum: ") +
+                                                    ocp::StatusName(s.status) + ": " + s.message
+                               : !ver.integrated ? "verification failed: " + ver.message
+                                                 : "";
+      WriteFileAtomically(out_csv_, TrajectoryCsv(robot.model, *s.trajectory, rate_hz_, note));
     }
     if (json_) {
       nlohmann::ordered_json j;

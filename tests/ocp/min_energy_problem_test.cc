@@ -479,7 +479,9 @@ TEST(MinEnergyOracle, RefusesInvalidOptions) {
       {with([](auto& o) { o.degree = 8; }), "degree"},
       {with([](auto& o) { o.segments = 0; }), "segments"},
       {with([](auto& o) { o.segments = -3; }), "segments"},
-      {with([](auto& o) { o.degree = 1, o.segments = 3; }), "segments + degree"},
+      {with([](auto& o) { o.degree = 1; }), "degree"},  // v jumps at every knot
+      {with([](auto& o) { o.segments = OracleOptions::kMaxSegments + 1; }), "segments"},
+      {with([](auto& o) { o.degree = 2, o.segments = 2; }), "segments + degree"},
       {with([](auto& o) { o.quadrature_points = 17; }), "quadrature_points"},
       {with([](auto& o) { o.quadrature_points = -1; }), "quadrature_points"},
       {with([](auto& o) { o.function_tolerance = -1e-12; }), "tolerance"},
@@ -506,7 +508,8 @@ TEST(MinEnergyOracle, RefusesInvalidOptions) {
         field);
   }
   // Boundary values that are valid.
-  for (const OracleOptions& ok : {with([](auto& o) { o.degree = 1, o.segments = 4; }),
+  for (const OracleOptions& ok : {with([](auto& o) { o.degree = 2, o.segments = 3; }),
+                                  with([](auto& o) { o.segments = OracleOptions::kMaxSegments; }),
                                   with([](auto& o) { o.degree = 7, o.segments = 1; }),
                                   with([](auto& o) { o.quadrature_points = 16; }),
                                   with([](auto& o) { o.max_iterations = 0; }),
