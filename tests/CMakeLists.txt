@@ -1,3 +1,4 @@
+add_subdirectory(common)
 add_subdirectory(dynamics)
 add_subdirectory(ocp)
 add_subdirectory(experiments)

@@ -3,41 +3,19 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <kdl/chain.hpp>
+
+#include "tests/common/files.h"
+#include "tests/common/robots.h"
 
 namespace ecotraj::dynamics {
 namespace {
 
-const char* kOneJointActuators = R"({"format": "ecotraj-actuators", "version": 1,
-  "joints": {"j1": {"r": 1.0}}})";
-
-std::string Urdf(const std::string& body) {
-  return "<?xml version=\"1.0\"?><robot name=\"t\">" + body + "</robot>";
-}
-
-const char* kLink = R"(<link name="%s"><inertial><origin xyz="0 0 0"/><mass value="1"/>
-  <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>)";
-
-std::string Link(const std::string& name) {
-  char buf[512];
-  std::snprintf(buf, sizeof buf, kLink, name.c_str());
-  return buf;
-}
-
-std::string Joint(const std::string& name, const std::string& type, const std::string& parent,
-                  const std::string& child, const std::string& extra = "") {
-  return "<joint name=\"" + name + "\" type=\"" + type + "\"><parent link=\"" + parent +
-         "\"/><child link=\"" + child +
-         "\"/><origin xyz=\"0 0 0.1\" rpy=\"0 0 0\"/>"
-         "<axis xyz=\"0 0 1\"/>" +
-         extra + "</joint>";
-}
-
-const std::string kLimit = "<limit lower=\"-1\" upper=\"1\" effort=\"10\" velocity=\"1\"/>";
-
+using test::kOneJointActuators;
+using test::kUrdfLimit;
+using test::Urdf;
+using test::UrdfJoint;
+using test::UrdfLink;
 void ExpectError(const std::string& urdf, const std::string& actuators, const std::string& needle) {
   try {
     LoadRobotFromStrings(urdf, actuators);
@@ -65,17 +43,14 @@ TEST(RobotLoader, ShippedRobotsLoad) {
 }
 
 TEST(RobotLoader, ResolvesUserPaths) {
-  const auto dir = std::filesystem::temp_directory_path() / "ecotraj_loader_test";
-  std::filesystem::create_directories(dir);
-  {
-    std::ofstream(dir / "arm.urdf")
-        << Urdf(Link("base") + Joint("j1", "revolute", "base", "l1", kLimit) + Link("l1"));
-    std::ofstream(dir / "arm.actuators.json") << kOneJointActuators;
-  }
-  const Robot robot = LoadRobot((dir / "arm.urdf").string());
+  const test::TempDir dir("loader_test");
+  test::WriteBytes(dir / "arm.urdf",
+                   Urdf(UrdfLink("base") + UrdfJoint("j1", "revolute", "base", "l1", kUrdfLimit) +
+                        UrdfLink("l1")));
+  test::WriteBytes(dir / "arm.actuators.json", kOneJointActuators);
+  const Robot robot = LoadRobot(dir / "arm.urdf");
   EXPECT_EQ(robot.model.nv(), 1);
-  EXPECT_EQ(robot.actuator_path, (dir / "arm.actuators.json").string());
-  std::filesystem::remove_all(dir);
+  EXPECT_EQ(robot.actuator_path, dir / "arm.actuators.json");
 }
 
 TEST(RobotLoader, FixedJointsAreMergedIntoTheirBody) {
@@ -83,10 +58,10 @@ TEST(RobotLoader, FixedJointsAreMergedIntoTheirBody) {
   const std::string fixed =
       "<joint name=\"f\" type=\"fixed\"><parent link=\"l1\"/><child link=\"l2\"/>"
       "<origin xyz=\"0.2 0 0\"/></joint>";
-  const Robot robot =
-      LoadRobotFromStrings(Urdf(Link("base") + Joint("j1", "revolute", "base", "l1", kLimit) +
-                                Link("l1") + fixed + Link("l2")),
-                           kOneJointActuators);
+  const Robot robot = LoadRobotFromStrings(
+      Urdf(UrdfLink("base") + UrdfJoint("j1", "revolute", "base", "l1", kUrdfLimit) +
+           UrdfLink("l1") + fixed + UrdfLink("l2")),
+      kOneJointActuators);
   ASSERT_EQ(robot.model.nv(), 1);
   EXPECT_DOUBLE_EQ(robot.model.bodies[0].mass, 2.0);
   EXPECT_NEAR(robot.model.bodies[0].com.x(), 0.1, 1e-15);
@@ -98,20 +73,22 @@ TEST(RobotLoader, RefusesBadUrdf) {
   EXPECT_THROW(LoadRobot("/nonexistent/robot.urdf"), RobotDescriptionError);
   EXPECT_THROW(LoadRobot("no_such_robot"), RobotDescriptionError);
   ExpectError("<robot name=", kOneJointActuators, "not valid URDF");
-  ExpectError(Urdf(Link("base") + Joint("j1", "prismatic", "base", "l1", kLimit) + Link("l1")),
+  ExpectError(Urdf(UrdfLink("base") + UrdfJoint("j1", "prismatic", "base", "l1", kUrdfLimit) +
+                   UrdfLink("l1")),
               kOneJointActuators, "joint 'j1' is prismatic");
-  ExpectError(Urdf(Link("base") + Joint("j1", "floating", "base", "l1") + Link("l1")),
+  ExpectError(Urdf(UrdfLink("base") + UrdfJoint("j1", "floating", "base", "l1") + UrdfLink("l1")),
               kOneJointActuators, "floating");
-  ExpectError(Urdf(Link("base") + Joint("j1", "revolute", "base", "l1", kLimit) + Link("l1") +
-                   Joint("j2", "revolute", "base", "l2", kLimit) + Link("l2")),
-              kOneJointActuators, "link 'base' has 2 child joints");
-  ExpectError(Urdf(Link("base") + Joint("f", "fixed", "base", "l1") + Link("l1")), "{}",
+  ExpectError(
+      Urdf(UrdfLink("base") + UrdfJoint("j1", "revolute", "base", "l1", kUrdfLimit) +
+           UrdfLink("l1") + UrdfJoint("j2", "revolute", "base", "l2", kUrdfLimit) + UrdfLink("l2")),
+      kOneJointActuators, "link 'base' has 2 child joints");
+  ExpectError(Urdf(UrdfLink("base") + UrdfJoint("f", "fixed", "base", "l1") + UrdfLink("l1")), "{}",
               "no revolute or continuous joint");
 }
 
 TEST(RobotLoader, RefusesBadActuatorFiles) {
-  const std::string urdf =
-      Urdf(Link("base") + Joint("j1", "revolute", "base", "l1", kLimit) + Link("l1"));
+  const std::string urdf = Urdf(
+      UrdfLink("base") + UrdfJoint("j1", "revolute", "base", "l1", kUrdfLimit) + UrdfLink("l1"));
   ExpectError(urdf, "{not json", "not valid JSON");
   ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 1, "joints": {}})",
               "joint 'j1' is missing");

@@ -8,12 +8,9 @@
 #include "ecotraj/learning/active_learning.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <filesystem>
 #include <numeric>
 #include <random>
 #include <set>
@@ -24,11 +21,11 @@
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/ocp/dataset.h"
 #include "ecotraj/ocp/prior.h"
+#include "tests/common/files.h"
+#include "tests/common/tasks.h"
 
 namespace ecotraj::learning {
 namespace {
-
-namespace fs = std::filesystem;
 
 constexpr double kRateHz = 5.0;  // of the base data and the added rows
 
@@ -104,15 +101,7 @@ class ActiveLearningTest : public ::testing::Test {
 
   // Seeded tasks with q0, qf in [-spread, spread] and tf in [1, 2] (the data: [-1, 1], [1, 2]).
   static std::vector<ocp::Task> Tasks(int count, double spread, unsigned seed) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> u(-spread, spread), t(1.0, 2.0);
-    std::vector<ocp::Task> tasks;
-    for (int k = 0; k < count; ++k) {
-      ocp::Task task{Eigen::VectorXd(2), Eigen::VectorXd(2), t(rng)};
-      for (int i = 0; i < 2; ++i) task.q0(i) = u(rng), task.qf(i) = u(rng);
-      tasks.push_back(task);
-    }
-    return tasks;
+    return test::RandomTasks(2, count, spread, 1.0, 2.0, seed);
   }
 
   template <typename Model>
@@ -369,14 +358,12 @@ TEST_F(ActiveLearningTest, SamplesOfIsWhatTheDatasetGeneratorWrites) {
   const ocp::DatasetConfig config = ocp::ParseDatasetConfig(config_text, "active-learning.json");
   const ocp::GridExpansion grid = ocp::ExpandGrid(config, *robot_);
   ASSERT_EQ(grid.tasks.size(), 1u);
-  static std::atomic<int> counter{0};
-  const fs::path dir =
-      fs::temp_directory_path() / ("ecotraj_active_learning_test_" + std::to_string(::getpid()) +
-                                   "_" + std::to_string(counter++));
-  ASSERT_TRUE(ocp::GenerateDataset(config, *robot_, grid, dir.string(), {}).complete);
-  const ResidualDataset written = LoadResidualDataset(dir.string());
-  std::error_code ec;
-  fs::remove_all(dir, ec);
+  ResidualDataset written;
+  {
+    const test::TempDir dir("active_learning_test");
+    ASSERT_TRUE(ocp::GenerateDataset(config, *robot_, grid, dir.str(), {}).complete);
+    written = LoadResidualDataset(dir.str());
+  }
 
   const ocp::Task& task = grid.tasks[0].task;
   const ocp::OracleSolution s = ocp::MinEnergyOracle(*robot_, config.oracle).Solve(task);

@@ -3,18 +3,16 @@
 #include "ecotraj/learning/gp_regressor.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
-#include <filesystem>
-#include <fstream>
 #include <random>
-#include <sstream>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "ecotraj/dynamics/base/error.h"
 #include "ecotraj/learning/nn_ensemble.h"
+#include "tests/common/files.h"
 #include "tests/learning/synthetic_residuals.h"
 
 namespace ecotraj::learning {
@@ -160,9 +158,8 @@ TEST(GpRegressor, SaveLoadGivesIdenticalPredictionsAndRefusesEdits) {
   options.inducing = 30;
   options.max_iterations = 10;
   TrainGp(&gp, TargetKind::kResidual, train, ResidualDataset{}, options);
-  const std::string path = (std::filesystem::temp_directory_path() /
-                            ("ecotraj_gp_" + std::to_string(::getpid()) + ".json"))
-                               .string();
+  const test::TempDir dir("gp_regressor_test");
+  const std::string path = dir / "gp.json";
   SaveGp(gp, path);
   const GpRegressor loaded = LoadGp(path);
   for (double xi : {0.0, 0.2, 0.5, 0.9}) {
@@ -172,19 +169,16 @@ TEST(GpRegressor, SaveLoadGivesIdenticalPredictionsAndRefusesEdits) {
     EXPECT_EQ(m1, m2);
     EXPECT_EQ(s1, s2);
   }
-  std::ifstream in(path);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  std::string text = buffer.str();
+  const std::string saved = test::ReadBytes(path);
+  std::string text = saved;
   const size_t alpha = text.find("\"alpha\"");
   ASSERT_NE(alpha, std::string::npos);
   const size_t digit = text.find_first_of("123456789", alpha);
   text[digit] = text[digit] == '9' ? '8' : text[digit] + 1;
-  std::ofstream(path) << text;
+  test::WriteBytes(path, text);
   EXPECT_THROW(LoadGp(path), ModelFileError);
-  std::ofstream(path) << buffer.str().substr(0, 100);
+  test::WriteBytes(path, saved.substr(0, 100));
   EXPECT_THROW(LoadGp(path), ModelFileError);
-  std::filesystem::remove(path);
 }
 
 }  // namespace

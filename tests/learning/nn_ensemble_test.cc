@@ -3,13 +3,11 @@
 #include "ecotraj/learning/nn_ensemble.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <filesystem>
-#include <fstream>
 #include <random>
-#include <sstream>
+#include <string>
 
+#include "tests/common/files.h"
 #include "tests/learning/synthetic_residuals.h"
 
 namespace ecotraj::learning {
@@ -32,12 +30,6 @@ NnEnsemble TrainSmall(int threads, EnsembleTrainReport* report = nullptr) {
                     data.Subset(split.test), options, threads);
   if (report) *report = r;
   return e;
-}
-
-std::string TempPath(const std::string& name) {
-  return (std::filesystem::temp_directory_path() /
-          ("ecotraj_ens_" + std::to_string(::getpid()) + "_" + name))
-      .string();
 }
 
 TEST(NnEnsemble, ParallelTrainingIsDeterministicAndMembersDiffer) {
@@ -73,7 +65,8 @@ TEST(NnEnsemble, MeanAndStdAreThoseOfTheMembers) {
 
 TEST(NnEnsemble, SaveLoadGivesIdenticalPredictions) {
   const NnEnsemble e = TrainSmall(2);
-  const std::string path = TempPath("model.json");
+  const test::TempDir dir("nn_ensemble_test");
+  const std::string path = dir / "model.json";
   SaveEnsemble(e, path);
   const NnEnsemble loaded = LoadEnsemble(path);
   ASSERT_EQ(loaded.members.size(), e.members.size());
@@ -83,12 +76,11 @@ TEST(NnEnsemble, SaveLoadGivesIdenticalPredictions) {
     EXPECT_EQ(loaded.members[k].PredictBatch(probe.inputs),
               e.members[k].PredictBatch(probe.inputs));
   }
-  std::filesystem::remove(path);
 }
 
-void ExpectRefused(const std::string& text, const std::string& needle) {
-  const std::string path = TempPath("bad.json");
-  std::ofstream(path) << text;
+void ExpectRefused(const test::TempDir& dir, const std::string& text, const std::string& needle) {
+  const std::string path = dir / "bad.json";
+  test::WriteBytes(path, text);
   try {
     LoadEnsemble(path);
     FAIL() << "accepted; expected an error mentioning '" << needle << "'";
@@ -96,30 +88,25 @@ void ExpectRefused(const std::string& text, const std::string& needle) {
     EXPECT_NE(std::string(err.what()).find(needle), std::string::npos) << err.what();
     EXPECT_NE(std::string(err.what()).find(path), std::string::npos) << err.what();
   }
-  std::filesystem::remove(path);
 }
 
 TEST(NnEnsemble, TruncatedOrEditedFilesAreRefused) {
   const NnEnsemble e = TrainSmall(2);
-  const std::string path = TempPath("good.json");
-  SaveEnsemble(e, path);
-  std::ifstream in(path);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  const std::string good = buffer.str();
-  std::filesystem::remove(path);
-  ExpectRefused(good.substr(0, good.size() / 2), "not valid JSON");
+  const test::TempDir dir("nn_ensemble_test");
+  SaveEnsemble(e, dir / "good.json");
+  const std::string good = test::ReadBytes(dir / "good.json");
+  ExpectRefused(dir, good.substr(0, good.size() / 2), "not valid JSON");
   // Edit one parameter digit: the checksum no longer matches.
   std::string edited = good;
   const size_t members = edited.find("\"members\"");
   ASSERT_NE(members, std::string::npos);
   const size_t digit = edited.find_first_of("123456789", members);
   edited[digit] = edited[digit] == '9' ? '8' : edited[digit] + 1;
-  ExpectRefused(edited, "checksum");
+  ExpectRefused(dir, edited, "checksum");
   std::string format = good;
   format.replace(format.find("ecotraj-model"), 13, "something-els");
-  ExpectRefused(format, "format");
-  EXPECT_THROW(LoadEnsemble(TempPath("does_not_exist.json")), ModelFileError);
+  ExpectRefused(dir, format, "format");
+  EXPECT_THROW(LoadEnsemble(dir / "does_not_exist.json"), ModelFileError);
 }
 
 }  // namespace

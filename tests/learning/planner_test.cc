@@ -3,12 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <random>
 
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/ocp/energy.h"
 #include "ecotraj/ocp/prior.h"
 #include "ecotraj/ocp/residual_spline.h"
+#include "tests/common/tasks.h"
 #include "tests/learning/synthetic_residuals.h"
 
 namespace ecotraj::learning {
@@ -47,15 +47,7 @@ class PlannerTest : public ::testing::Test {
   // Seeded tasks; `spread` widens the range beyond the training box [-1, 1] (SCARA joint 2 is
   // limited to [-3, 3]).
   static std::vector<ocp::Task> Tasks(int count, double spread, unsigned seed) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> u(-spread, spread), t(0.5, 3.0);
-    std::vector<ocp::Task> tasks;
-    for (int k = 0; k < count; ++k) {
-      ocp::Task task{Eigen::VectorXd(2), Eigen::VectorXd(2), t(rng)};
-      for (int i = 0; i < 2; ++i) task.q0(i) = u(rng), task.qf(i) = u(rng);
-      tasks.push_back(task);
-    }
-    return tasks;
+    return test::RandomTasks(2, count, spread, 0.5, 3.0, seed);
   }
 
   static dynamics::Robot* robot_;
@@ -183,11 +175,9 @@ TEST(PlannerGravityTest, ScoresIncludeThePotentialEnergyExactly) {
     o.score_intervals = 64;
     Planner p(ur5e.model, e, o);
     ASSERT_EQ(p.status(), PlanStatus::kOk) << p.message();
-    std::mt19937 rng(31);
-    std::uniform_real_distribution<double> u(-2.0, 2.0), t(1.0, 3.0);
+    test::TaskSampler tasks(n, -2.0, 2.0, 1.0, 3.0, 31);
     for (int k = 0; k < 10; ++k) {
-      ocp::Task task{Eigen::VectorXd(n), Eigen::VectorXd(n), t(rng)};
-      for (int i = 0; i < n; ++i) task.q0(i) = u(rng), task.qf(i) = u(rng);
+      const ocp::Task task = tasks.Next();
       ASSERT_EQ(p.Plan(task), PlanStatus::kOk);
       const ocp::EnergyReport prior =
           ocp::EvaluateEnergy(ur5e.model, ocp::ResidualSplineTrajectory(task, 5, 1));
@@ -227,11 +217,9 @@ TEST(PlannerPolishTest, GradientMatchesCentralDifferences) {
     Planner p(ur5e.model, e, o);
     ASSERT_EQ(p.status(), PlanStatus::kOk);
     EXPECT_EQ(p.num_polish_directions(), n + (span ? 3 : 0) + 2 * n);
-    std::mt19937 rng(37);
-    std::uniform_real_distribution<double> u(-2.0, 2.0), t(1.0, 3.0);
+    test::TaskSampler tasks(n, -2.0, 2.0, 1.0, 3.0, 37);
     for (int k = 0; k < 20; ++k) {
-      ocp::Task task{Eigen::VectorXd(n), Eigen::VectorXd(n), t(rng)};
-      for (int i = 0; i < n; ++i) task.q0(i) = u(rng), task.qf(i) = u(rng);
+      const ocp::Task task = tasks.Next();
       ASSERT_EQ(p.Plan(task), PlanStatus::kOk);
       const Eigen::VectorXd g = p.PolishGradient();
       ASSERT_EQ(g.size(), p.num_polish_directions());

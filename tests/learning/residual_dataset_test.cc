@@ -5,17 +5,13 @@
 #include "ecotraj/learning/residual_dataset.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <random>
 #include <set>
 #include <sstream>
 #include <string>
@@ -24,47 +20,17 @@
 #include "ecotraj/dynamics/base/hash.h"
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/ocp/dataset.h"
+#include "tests/common/files.h"
+#include "tests/common/tables.h"
 
 namespace ecotraj::learning {
 namespace {
 
 namespace fs = std::filesystem;
 
-class TempDir {
- public:
-  explicit TempDir(const std::string& tag) {
-    static std::atomic<int> counter{0};
-    std::random_device rd;
-    path_ = fs::temp_directory_path() /
-            ("ecotraj_residual_dataset_test_" + tag + "_" + std::to_string(::getpid()) + "_" +
-             std::to_string(counter++) + "_" + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  std::string str() const { return path_.string(); }
-  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
-
-std::string ReadBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  EXPECT_TRUE(in.good()) << "cannot open " << path;
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
-void WriteBytes(const std::string& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out << bytes;
-}
+using test::ReadBytes;
+using test::TempDir;
+using test::WriteBytes;
 
 // Pendulum: 8 trajectories (tf 1.0 and 1.33 s, 20 Hz: 4 x 21 + 4 x 28 = 196 rows).
 const char* kPendulumConfig = R"({
@@ -114,7 +80,7 @@ const Generated& Dataset(const std::string& system) {
       system == "pendulum" ? kPendulumConfig : kScaraConfig, system + "-learning-test.json");
   const dynamics::Robot robot = dynamics::LoadRobot(config.robot);
   Generated g;
-  g.dir = std::make_unique<TempDir>(system);
+  g.dir = std::make_unique<TempDir>("residual_dataset_" + system);
   const ocp::DatasetSummary s = ocp::GenerateDataset(config, robot, ocp::ExpandGrid(config, robot),
                                                      g.dir->str(), ocp::GenerateOptions{});
   EXPECT_TRUE(s.complete);
@@ -126,42 +92,13 @@ const Generated& Dataset(const std::string& system) {
   return cache.emplace(system, std::move(g)).first->second;
 }
 
-// An independent parse of samples.csv: header names and rows of doubles.
-struct Csv {
-  std::vector<std::string> header;
-  std::vector<std::vector<double>> rows;
-  int Column(const std::string& name) const {
-    const auto it = std::find(header.begin(), header.end(), name);
-    EXPECT_NE(it, header.end()) << "no column " << name;
-    return static_cast<int>(it - header.begin());
-  }
-};
-
-Csv ParseCsv(const std::string& bytes) {
-  Csv csv;
-  std::istringstream in(bytes);
-  std::string line;
-  std::getline(in, line);
-  std::istringstream h(line);
-  std::string field;
-  while (std::getline(h, field, ',')) csv.header.push_back(field);
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    std::vector<double> row;
-    std::istringstream r(line);
-    while (std::getline(r, field, ',')) row.push_back(std::stod(field));
-    EXPECT_EQ(row.size(), csv.header.size());
-    csv.rows.push_back(row);
-  }
-  return csv;
-}
-
 void CheckLoaded(const std::string& system) {
   SCOPED_TRACE(system);
   const Generated& g = Dataset(system);
   const ResidualDataset d = LoadResidualDataset(g.dir->str());
   const std::string bytes = ReadBytes(*g.dir / "samples.csv");
-  const Csv csv = ParseCsv(bytes);
+  // An independent parse of samples.csv: header names and rows of doubles.
+  const test::NumericTable csv = test::ToNumbers(test::ParseCsv(bytes));
   const int n = g.nv;
   ASSERT_EQ(static_cast<int>(csv.rows.size()), g.samples);
   EXPECT_EQ(d.nv, n);
@@ -308,7 +245,7 @@ TEST(Split, ByTrajectoryKeepsTrajectoriesWhole) {
 
 // A copy of a generated dataset in a fresh directory, to be corrupted.
 std::unique_ptr<TempDir> CopyOf(const std::string& system) {
-  auto dir = std::make_unique<TempDir>("copy_" + system);
+  auto dir = std::make_unique<TempDir>("residual_dataset_copy_" + system);
   const Generated& g = Dataset(system);
   fs::copy_file(*g.dir / "samples.csv", *dir / "samples.csv");
   fs::copy_file(*g.dir / "meta.json", *dir / "meta.json");
@@ -352,7 +289,7 @@ std::string ReplaceField(const std::string& text, int line, int column, const st
 }
 
 TEST(ResidualDataset, MissingDirectoryAndFiles) {
-  TempDir parent("missing");
+  TempDir parent("residual_dataset_missing");
   const std::string missing = parent / "no_such_dataset";
   ExpectLearningDataError(missing, {missing});
   {

@@ -5,27 +5,24 @@
 #include "ecotraj/ocp/dataset.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <Eigen/Geometry>
-#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <random>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "ecotraj/dynamics/rnea.h"
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/dynamics/ur_kinematics.h"
+#include "tests/common/files.h"
+#include "tests/common/tables.h"
 
 namespace ecotraj::ocp {
 namespace {
@@ -35,43 +32,9 @@ using Json = nlohmann::ordered_json;
 
 // ---- helpers --------------------------------------------------------------------------------
 
-// A fresh directory under the system temp directory, removed with everything in it.
-class TempDir {
- public:
-  explicit TempDir(const std::string& tag) {
-    static std::atomic<int> counter{0};
-    std::random_device rd;
-    path_ = fs::temp_directory_path() /
-            ("ecotraj_dataset_test_" + tag + "_" + std::to_string(::getpid()) + "_" +
-             std::to_string(counter++) + "_" + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-
-  std::string str() const { return path_.string(); }
-  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
-
-std::string ReadBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  EXPECT_TRUE(in.good()) << "cannot open " << path;
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
-void WriteBytes(const std::string& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out << bytes;
-}
+using test::ReadBytes;
+using test::TempDir;
+using test::WriteBytes;
 
 const dynamics::Robot& RobotNamed(const std::string& name) {
   static std::map<std::string, dynamics::Robot> robots;
@@ -220,44 +183,11 @@ std::vector<ExpectedTask> ExpectedScaraTasks() {
 
 int RowsPerTrajectory(double tf, double rate) { return static_cast<int>(std::ceil(tf * rate)) + 1; }
 
-// A simple CSV reader: header names and rows of fields parsed as doubles.
-struct Csv {
-  std::vector<std::string> header;
-  std::vector<std::vector<double>> rows;
-};
-
-std::vector<std::string> SplitComma(const std::string& line) {
-  std::vector<std::string> fields;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, ',')) fields.push_back(field);
-  if (!line.empty() && line.back() == ',') fields.push_back("");
-  return fields;
-}
-
-Csv ReadCsv(const std::string& bytes) {
-  Csv csv;
+// samples.csv: header names and rows of fields parsed as doubles, a newline at the end.
+test::NumericTable ReadCsv(const std::string& bytes) {
   EXPECT_FALSE(bytes.empty());
-  EXPECT_EQ(bytes.back(), '\n') << "samples.csv does not end with a newline";
-  std::istringstream in(bytes);
-  std::string line;
-  std::getline(in, line);
-  csv.header = SplitComma(line);
-  int line_number = 1;
-  while (std::getline(in, line)) {
-    ++line_number;
-    const std::vector<std::string> fields = SplitComma(line);
-    EXPECT_EQ(fields.size(), csv.header.size()) << "line " << line_number << ": " << line;
-    std::vector<double> row;
-    for (const std::string& f : fields) {
-      char* end = nullptr;
-      const double x = std::strtod(f.c_str(), &end);
-      EXPECT_TRUE(!f.empty() && *end == '\0') << "line " << line_number << ": field '" << f << "'";
-      row.push_back(x);
-    }
-    csv.rows.push_back(row);
-  }
-  return csv;
+  EXPECT_TRUE(!bytes.empty() && bytes.back() == '\n') << "samples.csv does not end with a newline";
+  return test::ToNumbers(test::ParseCsv(bytes));
 }
 
 std::string ExpectedHeader(int n) {
@@ -353,7 +283,7 @@ void CheckDataset(const std::string& dir, const DatasetSummary& summary, int n, 
 
   const std::string bytes = ReadBytes((fs::path(dir) / "samples.csv").string());
   ASSERT_EQ(bytes.substr(0, bytes.find('\n')), ExpectedHeader(n));
-  const Csv csv = ReadCsv(bytes);
+  const test::NumericTable csv = ReadCsv(bytes);
   ASSERT_EQ(static_cast<int>(csv.header.size()), 4 + 5 * n);
   ASSERT_EQ(static_cast<int>(csv.rows.size()), expected_samples);
 

@@ -21,6 +21,7 @@
 #include "ecotraj/ocp/energy.h"
 #include "ecotraj/ocp/residual_spline.h"
 #include "ecotraj/ocp/verifier.h"
+#include "tests/common/robots.h"
 
 namespace ecotraj::ocp {
 namespace {
@@ -29,26 +30,6 @@ using Status = OracleSolution::Status;
 
 double Seconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-// One revolute joint about z through the link's centre of mass, no gravity: the joint torque is
-// u = izz a + friction.
-dynamics::Robot FreeInertia(double izz, const std::string& joint_actuator) {
-  char link[512];
-  std::snprintf(link, sizeof link,
-                R"(<link name="l1"><inertial><origin xyz="0 0 0"/><mass value="2.5"/>
-  <inertia ixx="0.3" ixy="0" ixz="0" iyy="0.4" iyz="0" izz="%.17g"/></inertial></link>)",
-                izz);
-  const std::string urdf =
-      std::string(R"(<?xml version="1.0"?><robot name="free_inertia"><link name="base"/>)") +
-      R"(<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>)" +
-      R"(<origin xyz="0 0 0.2" rpy="0 0 0"/><axis xyz="0 0 1"/>)" +
-      R"(<limit lower="-10" upper="10" effort="100" velocity="10"/></joint>)" + link + "</robot>";
-  const std::string actuators =
-      R"({"format": "ecotraj-actuators", "version": 1, "gravity_m_s2": [0, 0, 0],
-          "joints": {"j1": )" +
-      joint_actuator + "}}";
-  return dynamics::LoadRobotFromStrings(urdf, actuators);
 }
 
 Task OneJointTask(double q0, double qf, double tf) {
@@ -67,7 +48,7 @@ double RelativeDifference(double a, double b) { return std::abs(a - b) / std::ab
 
 TEST(MinEnergyOracle, PureInertiaOptimumIsTheCubicPrior) {
   const double izz = 0.7, r = 1.5, q0 = -0.3, dq = 1.2, tf = 1.3;
-  const dynamics::Robot robot = FreeInertia(izz, R"({"r": 1.5})");
+  const dynamics::Robot robot = test::FreeInertiaRobot(izz, R"({"r": 1.5})");
   ASSERT_EQ(robot.model.gravity.norm(), 0.0);
   const Task task = OneJointTask(q0, q0 + dq, tf);
   const double expected = 12.0 * r * izz * izz * dq * dq / (tf * tf * tf);
@@ -155,7 +136,8 @@ double ClosedFormEnergy(const ClosedForm& c, double inertia, double fv, double r
 
 void CheckViscousOptimum(const OracleOptions& options, const char* label) {
   const double inertia = 1.0, fv = 2.0, r = 1.0, tf = 2.0, q0 = 0.2, dq = 1.0;
-  const dynamics::Robot robot = FreeInertia(inertia, R"({"r": 1.0, "viscous_friction_nms": 2.0})");
+  const dynamics::Robot robot =
+      test::FreeInertiaRobot(inertia, R"({"r": 1.0, "viscous_friction_nms": 2.0})");
   const Task task = OneJointTask(q0, q0 + dq, tf);
   const ClosedForm exact = ViscousOptimum(inertia, fv, r, q0, q0 + dq, tf);
   // The closed form satisfies its boundary conditions.

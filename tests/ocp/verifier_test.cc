@@ -7,7 +7,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -17,6 +16,7 @@
 #include "ecotraj/dynamics/rnea.h"
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/ocp/prior.h"
+#include "tests/common/robots.h"
 
 namespace ecotraj::ocp {
 namespace {
@@ -159,31 +159,11 @@ TEST(VerifyBySimulation, CubicPlansOfShippedRobotsAreReproduced) {
   }
 }
 
-// One revolute joint about z through the link's centre of mass, no gravity, no friction: the
-// joint torque is u = I_total a with I_total = izz + J_m N^2.
-dynamics::Robot FreeInertia(double izz, const std::string& joint_actuator) {
-  char link[512];
-  std::snprintf(link, sizeof link,
-                R"(<link name="l1"><inertial><origin xyz="0 0 0"/><mass value="2.5"/>
-  <inertia ixx="0.3" ixy="0" ixz="0" iyy="0.4" iyz="0" izz="%.17g"/></inertial></link>)",
-                izz);
-  const std::string urdf =
-      std::string(R"(<?xml version="1.0"?><robot name="free_inertia"><link name="base"/>)") +
-      R"(<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>)" +
-      R"(<origin xyz="0 0 0.2" rpy="0 0 0"/><axis xyz="0 0 1"/>)" +
-      R"(<limit lower="-10" upper="10" effort="100" velocity="10"/></joint>)" + link + "</robot>";
-  const std::string actuators =
-      R"({"format": "ecotraj-actuators", "version": 1, "gravity_m_s2": [0, 0, 0],
-          "joints": {"j1": )" +
-      joint_actuator + "}}";
-  return dynamics::LoadRobotFromStrings(urdf, actuators);
-}
-
 TEST(VerifyBySimulation, CubicOnAFreeInertiaHasTheClosedFormEnergy) {
   // For the cubic, a = dq (6 - 12 xi) / tf^2, so int u^2 dt = 12 I^2 dq^2 / tf^3 and the
   // mechanical part int v u dt = I (v(tf)^2 - v(0)^2) / 2 = 0: E = 12 r I^2 dq^2 / tf^3.
   const double izz = 0.5, r = 2.0, dq = 1.3, tf = 1.5;
-  const dynamics::Robot robot = FreeInertia(izz, R"({"r": 2.0})");
+  const dynamics::Robot robot = test::FreeInertiaRobot(izz, R"({"r": 2.0})");
   const CubicTrajectory plan(Vec({-0.4}), Vec({-0.4 + dq}), tf);
   const Verification v = VerifyBySimulation(robot, plan);
   ASSERT_TRUE(v.integrated) << v.message;
@@ -196,8 +176,8 @@ TEST(VerifyBySimulation, CubicOnAFreeInertiaHasTheClosedFormEnergy) {
 TEST(VerifyBySimulation, ReflectedRotorInertiaIsSimulated) {
   // r = R_a / (k_t N)^2 = 0.4 / (0.05 * 20)^2 = 0.4; I = izz + J_m N^2 = 0.5 + 1e-3 * 400 = 0.9.
   const double izz = 0.5, dq = 0.9, tf = 2.0;
-  const dynamics::Robot robot =
-      FreeInertia(izz, R"({"armature_resistance_ohm": 0.4, "torque_constant_nm_per_a": 0.05,
+  const dynamics::Robot robot = test::FreeInertiaRobot(
+      izz, R"({"armature_resistance_ohm": 0.4, "torque_constant_nm_per_a": 0.05,
                            "gear_ratio": 20, "rotor_inertia_kgm2": 1e-3})");
   ASSERT_NEAR(robot.model.actuators[0].reflected_inertia, 0.4, 1e-15);
   ASSERT_NEAR(robot.model.actuators[0].r, 0.4, 1e-15);
