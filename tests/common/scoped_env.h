@@ -9,9 +9,10 @@ namespace ecotraj::test {
 /// Sets `name` to `value` (nullptr: unsets it) and restores the previous state when it goes.
 class ScopedEnv {
  public:
-  ScopedEnv(const char* name, const char* value) : name_(name) {
+  ScopedEnv(const char* name, const char* value) : ScopedEnv(name) { Set(value); }
+  /// Only saves the state of `name`; the test may change it, it is restored all the same.
+  explicit ScopedEnv(const char* name) : name_(name) {
     if (const char* old = std::getenv(name)) had_ = true, old_ = old;
-    Set(value);
   }
   ~ScopedEnv() { Set(had_ ? old_.c_str() : nullptr); }
   ScopedEnv(const ScopedEnv&) = delete;

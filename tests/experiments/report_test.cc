@@ -7,23 +7,23 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "ecotraj/dynamics/base/error.h"
+#include "tests/common/files.h"
+#include "tests/common/gnuplot.h"
+#include "tests/common/png.h"
+#include "tests/common/scoped_env.h"
 
 namespace ecotraj::experiments {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string ReadFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
+using test::ReadBytes;
 
 // Files in `dir` whose name marks an unfinished write.
 std::vector<std::string> TemporaryFiles(const fs::path& dir) {
@@ -36,29 +36,12 @@ std::vector<std::string> TemporaryFiles(const fs::path& dir) {
   return found;
 }
 
+// A scratch folder per test; $ECOTRAJ_GNUPLOT is restored after each.
 class ReportTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("ecotraj_report_test_" + std::to_string(::getpid()) + "_" + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    if (const char* g = std::getenv("ECOTRAJ_GNUPLOT")) saved_gnuplot_ = g, had_gnuplot_ = true;
-  }
-  void TearDown() override {
-    if (had_gnuplot_) {
-      ::setenv("ECOTRAJ_GNUPLOT", saved_gnuplot_.c_str(), 1);
-    } else {
-      ::unsetenv("ECOTRAJ_GNUPLOT");
-    }
-    std::error_code ec;
-    fs::permissions(dir_, fs::perms::owner_all, fs::perm_options::add, ec);
-    fs::remove_all(dir_, ec);
-  }
-  fs::path dir_;
-  std::string saved_gnuplot_;
-  bool had_gnuplot_ = false;
+  test::TempDir tmp_{"report_test"};
+  const fs::path dir_ = tmp_.path();
+  test::ScopedEnv gnuplot_{"ECOTRAJ_GNUPLOT"};
 };
 
 // ---- tables ---------------------------------------------------------------------------------
@@ -142,8 +125,8 @@ TEST_F(ReportTest, WritesCsvAndMarkdownIntoNewFolders) {
   const Status s = t.Write(out.string(), "savings");
   ASSERT_TRUE(s.ok) << s.message;
   EXPECT_TRUE(s.message.empty());
-  EXPECT_EQ(ReadFile(out / "savings.csv"), t.ToCsv());
-  EXPECT_EQ(ReadFile(out / "savings.md"), t.ToMarkdown());
+  EXPECT_EQ(ReadBytes(out / "savings.csv"), t.ToCsv());
+  EXPECT_EQ(ReadBytes(out / "savings.md"), t.ToMarkdown());
   EXPECT_TRUE(TemporaryFiles(out).empty());
 }
 
@@ -183,35 +166,15 @@ TEST_F(ReportTest, UnwritableFolderGivesAnErrorAndNoFile) {
 
 // ---- plots ----------------------------------------------------------------------------------
 
-// The PNG's width and height from its IHDR chunk, after checking the signature.
-bool ReadPngSize(const fs::path& path, int* width, int* height) {
-  const std::string png = ReadFile(path);
-  if (png.size() < 24 || png.compare(0, 8, "\x89PNG\r\n\x1a\n") != 0) return false;
-  auto be32 = [&](std::size_t at) {
-    int v = 0;
-    for (std::size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<unsigned char>(png[at + i]);
-    return v;
-  };
-  *width = be32(16);
-  *height = be32(20);
-  return true;
-}
-
 void ExpectPlotFiles(const fs::path& dir, const std::string& name, int width, int height) {
-  int w = 0, h = 0;
-  EXPECT_TRUE(ReadPngSize(dir / (name + ".png"), &w, &h)) << name << ".png is not a PNG";
-  EXPECT_EQ(w, width);
-  EXPECT_EQ(h, height);
+  test::PngInfo png;
+  EXPECT_TRUE(test::IsPng(dir / (name + ".png"), &png));
+  EXPECT_EQ(png.width, width);
+  EXPECT_EQ(png.height, height);
   EXPECT_GT(fs::file_size(dir / (name + ".dat")), 0u);
   EXPECT_GT(fs::file_size(dir / (name + ".gp")), 0u);
   EXPECT_TRUE(TemporaryFiles(dir).empty());
 }
-
-#define SKIP_WITHOUT_GNUPLOT()                                            \
-  do {                                                                    \
-    std::string why;                                                      \
-    if (FindGnuplot(&why).empty()) GTEST_SKIP() << "no gnuplot: " << why; \
-  } while (false)
 
 LinePlot ExampleLinePlot(int panels) {
   LinePlot plot;
@@ -236,7 +199,7 @@ LinePlot ExampleLinePlot(int panels) {
 }
 
 TEST_F(ReportTest, LinePlotWithLogAxis) {
-  SKIP_WITHOUT_GNUPLOT();
+  ECOTRAJ_REQUIRE_GNUPLOT();
   LinePlot plot;
   Panel panel;
   panel.title = "Training loss";
@@ -258,14 +221,14 @@ TEST_F(ReportTest, LinePlotWithLogAxis) {
 }
 
 TEST_F(ReportTest, MultiPanelLinePlot) {
-  SKIP_WITHOUT_GNUPLOT();
+  ECOTRAJ_REQUIRE_GNUPLOT();
   const Status s = RenderLinePlot(ExampleLinePlot(6), (dir_ / "trajectories").string(), "ur5e");
   ASSERT_TRUE(s.ok) << s.message;
   ExpectPlotFiles(dir_ / "trajectories", "ur5e", 900, 750);  // 3 rows of 2 panels.
 }
 
 TEST_F(ReportTest, ViolinPlot) {
-  SKIP_WITHOUT_GNUPLOT();
+  ECOTRAJ_REQUIRE_GNUPLOT();
   ViolinPlot plot;
   plot.title = "Energy saving per task";
   plot.y_label = "saving [%]";
@@ -287,7 +250,7 @@ TEST_F(ReportTest, ViolinPlot) {
 }
 
 TEST_F(ReportTest, GroupedBarChart) {
-  SKIP_WITHOUT_GNUPLOT();
+  ECOTRAJ_REQUIRE_GNUPLOT();
   BarChart chart;
   chart.title = "Ablation";
   chart.y_label = "saving [%]";
@@ -308,7 +271,7 @@ TEST_F(ReportTest, GroupedBarChart) {
 }
 
 TEST_F(ReportTest, ScriptRerendersInItsFolder) {
-  SKIP_WITHOUT_GNUPLOT();
+  ECOTRAJ_REQUIRE_GNUPLOT();
   ASSERT_TRUE(RenderLinePlot(ExampleLinePlot(2), dir_.string(), "two").ok);
   fs::remove(dir_ / "two.png");
   const std::string command =
@@ -325,7 +288,7 @@ TEST_F(ReportTest, MissingGnuplotIsAnErrorAndKeepsThePreviousPng) {
   const Status s = RenderLinePlot(ExampleLinePlot(1), dir_.string(), "plot");
   EXPECT_FALSE(s.ok);
   EXPECT_NE(s.message.find("ECOTRAJ_GNUPLOT"), std::string::npos) << s.message;
-  EXPECT_EQ(ReadFile(png), "previous");
+  EXPECT_EQ(ReadBytes(png), "previous");
   EXPECT_TRUE(fs::exists(dir_ / "plot.gp"));  // Data and script are kept for a later render.
   EXPECT_TRUE(fs::exists(dir_ / "plot.dat"));
 
@@ -335,7 +298,7 @@ TEST_F(ReportTest, MissingGnuplotIsAnErrorAndKeepsThePreviousPng) {
   EXPECT_FALSE(not_on_path.ok);
   EXPECT_NE(not_on_path.message.find("not found on PATH"), std::string::npos)
       << not_on_path.message;
-  EXPECT_EQ(ReadFile(png), "previous");
+  EXPECT_EQ(ReadBytes(png), "previous");
 }
 
 TEST_F(ReportTest, FailingGnuplotIsAnErrorAndLeavesNoPng) {
