@@ -61,16 +61,21 @@ struct TextTable {
   }
 };
 
+/// Whether the whole of `text` reads as a number (as ParseNumber does).
+inline bool IsNumber(const std::string& text) {
+  char* end = nullptr;
+  std::strtod(text.c_str(), &end);
+  return !text.empty() && *end == '\0';
+}
+
 /// The whole of `text` as a number (strtod: decimal, exponent, "nan", "inf"); a test failure
 /// naming `where` and NaN when it is empty or has anything else in it.
 inline double ParseNumber(const std::string& text, const std::string& where = {}) {
-  char* end = nullptr;
-  const double x = std::strtod(text.c_str(), &end);
-  if (text.empty() || *end != '\0') {
+  if (!IsNumber(text)) {
     ADD_FAILURE() << where << ": '" << text << "' is not a number";
     return std::nan("");
   }
-  return x;
+  return std::strtod(text.c_str(), nullptr);
 }
 
 inline double TextTable::Number(std::size_t row, const std::string& column) const {
