@@ -1,0 +1,199 @@
+// `ecotraj solve`: the JSON values (energy below the prior, the saving and the energy parts
+// consistent, the work-energy balance of the mechanical part, the verification by simulation
+// close), the trajectory CSV (its contract, and its power integrating to the energy), exit
+// status 3 when the solve stops early, and refusal of bad input with exit status 1.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/ocp/min_energy_problem.h"
+#include "tests/common/files.h"
+#include "tests/common/json.h"
+#include "tests/experiments/cli/run_cli.h"
+#include "tests/experiments/cli/trajectory_csv_contract.h"
+
+namespace ecotraj::cli {
+namespace {
+
+using testing::RunCli;
+using Result = testing::CliResult;
+
+constexpr double kGravityTorque = 14.7;  // the pendulum's m g l, N m: tau = 14.7 sin q + ...
+
+ocp::Task MakeTask(std::vector<double> q0, std::vector<double> qf, double tf) {
+  return {Eigen::Map<Eigen::VectorXd>(q0.data(), q0.size()),
+          Eigen::Map<Eigen::VectorXd>(qf.data(), qf.size()), tf};
+}
+
+// Full precision, so the command solves exactly `task`.
+std::string Text(double x) {
+  std::ostringstream os;
+  os.precision(17);
+  os << x;
+  return os.str();
+}
+std::string Text(const Eigen::VectorXd& x) {
+  std::string s;
+  for (Eigen::Index i = 0; i < x.size(); ++i) s += (i ? "," : "") + Text(x(i));
+  return s;
+}
+
+nlohmann::json SolveJson(const std::string& robot, const ocp::Task& task,
+                         std::vector<std::string> extra = {}) {
+  std::vector<std::string> args = {"solve", "--robot",     robot,  "--q0",        Text(task.q0),
+                                   "--qf",  Text(task.qf), "--tf", Text(task.tf), "--json"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  const Result r = RunCli(args);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  return test::ParseJson(r.out);
+}
+
+void ExpectOptimumVerified(const nlohmann::json& j) {
+  ASSERT_TRUE(test::HasKeys(
+      j, {"robot", "energy_j", "prior_energy_j", "saving", "converged", "status", "message",
+          "iterations", "solve_time_s", "energy_parts_j", "resolution", "verification"}));
+  EXPECT_TRUE(j["converged"].get<bool>());
+  EXPECT_EQ(j["status"], "converged");
+  EXPECT_GE(j["iterations"].get<int>(), 1);
+  EXPECT_GT(j["solve_time_s"].get<double>(), 0.0);
+  const double energy = j["energy_j"], prior = j["prior_energy_j"];
+  EXPECT_LT(energy, prior) << "the optimum is not below the cubic prior";
+  EXPECT_NEAR(j["saving"].get<double>(), (prior - energy) / prior, 1e-12);
+  const nlohmann::json& parts = j["energy_parts_j"];
+  ASSERT_TRUE(test::HasKeys(parts, {"joule", "mechanical", "friction"}));
+  EXPECT_NEAR(parts["joule"].get<double>() + parts["mechanical"].get<double>(), energy,
+              1e-12 * std::abs(energy));
+  EXPECT_GT(parts["joule"].get<double>(), 0.0);
+  EXPECT_GE(parts["friction"].get<double>(), 0.0) << "friction does not dissipate";
+  const nlohmann::json& ver = j["verification"];
+  ASSERT_TRUE(test::HasKeys(ver, {"integrated", "terminal_position_error",
+                                  "terminal_velocity_error", "max_deviation", "energy_j"}));
+  EXPECT_TRUE(ver["integrated"].get<bool>());
+  EXPECT_FALSE(ver.contains("message"));
+  EXPECT_LE(ver["terminal_position_error"].get<double>(), 1e-6);
+  EXPECT_LE(ver["terminal_velocity_error"].get<double>(), 1e-6);
+  EXPECT_LE(ver["max_deviation"].get<double>(), 1e-6);
+  EXPECT_GE(ver["max_deviation"].get<double>(), ver["terminal_position_error"].get<double>());
+  EXPECT_NEAR(ver["energy_j"].get<double>(), energy, 1e-6 * std::abs(energy));
+}
+
+TEST(SolveCommand, PendulumOptimumIsVerifiedAndBalancesItsEnergy) {
+  const ocp::Task task = MakeTask({-0.5}, {0.6}, 1.2);
+  const nlohmann::json j = SolveJson("pendulum", task, {"--segments", "10", "--degree", "4"});
+  ExpectOptimumVerified(j);
+  EXPECT_EQ(j["robot"], "pendulum");
+  EXPECT_EQ(j["resolution"]["segments"], 10);
+  EXPECT_EQ(j["resolution"]["degree"], 4);
+  // At rest at both ends: the mechanical work is the friction loss plus the potential energy
+  // gained, m g l (cos q0 - cos qf).
+  const nlohmann::json& parts = j["energy_parts_j"];
+  EXPECT_NEAR(parts["mechanical"].get<double>() - parts["friction"].get<double>(),
+              kGravityTorque * (std::cos(task.q0(0)) - std::cos(task.qf(0))), 1e-8);
+}
+
+TEST(SolveCommand, ScaraOptimumIsVerifiedAndDoesNoNetMechanicalWorkButFriction) {
+  const ocp::Task task = MakeTask({0.0, 0.3}, {1.0, -0.5}, 1.5);
+  const nlohmann::json j = SolveJson("scara", task);
+  ExpectOptimumVerified(j);
+  // Horizontal arm at rest at both ends: all the mechanical work goes into friction.
+  const nlohmann::json& parts = j["energy_parts_j"];
+  EXPECT_NEAR(parts["mechanical"].get<double>(), parts["friction"].get<double>(),
+              1e-8 * std::abs(parts["friction"].get<double>()));
+  // The defaults are echoed.
+  const ocp::OracleOptions defaults;
+  EXPECT_EQ(j["resolution"]["segments"], defaults.segments);
+  EXPECT_EQ(j["resolution"]["degree"], defaults.degree);
+  EXPECT_EQ(j["resolution"]["knot_grading"], defaults.knot_grading);
+}
+
+TEST(SolveCommand, CsvFollowsItsContract) {
+  const test::TempDir dir("cli_solve");
+  const dynamics::Robot scara = dynamics::LoadRobot("scara");
+  // tf * rate: 300 (an integer) and 307.5 (the last step is shorter).
+  for (const double tf : {1.5, 1.5375}) {
+    SCOPED_TRACE("tf " + Text(tf));
+    const ocp::Task task = MakeTask({0.0, 0.3}, {1.0, -0.5}, tf);
+    SolveJson("scara", task, {"--out", dir / "traj.csv", "--rate", "200"});
+    testing::ExpectTrajectoryCsv(dir / "traj.csv", scara, task, 200.0);
+  }
+  // The default rate is 100 Hz.
+  const ocp::Task task = MakeTask({0.0, 0.3}, {1.0, -0.5}, 1.5);
+  SolveJson("scara", task, {"--out", dir / "default.csv"});
+  testing::ExpectTrajectoryCsv(dir / "default.csv", scara, task, 100.0);
+}
+
+TEST(SolveCommand, CsvPowerIntegratesToTheEnergy) {
+  const test::TempDir dir("cli_solve");
+  const ocp::Task task = MakeTask({-0.5}, {0.6}, 1.5);
+  const nlohmann::json j =
+      SolveJson("pendulum", task, {"--out", dir / "traj.csv", "--rate", "200"});
+  const test::NumericTable csv =
+      testing::ExpectTrajectoryCsv(dir / "traj.csv", dynamics::LoadRobot("pendulum"), task, 200.0);
+  // Simpson's rule over the 300 uniform steps.
+  ASSERT_EQ(csv.rows.size(), 301u);
+  const std::size_t m = csv.rows.size() - 1;
+  double integral = 0;
+  for (std::size_t k = 0; k <= m; ++k) {
+    integral += (k == 0 || k == m ? 1 : (k % 2 ? 4 : 2)) * csv.rows[k].back();
+  }
+  integral *= task.tf / m / 3;
+  const double energy = j["energy_j"];
+  EXPECT_NEAR(integral, energy, 1e-6 * energy);
+}
+
+TEST(SolveCommand, StoppingEarlyIsExitStatus3WithTheResult) {
+  const Result r = RunCli({"solve", "--robot", "scara", "--q0", "0,0.3", "--qf", "1,-0.5", "--tf",
+                           "1.5", "--max-iterations", "1", "--json"});
+  EXPECT_EQ(r.code, 3);
+  EXPECT_NE(r.err.find("did not converge (no_convergence)"), std::string::npos) << r.err;
+  const nlohmann::json j = test::ParseJson(r.out);
+  EXPECT_FALSE(j["converged"].get<bool>());
+  EXPECT_EQ(j["status"], "no_convergence");
+  EXPECT_EQ(j["iterations"], 1);
+  EXPECT_NEAR(j["saving"].get<double>(),
+              1.0 - j["energy_j"].get<double>() / j["prior_energy_j"].get<double>(), 1e-12);
+  const Result text = RunCli({"solve", "--robot", "scara", "--q0", "0,0.3", "--qf", "1,-0.5",
+                              "--tf", "1.5", "--max-iterations", "1"});
+  EXPECT_EQ(text.code, 3);
+  EXPECT_NE(text.out.find("NOT an optimum"), std::string::npos) << text.out;
+}
+
+TEST(SolveCommand, RefusesBadInput) {
+  const test::TempDir dir("cli_solve");
+  struct Case {
+    std::vector<std::string> args;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {{"--q0", "0", "--qf", "1,2", "--tf", "1"}, "q0 has 1 entry, the scara has 2 joints"},
+      {{"--q0", "0,nan", "--qf", "1,2", "--tf", "1"}, "--q0 entry 2 ('nan') is not finite"},
+      {{"--q0", "0,0", "--qf", "1,2", "--tf", "-1"}, "tf = -1 must be a finite duration > 0 s"},
+      {{"--q0", "0,0", "--qf", "1,9", "--tf", "1"}, "qf[1] = 9 is above the upper limit 3"},
+      {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--rate", "0"}, "--rate must be > 0"},
+      {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--segments", "0"}, "segments must be >= 1"},
+      {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--knot-grading", "1"},
+       "knot_grading must be in [0, 1)"},
+      {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--degree", "9"}, "degree must be in"},
+  };
+  for (const Case& c : cases) {
+    std::vector<std::string> args = {"solve", "--robot", "scara", "--out", dir / "no.csv"};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    const Result r = RunCli(args);
+    EXPECT_EQ(r.code, 1) << c.message;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "no.csv"));
+  const Result usage = RunCli({"solve", "--robot", "scara", "--q0", "0,0", "--tf", "1"});
+  EXPECT_EQ(usage.code, 2);
+  EXPECT_NE(usage.err.find("--qf is required"), std::string::npos) << usage.err;
+}
+
+}  // namespace
+}  // namespace ecotraj::cli
