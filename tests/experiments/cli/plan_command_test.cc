@@ -1,13 +1,17 @@
-// `ecotraj plan`: JSON keys, CSV output, the refine budget, and refusal of bad input.
+// `ecotraj plan`: JSON keys and values (the best candidate is the argmin of the scores and the
+// returned energy no higher, the saving consistent, the boundary conditions exact for residual
+// models only), the trajectory CSV contract, the refine budget, and refusal of bad input.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
-#include <sstream>
+#include <string>
 
+#include "ecotraj/dynamics/robot_loader.h"
+#include "tests/common/files.h"
+#include "tests/common/json.h"
 #include "tests/experiments/cli/run_cli.h"
+#include "tests/experiments/cli/trajectory_csv_contract.h"
 
 namespace ecotraj::cli {
 namespace {
@@ -18,17 +22,16 @@ using Result = testing::CliResult;
 class CliPlan : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new std::filesystem::path(std::filesystem::temp_directory_path() /
-                                     ("ecotraj_cli_plan_" + std::to_string(::getpid())));
-    std::filesystem::create_directories(*dir_);
-    std::ofstream(*dir_ / "tiny.json") << R"({
+    tmp_ = new test::TempDir("cli_plan");
+    dir_ = new std::filesystem::path(tmp_->path());
+    test::WriteBytes(*dir_ / "tiny.json", R"({
       "format": "ecotraj-dataset-config", "version": 1, "system": "pendulum", "robot": "pendulum",
       "sample_rate_hz": 20, "tf_s": {"range": [1.0, 1.5], "samples": 2}, "space": "joint",
       "start": [{"range": ["-pi/4", "pi/4"], "samples": 3}],
       "goal": [{"range": ["-pi/4", "pi/4"], "samples": 3}],
       "requirements": [{"type": "not_equal", "index": 0}],
       "evaluation": {"inside": {"count": 1, "seed": 1},
-                     "outside": {"count": 1, "seed": 2, "margin": 0.3}}})";
+                     "outside": {"count": 1, "seed": 2, "margin": 0.3}}})");
     const std::string data = (*dir_ / "data").string();
     ASSERT_EQ(RunCli({"dataset", "--robot", "pendulum", "--config", (*dir_ / "tiny.json").string(),
                       "--out", data, "--sets", "grid"})
@@ -43,31 +46,75 @@ class CliPlan : public ::testing::Test {
                       (*dir_ / "gp.json").string(), "--inducing", "20"})
                   .code,
               0);
+    ASSERT_EQ(RunCli({"train", "--robot", "pendulum", "--data", data, "--model", "naive-nn",
+                      "--out", (*dir_ / "naive-nn.json").string(), "--members", "2", "--hidden",
+                      "8,8", "--max-iterations", "30"})
+                  .code,
+              0);
   }
   static void TearDownTestSuite() {
-    std::filesystem::remove_all(*dir_);
     delete dir_;
+    delete tmp_;
   }
+  static test::TempDir* tmp_;
   static std::filesystem::path* dir_;
 };
+test::TempDir* CliPlan::tmp_ = nullptr;
 std::filesystem::path* CliPlan::dir_ = nullptr;
 
+// The planner's choice: "best" names the candidate of lowest energy score (or its polished
+// version), candidate_energy_j is that score, the returned energy is no higher.
+void ExpectBestIsTheArgmin(const nlohmann::json& j) {
+  ASSERT_TRUE(j["candidates"].is_array());
+  ASSERT_FALSE(j["candidates"].empty());
+  const nlohmann::json* argmin = &j["candidates"][0];
+  for (const nlohmann::json& c : j["candidates"]) {
+    ASSERT_TRUE(test::HasKeys(c, {"name", "energy_j"}));
+    EXPECT_GE(c["energy_j"].get<double>(), j["energy_j"].get<double>()) << c["name"];
+    if (c["energy_j"].get<double>() < (*argmin)["energy_j"].get<double>()) argmin = &c;
+  }
+  const std::string best = j["best"], name = (*argmin)["name"];
+  EXPECT_TRUE(best == name || best == "polished " + name) << best << " vs " << name;
+  EXPECT_EQ(j["candidate_energy_j"].get<double>(), (*argmin)["energy_j"].get<double>());
+  EXPECT_LE(j["energy_j"].get<double>(), j["candidate_energy_j"].get<double>());
+  if (best == name) {
+    EXPECT_EQ(j["energy_j"].get<double>(), j["candidate_energy_j"].get<double>());
+  }
+}
+
 TEST_F(CliPlan, JsonHasTheDocumentedKeys) {
+  const dynamics::Robot robot = dynamics::LoadRobot("pendulum");
+  const ocp::Task task{Eigen::VectorXd::Constant(1, -0.5), Eigen::VectorXd::Constant(1, 0.6), 1.2};
+  const Result s = RunCli(
+      {"solve", "--robot", "pendulum", "--q0", "-0.5", "--qf", "0.6", "--tf", "1.2", "--json"});
+  ASSERT_EQ(s.code, 0) << s.err;
+  const double prior = test::ParseJson(s.out)["prior_energy_j"];
   for (const char* model : {"nn.json", "gp.json"}) {
+    SCOPED_TRACE(model);
     const std::string csv = (*dir_ / "traj.csv").string();
     const Result r =
         RunCli({"plan", "--model", (*dir_ / model).string(), "--q0", "-0.5", "--qf", "0.6", "--tf",
                 "1.2", "--samples", "4", "--json", "--out", csv, "--rate", "50"});
     ASSERT_EQ(r.code, 0) << r.err;
-    const nlohmann::json j = nlohmann::json::parse(r.out);
+    const nlohmann::json j = test::ParseJson(r.out);
     for (const char* key : {"energy_j", "prior_energy_j", "saving", "uncertainty", "plan_time_s",
                             "candidates", "boundary_error"}) {
       EXPECT_TRUE(j.contains(key)) << key;
     }
+    EXPECT_TRUE(test::HasKeys(j, {"robot", "model", "target", "best", "candidate_energy_j"}));
+    EXPECT_EQ(j["robot"], "pendulum");
+    EXPECT_EQ(j["model"], std::string(model) == "nn.json" ? "nn-ensemble" : "svgp");
+    EXPECT_EQ(j["target"], "residual");
+    EXPECT_FALSE(j.contains("refine"));
     EXPECT_EQ(j["candidates"].size(), std::string(model) == "nn.json" ? 4u : 5u);
     EXPECT_LE(j["boundary_error"].get<double>(), 1e-12);
     EXPECT_NEAR(j["saving"].get<double>(),
                 1.0 - j["energy_j"].get<double>() / j["prior_energy_j"].get<double>(), 1e-12);
+    ExpectBestIsTheArgmin(j);
+    // The same cubic prior as the oracle's, scored by the planner's quadrature.
+    EXPECT_NEAR(j["prior_energy_j"].get<double>(), prior, 1e-8 * prior);
+    EXPECT_GE(j["uncertainty"].get<double>(), 0.0);
+    EXPECT_GT(j["plan_time_s"].get<double>(), 0.0);
     std::ifstream in(csv);
     std::string header;
     std::getline(in, header);
@@ -75,7 +122,34 @@ TEST_F(CliPlan, JsonHasTheDocumentedKeys) {
     int rows = 0;
     for (std::string line; std::getline(in, line);) ++rows;
     EXPECT_EQ(rows, 61);  // 50 Hz over 1.2 s, both ends
+    testing::ExpectTrajectoryCsv(csv, robot, task, 50.0);
   }
+}
+
+TEST_F(CliPlan, WithoutPolishTheBestCandidateIsReturned) {
+  for (const char* model : {"nn.json", "gp.json"}) {
+    SCOPED_TRACE(model);
+    const Result r =
+        RunCli({"plan", "--model", (*dir_ / model).string(), "--q0", "0.3", "--qf", "-0.4", "--tf",
+                "1.4", "--samples", "6", "--polish-iterations", "0", "--json"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const nlohmann::json j = test::ParseJson(r.out);
+    EXPECT_EQ(j["best"].get<std::string>().find("polished"), std::string::npos) << j["best"];
+    EXPECT_EQ(j["candidates"].size(), std::string(model) == "nn.json" ? 4u : 7u);
+    ExpectBestIsTheArgmin(j);
+    EXPECT_EQ(j["energy_j"].get<double>(), j["candidate_energy_j"].get<double>());
+  }
+}
+
+TEST_F(CliPlan, NaiveModelsMissTheBoundaryConditions) {
+  const Result r = RunCli({"plan", "--model", (*dir_ / "naive-nn.json").string(), "--q0", "-0.5",
+                           "--qf", "0.6", "--tf", "1.2", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = test::ParseJson(r.out);
+  EXPECT_EQ(j["target"], "naive");
+  EXPECT_EQ(j["candidates"].size(), 3u);  // the mean and 2 members
+  EXPECT_GT(j["boundary_error"].get<double>(), 1e-6);
+  ExpectBestIsTheArgmin(j);
 }
 
 TEST_F(CliPlan, RefineReachesTheOracle) {
@@ -85,10 +159,21 @@ TEST_F(CliPlan, RefineReachesTheOracle) {
   const Result s = RunCli(
       {"solve", "--robot", "pendulum", "--q0", "-0.5", "--qf", "0.6", "--tf", "1.2", "--json"});
   ASSERT_EQ(s.code, 0) << s.err;
-  const nlohmann::json j = nlohmann::json::parse(r.out), o = nlohmann::json::parse(s.out);
+  const nlohmann::json j = test::ParseJson(r.out), o = test::ParseJson(s.out);
   EXPECT_NEAR(j["energy_j"].get<double>(), o["energy_j"].get<double>(),
               1e-6 * std::abs(o["energy_j"].get<double>()));
   EXPECT_TRUE(j["refine"]["used"].get<bool>());
+  const nlohmann::json& refine = j["refine"];
+  ASSERT_TRUE(test::HasKeys(refine, {"budget", "status", "iterations", "solve_time_s",
+                                     "candidate_energy_j", "refined_energy_j", "used"}));
+  EXPECT_EQ(refine["budget"], "50it");
+  EXPECT_LE(refine["iterations"].get<int>(), 50);
+  // Used because it is better; then it is what is returned, and the prior is the oracle's.
+  EXPECT_LT(refine["refined_energy_j"].get<double>(), refine["candidate_energy_j"].get<double>());
+  EXPECT_EQ(j["energy_j"].get<double>(), refine["refined_energy_j"].get<double>());
+  EXPECT_EQ(j["prior_energy_j"].get<double>(), o["prior_energy_j"].get<double>());
+  EXPECT_NEAR(j["saving"].get<double>(),
+              1.0 - j["energy_j"].get<double>() / j["prior_energy_j"].get<double>(), 1e-12);
 }
 
 TEST_F(CliPlan, BadInputIsRefusedWithAMessage) {
@@ -112,15 +197,9 @@ TEST_F(CliPlan, BadInputIsRefusedWithAMessage) {
     EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
   }
   // A truncated model file.
-  std::string text;
-  {
-    std::ifstream in(nn);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    text = ss.str();
-  }
+  const std::string text = test::ReadBytes(nn);
   const std::string cut = (*dir_ / "cut.json").string();
-  std::ofstream(cut) << text.substr(0, text.size() / 2);
+  test::WriteBytes(cut, text.substr(0, text.size() / 2));
   const Result r = RunCli({"plan", "--model", cut, "--q0", "0", "--qf", "0.5", "--tf", "1"});
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("cut.json"), std::string::npos) << r.err;
