@@ -1,14 +1,18 @@
-// `ecotraj dynamics`: JSON keys and values, and refusal of bad input with exit status 1.
+// `ecotraj dynamics`: JSON keys and values (against the library, and among themselves on every
+// shipped robot), and refusal of bad input with exit status 1.
 #include <gtest/gtest.h>
 
-#include <filesystem>
-#include <fstream>
-#include <nlohmann/json.hpp>
+#include <Eigen/Cholesky>
+#include <cmath>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "ecotraj/dynamics/power.h"
 #include "ecotraj/dynamics/rnea.h"
 #include "ecotraj/dynamics/robot_loader.h"
+#include "tests/common/files.h"
+#include "tests/common/json.h"
 #include "tests/experiments/cli/run_cli.h"
 
 namespace ecotraj::cli {
@@ -16,6 +20,44 @@ namespace {
 
 using testing::RunCli;
 using Result = testing::CliResult;
+
+// The JSON's values among themselves: tau = tau_rigid_body + tau_friction, the friction torque
+// f_v v + f_c tanh(v / eps) per joint, power = joule + mechanical with joule = sum r tau^2 and
+// mechanical = sum v tau, a symmetric positive definite mass matrix, one name per joint.
+void ExpectConsistent(const nlohmann::json& j, const dynamics::Model& model,
+                      const Eigen::VectorXd& v) {
+  const int n = model.nv();
+  ASSERT_TRUE(test::HasKeys(j, {"robot", "joint_names", "tau_rigid_body", "tau_friction", "tau",
+                                "mass_matrix", "power_w", "joule_power_w", "mechanical_power_w"}));
+  EXPECT_EQ(j["joint_names"].get<std::vector<std::string>>(), model.joint_names);
+  const Eigen::VectorXd tau = test::ToVector(j["tau"]), rigid = test::ToVector(j["tau_rigid_body"]),
+                        friction = test::ToVector(j["tau_friction"]);
+  ASSERT_EQ(tau.size(), n);
+  ASSERT_EQ(rigid.size(), n);
+  ASSERT_EQ(friction.size(), n);
+  double joule = 0, mechanical = 0;
+  for (int i = 0; i < n; ++i) {
+    const dynamics::Actuator& act = model.actuators[i];
+    EXPECT_NEAR(tau(i), rigid(i) + friction(i), 1e-12 * std::max(1.0, std::abs(tau(i)))) << i;
+    const double expected_friction =
+        act.viscous_friction * v(i) +
+        (act.coulomb_friction > 0 ? act.coulomb_friction * std::tanh(v(i) / act.coulomb_smoothing)
+                                  : 0.0);
+    EXPECT_NEAR(friction(i), expected_friction, 1e-12) << i;
+    joule += act.r * tau(i) * tau(i);
+    mechanical += v(i) * tau(i);
+  }
+  const double power = j["power_w"], joule_w = j["joule_power_w"],
+               mechanical_w = j["mechanical_power_w"];
+  EXPECT_NEAR(power, joule_w + mechanical_w, 1e-12 * std::max(1.0, std::abs(power)));
+  EXPECT_NEAR(joule_w, joule, 1e-12 * std::max(1.0, joule));
+  EXPECT_NEAR(mechanical_w, mechanical, 1e-12 * std::max(1.0, std::abs(mechanical)));
+  ASSERT_EQ(j["mass_matrix"].size(), static_cast<std::size_t>(n));
+  Eigen::MatrixXd m(n, n);
+  for (int r = 0; r < n; ++r) m.row(r) = test::ToVector(j["mass_matrix"][r]).transpose();
+  EXPECT_LE((m - m.transpose()).cwiseAbs().maxCoeff(), 1e-12 * m.cwiseAbs().maxCoeff());
+  EXPECT_EQ(Eigen::LLT<Eigen::MatrixXd>(m).info(), Eigen::Success) << "not positive definite";
+}
 
 TEST(DynamicsCommand, JsonMatchesLibrary) {
   const Result r = RunCli({"dynamics", "--robot", "ur5e", "--q", "0.1,-1.2,1.3,-0.4,0.5,0.6", "--v",
@@ -45,6 +87,7 @@ TEST(DynamicsCommand, JsonMatchesLibrary) {
   }
   EXPECT_DOUBLE_EQ(j["power_w"].get<double>(),
                    dynamics::ElectricalPower<double>(robot.model, v, tau).total());
+  ExpectConsistent(j, robot.model, v);
 }
 
 TEST(DynamicsCommand, DefaultsVelocityAndAccelerationToZero) {
@@ -53,6 +96,33 @@ TEST(DynamicsCommand, DefaultsVelocityAndAccelerationToZero) {
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_NEAR(j["tau"][0].get<double>(), 14.7 * std::sin(0.5), 1e-12);
   EXPECT_DOUBLE_EQ(j["power_w"].get<double>(), std::pow(14.7 * std::sin(0.5), 2));
+  // At rest: no friction, no mechanical power, the torque is gravity's alone.
+  EXPECT_EQ(j["tau_friction"][0].get<double>(), 0.0);
+  EXPECT_EQ(j["mechanical_power_w"].get<double>(), 0.0);
+  EXPECT_EQ(j["tau"][0].get<double>(), j["tau_rigid_body"][0].get<double>());
+  ExpectConsistent(j, dynamics::LoadRobot("pendulum").model, Eigen::VectorXd::Zero(1));
+}
+
+TEST(DynamicsCommand, JsonIsConsistentOnEveryShippedRobot) {
+  for (const std::string& name : dynamics::ShippedRobotNames()) {
+    SCOPED_TRACE(name);
+    const dynamics::Robot robot = dynamics::LoadRobot(name);
+    const int n = robot.model.nv();
+    Eigen::VectorXd q(n), v(n), a(n);
+    for (int i = 0; i < n; ++i) q(i) = 0.3 - 0.2 * i, v(i) = 0.5 - 0.3 * i, a(i) = 1.0 + i;
+    const auto text = [](const Eigen::VectorXd& x) {
+      std::ostringstream os;
+      os.precision(17);
+      for (int i = 0; i < x.size(); ++i) os << (i ? "," : "") << x(i);
+      return os.str();
+    };
+    const Result r = RunCli({"dynamics", "--robot", name, "--q", text(q), "--v=" + text(v),
+                             "--a=" + text(a), "--json"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const nlohmann::json j = test::ParseJson(r.out);
+    EXPECT_EQ(j["robot"], robot.name);
+    ExpectConsistent(j, robot.model, v);
+  }
 }
 
 TEST(DynamicsCommand, HumanReadableOutput) {
@@ -85,12 +155,9 @@ TEST(DynamicsCommand, RefusesBadInput) {
   ExpectRefused({"dynamics", "--q", "1"}, 2, "--robot is required");
   ExpectRefused({}, 2, "subcommand is required");
 
-  const auto dir = std::filesystem::temp_directory_path() / "ecotraj_cli_test";
-  std::filesystem::create_directories(dir);
-  std::ofstream(dir / "broken.urdf") << "<robot name='x'><link name='a'></robot>";
-  ExpectRefused({"dynamics", "--robot", (dir / "broken.urdf").string(), "--q", "1"}, 1,
-                "is not valid URDF");
-  std::filesystem::remove_all(dir);
+  const test::TempDir dir("cli_dynamics");
+  test::WriteBytes(dir / "broken.urdf", "<robot name='x'><link name='a'></robot>");
+  ExpectRefused({"dynamics", "--robot", dir / "broken.urdf", "--q", "1"}, 1, "is not valid URDF");
 }
 
 }  // namespace
