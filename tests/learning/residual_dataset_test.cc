@@ -20,6 +20,7 @@
 #include "ecotraj/dynamics/base/hash.h"
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/ocp/dataset.h"
+#include "tests/common/dataset_configs.h"
 #include "tests/common/files.h"
 #include "tests/common/tables.h"
 
@@ -32,36 +33,10 @@ using test::ReadBytes;
 using test::TempDir;
 using test::WriteBytes;
 
-// Pendulum: 8 trajectories (tf 1.0 and 1.33 s, 20 Hz: 4 x 21 + 4 x 28 = 196 rows).
-const char* kPendulumConfig = R"({
-  "format": "ecotraj-dataset-config",
-  "version": 1,
-  "system": "pendulum",
-  "robot": "pendulum",
-  "sample_rate_hz": 20,
-  "tf_s": {"range": [1.0, 1.33], "samples": 2},
-  "space": "joint",
-  "start": [{"range": ["-pi/4", "pi/4"], "samples": 4}],
-  "goal": [{"range": ["-pi/4", "pi/4"], "samples": 4}],
-  "requirements": [
-    {"type": "abs_goal_greater", "index": 0},
-    {"type": "min_abs_delta", "index": 0, "value": "pi/16"}
-  ]
-})";
-
-// SCARA: 4 trajectories of 51 rows (tf 2.5 s, 20 Hz).
-const char* kScaraConfig = R"({
-  "format": "ecotraj-dataset-config",
-  "version": 1,
-  "system": "scara",
-  "robot": "scara",
-  "sample_rate_hz": 20,
-  "tf_s": {"range": [2.5, 2.5], "samples": 1},
-  "space": "joint",
-  "start": [{"range": [0, 0], "samples": 1}, {"range": [0, "3*pi/4"], "samples": 2}],
-  "goal": [{"range": [0, "pi"], "samples": 2}, {"range": [0, "3*pi/4"], "samples": 2}],
-  "requirements": [{"type": "not_equal", "index": 1}]
-})";
+// Pendulum: 8 trajectories (tf 1.0 and 1.33 s, 20 Hz: 4 x 21 + 4 x 28 = 196 rows); SCARA: 4
+// trajectories of 51 rows (tf 2.5 s, 20 Hz).
+const std::string kPendulumConfig = test::PendulumConfigText();
+const char* const kScaraConfig = test::kScaraDatasetConfig;
 
 struct Generated {
   std::unique_ptr<TempDir> dir;

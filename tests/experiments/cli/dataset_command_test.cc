@@ -178,9 +178,8 @@ TEST_F(CliDataset, ThreadsAndMergedShardsGiveTheSameFiles) {
 TEST_F(CliDataset, RefusesBadInput) {
   const std::string config = Config();
   const std::string out = dir_ / "data";
-  auto refused = [](const Result& r, int code, const std::string& needle) {
-    EXPECT_EQ(r.code, code) << r.err;
-    EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+  auto refused = [](const Result& r, int code, const std::string& message) {
+    EXPECT_TRUE(testing::Refused(r, code, message));
   };
   refused(RunCli({"dataset", "--robot", "pendulum", "--config", config, "--out", out, "--shard",
                   "3/2"}),

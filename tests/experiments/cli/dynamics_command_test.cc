@@ -132,32 +132,28 @@ TEST(DynamicsCommand, HumanReadableOutput) {
   EXPECT_NE(r.out.find("mass matrix"), std::string::npos);
 }
 
-void ExpectRefused(const std::vector<std::string>& args, int code, const std::string& needle) {
-  const Result r = RunCli(args);
-  EXPECT_EQ(r.code, code) << r.err;
-  EXPECT_NE(r.err.find(needle), std::string::npos) << "stderr: " << r.err;
-  EXPECT_TRUE(r.out.empty()) << r.out;
-}
-
 TEST(DynamicsCommand, RefusesBadInput) {
-  ExpectRefused({"dynamics", "--robot", "ur5e", "--q", "1,2,3,4,5"}, 1,
-                "--q has 5 entries, the ur5e has 6 joints");
-  ExpectRefused({"dynamics", "--robot", "ur5e", "--q", "1,2,3,4,5,6", "--v", "1"}, 1,
-                "--v has 1 entry, the ur5e has 6 joints");
-  ExpectRefused({"dynamics", "--robot", "scara", "--q", "1,nan"}, 1,
-                "--q entry 2 ('nan') is not finite");
-  ExpectRefused({"dynamics", "--robot", "scara", "--q", "1,inf"}, 1, "not finite");
-  ExpectRefused({"dynamics", "--robot", "scara", "--q", "1,abc"}, 1,
-                "--q entry 2 ('abc') is not a number");
-  ExpectRefused({"dynamics", "--robot", "scara", "--q", "1,"}, 1, "is not a number");
-  ExpectRefused({"dynamics", "--robot", "nobot", "--q", "1"}, 1, "unknown robot 'nobot'");
-  ExpectRefused({"dynamics", "--robot", "/nonexistent/x.urdf", "--q", "1"}, 1, "does not exist");
-  ExpectRefused({"dynamics", "--q", "1"}, 2, "--robot is required");
-  ExpectRefused({}, 2, "subcommand is required");
+  const auto refused = [](const std::vector<std::string>& args, int code,
+                          const std::string& message) {
+    EXPECT_TRUE(testing::Refused(RunCli(args), code, message));
+  };
+  refused({"dynamics", "--robot", "ur5e", "--q", "1,2,3,4,5"}, 1,
+          "--q has 5 entries, the ur5e has 6 joints");
+  refused({"dynamics", "--robot", "ur5e", "--q", "1,2,3,4,5,6", "--v", "1"}, 1,
+          "--v has 1 entry, the ur5e has 6 joints");
+  refused({"dynamics", "--robot", "scara", "--q", "1,nan"}, 1, "--q entry 2 ('nan') is not finite");
+  refused({"dynamics", "--robot", "scara", "--q", "1,inf"}, 1, "not finite");
+  refused({"dynamics", "--robot", "scara", "--q", "1,abc"}, 1,
+          "--q entry 2 ('abc') is not a number");
+  refused({"dynamics", "--robot", "scara", "--q", "1,"}, 1, "is not a number");
+  refused({"dynamics", "--robot", "nobot", "--q", "1"}, 1, "unknown robot 'nobot'");
+  refused({"dynamics", "--robot", "/nonexistent/x.urdf", "--q", "1"}, 1, "does not exist");
+  refused({"dynamics", "--q", "1"}, 2, "--robot is required");
+  refused({}, 2, "subcommand is required");
 
   const test::TempDir dir("cli_dynamics");
   test::WriteBytes(dir / "broken.urdf", "<robot name='x'><link name='a'></robot>");
-  ExpectRefused({"dynamics", "--robot", dir / "broken.urdf", "--q", "1"}, 1, "is not valid URDF");
+  refused({"dynamics", "--robot", dir / "broken.urdf", "--q", "1"}, 1, "is not valid URDF");
 }
 
 }  // namespace

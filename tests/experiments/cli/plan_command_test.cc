@@ -192,17 +192,14 @@ TEST_F(CliPlan, BadInputIsRefusedWithAMessage) {
   for (const Case& c : cases) {
     std::vector<std::string> args = {"plan", "--model", nn};
     args.insert(args.end(), c.args.begin(), c.args.end());
-    const Result r = RunCli(args);
-    EXPECT_EQ(r.code, 1) << c.message;
-    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
+    EXPECT_TRUE(testing::Refused(RunCli(args), 1, c.message));
   }
   // A truncated model file.
   const std::string text = test::ReadBytes(nn);
   const std::string cut = (*dir_ / "cut.json").string();
   test::WriteBytes(cut, text.substr(0, text.size() / 2));
-  const Result r = RunCli({"plan", "--model", cut, "--q0", "0", "--qf", "0.5", "--tf", "1"});
-  EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.err.find("cut.json"), std::string::npos) << r.err;
+  EXPECT_TRUE(testing::Refused(
+      RunCli({"plan", "--model", cut, "--q0", "0", "--qf", "0.5", "--tf", "1"}), 1, "cut.json"));
 }
 
 }  // namespace

@@ -1,5 +1,8 @@
-// Runs the `ecotraj` command line in-process and captures its exit status and output.
+// Runs the `ecotraj` command line in-process and captures its exit status and output; checks a
+// refusal.
 #pragma once
+
+#include <gtest/gtest.h>
 
 #include <sstream>
 #include <string>
@@ -18,6 +21,21 @@ inline CliResult RunCli(const std::vector<std::string>& args) {
   std::ostringstream out, err;
   const int code = Run(args, out, err);
   return {code, out.str(), err.str()};
+}
+
+/// Success when the command was refused: exit status `code`, `message` in what it wrote to
+/// stderr, nothing on stdout.
+inline ::testing::AssertionResult Refused(const CliResult& r, int code,
+                                          const std::string& message) {
+  if (r.code != code) {
+    return ::testing::AssertionFailure()
+           << "exit status " << r.code << ", not " << code << "; stderr: " << r.err;
+  }
+  if (r.err.find(message) == std::string::npos) {
+    return ::testing::AssertionFailure() << "no '" << message << "' in stderr: " << r.err;
+  }
+  if (!r.out.empty()) return ::testing::AssertionFailure() << "stdout: " << r.out;
+  return ::testing::AssertionSuccess();
 }
 
 }  // namespace ecotraj::cli::testing

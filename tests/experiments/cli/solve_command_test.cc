@@ -184,15 +184,11 @@ TEST(SolveCommand, RefusesBadInput) {
   for (const Case& c : cases) {
     std::vector<std::string> args = {"solve", "--robot", "scara", "--out", dir / "no.csv"};
     args.insert(args.end(), c.args.begin(), c.args.end());
-    const Result r = RunCli(args);
-    EXPECT_EQ(r.code, 1) << c.message;
-    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
-    EXPECT_TRUE(r.out.empty()) << r.out;
+    EXPECT_TRUE(testing::Refused(RunCli(args), 1, c.message));
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "no.csv"));
-  const Result usage = RunCli({"solve", "--robot", "scara", "--q0", "0,0", "--tf", "1"});
-  EXPECT_EQ(usage.code, 2);
-  EXPECT_NE(usage.err.find("--qf is required"), std::string::npos) << usage.err;
+  EXPECT_TRUE(testing::Refused(RunCli({"solve", "--robot", "scara", "--q0", "0,0", "--tf", "1"}), 2,
+                               "--qf is required"));
 }
 
 }  // namespace

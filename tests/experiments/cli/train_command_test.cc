@@ -193,10 +193,8 @@ TEST_F(CliTrain, NaiveTargetsAndTheSplitByTrajectory) {
 }
 
 TEST_F(CliTrain, RefusesBadInput) {
-  auto refused = [](const Result& r, const std::string& needle) {
-    EXPECT_EQ(r.code, 1) << r.err;
-    EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
-    EXPECT_TRUE(r.out.empty()) << r.out;
+  auto refused = [](const Result& r, const std::string& message) {
+    EXPECT_TRUE(testing::Refused(r, 1, message));
   };
   refused(RunCli({"train", "--robot", "pendulum", "--data", Path("nothing"), "--model", "nn",
                   "--out", Path("m.json")}),
