@@ -85,9 +85,9 @@ TEST_F(PlannerTest, BoundaryConditionsHoldForEveryCandidateInsideAndFarOutside) 
   for (double spread : {1.0, 3.0}) {
     for (const ocp::Task& task : Tasks(300, spread, 11)) {
       for (Planner* p : {&nn, &gp}) {
-        ASSERT_EQ(p->Plan(task), PlanStatus::kOk);
-        EXPECT_LE(p->result().boundary_error, 1e-12);
-        EXPECT_LE(WorstCandidateBoundaryError(*p), 1e-12);
+        ASSERT_EQ(p->Plan(task), PlanStatus::kOk) << test::Describe(task) << " (seed 11)";
+        EXPECT_LE(p->result().boundary_error, 1e-12) << test::Describe(task) << " (seed 11)";
+        EXPECT_LE(WorstCandidateBoundaryError(*p), 1e-12) << test::Describe(task) << " (seed 11)";
       }
     }
   }
