@@ -117,11 +117,11 @@ namespace ecotraj::dynamics {
 namespace {
 
 std::string OneJointUrdf(const std::string& child_link) {
-  return Urdf("<link name=\"base\"/>" + child_link + Joint("j1", "revolute", "base", "l1", kLimit));
+  return Urdf("<link name=\"base\"/>" + child_link + UrdfJoint("j1", "revolute", "base", "l1", kUrdfLimit));
 }
 
 TEST(RobotLoader, RefusesAMalformedInertialInsteadOfDroppingIt) {
-  std::string link = Link("l1");
+  std::string link = UrdfLink("l1");
   link.replace(link.find("value=\"1\""), 9, "value=\"nan\"");
   ExpectError(OneJointUrdf(link), kOneJointActuators, "mass [nan]");
 }
@@ -140,10 +140,10 @@ TEST(RobotLoader, RefusesAJointThatMovesNoInertia) {
 }
 
 TEST(RobotLoader, RefusesDuplicateKeysInTheActuatorFile) {
-  ExpectError(OneJointUrdf(Link("l1")), R"({"format": "ecotraj-actuators", "version": 1,
+  ExpectError(OneJointUrdf(UrdfLink("l1")), R"({"format": "ecotraj-actuators", "version": 1,
       "joints": {"j1": {"r": 1.0, "r": 2.0}}})",
               "key 'r' appears twice in /joints/j1");
-  ExpectError(OneJointUrdf(Link("l1")), R"({"format": "ecotraj-actuators", "version": 1,
+  ExpectError(OneJointUrdf(UrdfLink("l1")), R"({"format": "ecotraj-actuators", "version": 1,
       "version": 1, "joints": {"j1": {"r": 1.0}}})",
               "key 'version' appears twice in the top-level object");
 }
@@ -152,7 +152,7 @@ TEST(RobotLoader, RefusesChainsBeyondTheDocumentedSizes) {
   auto chain = [](int joints) {
     std::string body = "<link name=\"l0\"/>";
     for (int i = 1; i <= joints; ++i) {
-      body += Link("l" + std::to_string(i)) + Joint("j" + std::to_string(i), "continuous",
+      body += UrdfLink("l" + std::to_string(i)) + UrdfJoint("j" + std::to_string(i), "continuous",
                                                     "l" + std::to_string(i - 1),
                                                     "l" + std::to_string(i));
     }
