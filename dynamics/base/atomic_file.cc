@@ -61,6 +61,30 @@ void WriteStraight(const std::string& original, const fs::path& target,
 
 }  // namespace
 
+void CheckWritable(const std::string& path) {
+  if (path.empty()) Fail(path, "the path is empty");
+  const fs::path target = FollowLinks(path);
+  struct stat st {};
+  const bool exists = ::stat(target.c_str(), &st) == 0;
+  if (exists && S_ISDIR(st.st_mode)) Fail(path, "it is a directory");
+  if (exists && !S_ISREG(st.st_mode)) {
+    if (::access(target.c_str(), W_OK) != 0) Fail(path, std::strerror(errno));
+    return;
+  }
+  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (!fs::is_directory(dir)) {
+    Fail(path, "cannot create directory '" + dir.string() + "'" + (ec ? ": " + ec.message() : ""));
+  }
+  const std::string probe =
+      (dir / ("." + target.filename().string() + ".probe." + std::to_string(::getpid()))).string();
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  if (fd < 0) Fail(path, std::strerror(errno));
+  ::close(fd);
+  ::unlink(probe.c_str());
+}
+
 void WriteFileAtomically(const std::string& path, const std::string& content) {
   if (path.empty()) Fail(path, "the path is empty");
   const fs::path target = FollowLinks(path);

@@ -21,4 +21,10 @@ namespace ecotraj {
 /// the reason on failure.
 void WriteFileAtomically(const std::string& path, const std::string& content);
 
+/// Checks, before long work, that WriteFileAtomically(path, ...) can succeed: the path is not a
+/// directory, its (created if missing) directory accepts a new file, and an existing target
+/// that is not a regular file can be opened for writing. Leaves nothing behind except the
+/// created directories. Throws FileError naming the path and the reason.
+void CheckWritable(const std::string& path);
+
 }  // namespace ecotraj

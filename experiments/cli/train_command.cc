@@ -1,11 +1,13 @@
 // ecotraj train: fit a residual regressor (learning/) to a dataset (ocp/dataset.h files).
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <iomanip>
 #include <ostream>
 #include <sstream>
 #include <thread>
 
 #include "ecotraj/dynamics/base/atomic_file.h"
+#include "ecotraj/dynamics/base/format.h"
 #include "ecotraj/experiments/cli/commands.h"
 #include "ecotraj/experiments/cli/parse.h"
 #include "ecotraj/experiments/common/paper_settings.h"
@@ -14,6 +16,23 @@
 
 namespace ecotraj::cli {
 namespace {
+
+// Sizes accepted on the command line (far beyond the paper's 10 x 100-100 networks and 100
+// inducing points; the memory of a model stays bounded).
+constexpr int kMaxMembers = 256;
+constexpr int kMaxHiddenLayers = 16;
+constexpr int kMaxHiddenUnits = 4096;
+constexpr int kMaxInducing = 5000;
+
+// A fit whose error is not finite (e.g. data with huge values) is refused before anything is
+// written.
+void RefuseNonFinite(double train_rmse, double test_rmse) {
+  if (!std::isfinite(train_rmse) || !std::isfinite(test_rmse)) {
+    throw InputError("training gave a non-finite fit (RMSE train " + FormatExact(train_rmse) +
+                     ", test " + FormatExact(test_rmse) +
+                     "): the data may hold huge or non-finite values; no model was written");
+  }
+}
 
 class TrainCommand : public Command {
  public:
@@ -28,19 +47,23 @@ class TrainCommand : public Command {
                      "GP: training rows the hyperparameters are fitted on (seeded subset; 0: all)")
         ->capture_default_str();
     app_->add_option("--out", out_, "model file to write")->required();
-    app_->add_option("--members", members_, "ensemble size (default: the paper's per system)");
-    app_->add_option("--hidden", hidden_, "hidden layer sizes, e.g. 50,50 (default: per system)");
-    app_->add_option("--weight-decay", weight_decay_, "weight decay (default: per system)");
-    app_->add_option("--max-iterations", max_iterations_,
-                     "L-BFGS iterations per member (default: per system)");
-    app_->add_option("--patience", patience_,
-                     "early-stopping patience, 0: off (default: per system)");
-    app_->add_option("--max-samples-per-trajectory", samples_per_trajectory_,
-                     "training rows per trajectory in each member's data term, drawn per member "
-                     "(0: all; default: per system)");
-    app_->add_option("--test-interval", test_interval_,
-                     "iterations between early-stopping evaluations of the test loss "
-                     "(default: per system)");
+    members_opt_ =
+        app_->add_option("--members", members_, "ensemble size (default: the paper's per system)");
+    hidden_opt_ = app_->add_option("--hidden", hidden_,
+                                   "hidden layer sizes, e.g. 50,50 (default: per system)");
+    weight_decay_opt_ =
+        app_->add_option("--weight-decay", weight_decay_, "weight decay (default: per system)");
+    max_iterations_opt_ = app_->add_option("--max-iterations", max_iterations_,
+                                           "L-BFGS iterations per member (default: per system)");
+    patience_opt_ = app_->add_option("--patience", patience_,
+                                     "early-stopping patience, 0: off (default: per system)");
+    samples_opt_ = app_->add_option(
+        "--max-samples-per-trajectory", samples_per_trajectory_,
+        "training rows per trajectory in each member's data term, drawn per member "
+        "(0: all; default: per system)");
+    test_interval_opt_ = app_->add_option(
+        "--test-interval", test_interval_,
+        "iterations between early-stopping evaluations of the test loss (default: per system)");
     app_->add_option("--split", split_, "sample (the paper's 80/20) | trajectory")
         ->capture_default_str();
     app_->add_option("--seed", options_.seed, "seed of the split and the first member")
@@ -59,6 +82,37 @@ class TrainCommand : public Command {
     const learning::TargetKind kind = (model_ == "nn" || model_ == "gp")
                                           ? learning::TargetKind::kResidual
                                           : learning::TargetKind::kNaive;
+    // Every option is checked, and the output is known to be writable, before any work.
+    auto given = [](const CLI::Option* o) { return o->count() > 0; };
+    if (given(members_opt_) && (members_ < 1 || members_ > kMaxMembers)) {
+      throw InputError("--members = " + std::to_string(members_) + " must be in [1, " +
+                       std::to_string(kMaxMembers) + "]");
+    }
+    if (given(weight_decay_opt_) && !(std::isfinite(weight_decay_) && weight_decay_ >= 0.0)) {
+      throw InputError("--weight-decay must be finite and >= 0");
+    }
+    if (given(max_iterations_opt_) && max_iterations_ < 1) {
+      throw InputError("--max-iterations must be >= 1");
+    }
+    if (given(patience_opt_) && patience_ < 0) throw InputError("--patience must be >= 0");
+    if (given(samples_opt_) && samples_per_trajectory_ < 0) {
+      throw InputError("--max-samples-per-trajectory must be >= 0");
+    }
+    if (given(test_interval_opt_) && test_interval_ < 1) {
+      throw InputError("--test-interval must be >= 1");
+    }
+    if (given(hidden_opt_) && hidden_.empty()) throw InputError("--hidden is empty");
+    if (threads_ < 1) throw InputError("--threads must be >= 1");
+    if (gp_options_.hyperparameter_rows < 0) throw InputError("--gp-rows must be >= 0");
+    if (gp_options_.inducing < 1 || gp_options_.inducing > kMaxInducing) {
+      throw InputError("--inducing must be in [1, " + std::to_string(kMaxInducing) + "]");
+    }
+    if (split_ != "sample" && split_ != "trajectory") {
+      throw InputError("--split '" + split_ + "' is not sample or trajectory");
+    }
+    CheckWritable(out_);
+    if (!curves_.empty()) CheckWritable(curves_);
+
     const learning::ResidualDataset data = learning::LoadResidualDataset(data_);
     if (data.robot != robot_) {
       throw InputError("the dataset in '" + data_ + "' is for the " + data.robot + ", not the " +
@@ -68,36 +122,33 @@ class TrainCommand : public Command {
     if (!hidden_.empty()) {
       d.hidden.clear();
       const Eigen::VectorXd h = ParseVector(hidden_, "--hidden");
+      if (h.size() > kMaxHiddenLayers) {
+        throw InputError("--hidden has " + std::to_string(h.size()) + " layers, at most " +
+                         std::to_string(kMaxHiddenLayers) + " are accepted");
+      }
       for (int k = 0; k < h.size(); ++k) {
-        if (h(k) < 1 || h(k) != std::floor(h(k)))
-          throw InputError("--hidden sizes must be integers >= 1");
+        if (!(h(k) >= 1 && h(k) <= kMaxHiddenUnits) || h(k) != std::floor(h(k))) {
+          throw InputError("--hidden sizes must be integers in [1, " +
+                           std::to_string(kMaxHiddenUnits) + "]");
+        }
         d.hidden.push_back(static_cast<int>(h(k)));
       }
     }
-    if (members_ > 0) d.members = members_;
-    if (weight_decay_ >= 0) d.weight_decay = weight_decay_;
-    if (max_iterations_ >= 0) d.max_iterations = max_iterations_;
-    if (patience_ >= 0) d.patience = patience_;
-    if (samples_per_trajectory_ >= 0) d.samples_per_trajectory = samples_per_trajectory_;
-    if (test_interval_ >= 0) d.test_interval = test_interval_;
-    if (d.test_interval < 1) throw InputError("--test-interval must be >= 1");
-    if (threads_ < 1) throw InputError("--threads must be >= 1");
-    if (gp_options_.hyperparameter_rows < 0) throw InputError("--gp-rows must be >= 0");
-    if (d.max_iterations < 1) throw InputError("--max-iterations must be >= 1");
+    if (given(members_opt_)) d.members = members_;
+    if (given(weight_decay_opt_)) d.weight_decay = weight_decay_;
+    if (given(max_iterations_opt_)) d.max_iterations = max_iterations_;
+    if (given(patience_opt_)) d.patience = patience_;
+    if (given(samples_opt_)) d.samples_per_trajectory = samples_per_trajectory_;
+    if (given(test_interval_opt_)) d.test_interval = test_interval_;
     learning::NnTrainOptions options = options_;
     options.weight_decay = d.weight_decay;
     options.max_iterations = d.max_iterations;
     options.patience = d.patience;
     options.max_samples_per_trajectory = d.samples_per_trajectory;
     options.test_interval = d.test_interval;
-    learning::Split split;
-    if (split_ == "sample") {
-      split = learning::SplitBySample(data.size(), 0.2, options.seed);
-    } else if (split_ == "trajectory") {
-      split = learning::SplitByTrajectory(data.trajectory, 0.2, options.seed);
-    } else {
-      throw InputError("--split '" + split_ + "' is not sample or trajectory");
-    }
+    const learning::Split split =
+        split_ == "sample" ? learning::SplitBySample(data.size(), 0.2, options.seed)
+                           : learning::SplitByTrajectory(data.trajectory, 0.2, options.seed);
     const learning::ResidualDataset train = data.Subset(split.train),
                                     test = data.Subset(split.test);
     const Eigen::MatrixXd& target =
@@ -108,9 +159,11 @@ class TrainCommand : public Command {
       learning::GpRegressor regressor;
       learning::GpTrainOptions gp_options = gp_options_;
       gp_options.seed = options.seed;
-      gp_options.max_iterations = std::min(max_iterations_ >= 0 ? max_iterations_ : 2000, 1000);
+      gp_options.max_iterations =
+          std::min(given(max_iterations_opt_) ? max_iterations_ : 2000, 1000);
       const learning::GpTrainReport report =
           learning::TrainGp(&regressor, kind, train, test, gp_options);
+      RefuseNonFinite(report.train_rmse, report.test_rmse);
       learning::SaveGp(regressor, out_);
       out << std::setprecision(4) << data.system << " " << model_ << ": one sparse GP per joint, "
           << std::min<int>(gp_options.inducing, train.size()) << " inducing points, "
@@ -132,6 +185,7 @@ class TrainCommand : public Command {
     learning::NnEnsemble ensemble;
     const learning::EnsembleTrainReport report = learning::TrainEnsemble(
         &ensemble, kind, d.hidden, d.members, train, test, options, threads_);
+    RefuseNonFinite(report.train_rmse, report.test_rmse);
     learning::SaveEnsemble(ensemble, out_);
     if (!curves_.empty()) {
       std::ostringstream csv;
@@ -169,9 +223,12 @@ class TrainCommand : public Command {
  private:
   CLI::App* app_ = nullptr;
   std::string robot_, data_, model_, out_, hidden_, curves_, split_ = "sample";
-  int members_ = 0, max_iterations_ = -1, patience_ = -1, samples_per_trajectory_ = -1,
-      test_interval_ = -1;
-  double weight_decay_ = -1.0;
+  int members_ = 0, max_iterations_ = 0, patience_ = 0, samples_per_trajectory_ = 0,
+      test_interval_ = 0;
+  double weight_decay_ = 0.0;
+  CLI::Option *members_opt_ = nullptr, *hidden_opt_ = nullptr, *weight_decay_opt_ = nullptr,
+              *max_iterations_opt_ = nullptr, *patience_opt_ = nullptr, *samples_opt_ = nullptr,
+              *test_interval_opt_ = nullptr;
   learning::NnTrainOptions options_;
   learning::GpTrainOptions gp_options_;
   int threads_ = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));

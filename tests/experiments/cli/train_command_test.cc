@@ -203,8 +203,27 @@ TEST_F(CliTrain, RefusesBadInput) {
   refused(RunCli({"train", "--robot", "scara", "--data", Data(), "--model", "nn", "--out",
                   Path("m.json")}),
           "is for the pendulum, not the scara");
-  refused(Train("nn", "m.json", {"--hidden", "8,0"}), "--hidden sizes must be integers >= 1");
-  refused(Train("nn", "m.json", {"--hidden", "8.5"}), "--hidden sizes must be integers >= 1");
+  refused(Train("nn", "m.json", {"--hidden", "8,0"}),
+          "--hidden sizes must be integers in [1, 4096]");
+  refused(Train("nn", "m.json", {"--hidden", "8.5"}),
+          "--hidden sizes must be integers in [1, 4096]");
+  refused(Train("nn", "m.json", {"--hidden", "1e9"}),
+          "--hidden sizes must be integers in [1, 4096]");
+  refused(Train("nn", "m.json", {"--hidden", ""}), "--hidden is empty");
+  refused(Train("nn", "m.json", {"--members", "0"}), "--members = 0 must be in [1, 256]");
+  refused(Train("nn", "m.json", {"--members", "-1"}), "--members = -1 must be in [1, 256]");
+  refused(Train("nn", "m.json", {"--weight-decay", "nan"}), "--weight-decay must be finite");
+  refused(Train("nn", "m.json", {"--weight-decay", "-1"}), "--weight-decay must be finite");
+  refused(Train("nn", "m.json", {"--patience=-5"}), "--patience must be >= 0");
+  refused(Train("nn", "m.json", {"--test-interval=-3"}), "--test-interval must be >= 1");
+  refused(Train("nn", "m.json", {"--max-samples-per-trajectory=-2"}),
+          "--max-samples-per-trajectory must be >= 0");
+  refused(Train("gp", "m.json", {"--inducing", "0"}), "--inducing must be in [1, 5000]");
+  // An unwritable output is found before training: the message names it and no model is made.
+  test::WriteBytes(Path("a_file"), "x");
+  const Result unwritable = Train("nn", "a_file/m.json", {});
+  refused(unwritable, "cannot write '" + Path("a_file/m.json"));
+  EXPECT_EQ(unwritable.out.find("training time"), std::string::npos) << unwritable.out;
   refused(Train("nn", "m.json", {"--threads", "0"}), "--threads must be >= 1");
   refused(Train("nn", "m.json", {"--max-iterations", "0"}), "--max-iterations must be >= 1");
   refused(Train("nn", "m.json", {"--test-interval", "0"}), "--test-interval must be >= 1");
