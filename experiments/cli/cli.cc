@@ -19,6 +19,29 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   commands.push_back(AddPlanCommand(app));
   commands.push_back(AddReproduceCommand(app));
 
+  // Clearer words than CLI11's for two common slips: an unknown command (CLI11 says "A subcommand
+  // is required") and "--opt=" with nothing after the '=' (CLI11 then takes the next argument,
+  // or reports a different option as missing).
+  if (!args.empty() && !args.front().empty() && args.front()[0] != '-') {
+    bool known = false;
+    std::string names;
+    for (const auto& command : commands) {
+      known = known || command->app()->get_name() == args.front();
+      names += (names.empty() ? "" : ", ") + command->app()->get_name();
+    }
+    if (!known) {
+      err << "error: unknown command '" << args.front() << "'; the commands are " << names
+          << " (ecotraj --help)\n";
+      return 2;
+    }
+  }
+  for (const std::string& a : args) {
+    if (a.size() > 3 && a.compare(0, 2, "--") == 0 && a.back() == '=') {
+      err << "error: " << a << " has no value after the '='\n";
+      return 2;
+    }
+  }
+
   std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 consumes from the back
   try {
     app.parse(reversed);

@@ -25,6 +25,10 @@ Eigen::VectorXd ParseVector(const std::string& text, const std::string& what) {
       throw InputError(what + " entry " + std::to_string(index) + " ('" + item +
                        "') is not a number");
     }
+    if (errno == ERANGE && std::isfinite(x)) {
+      throw InputError(what + " entry " + std::to_string(index) + " ('" + item +
+                       "') is too small to be represented as a double (underflow)");
+    }
     if (!std::isfinite(x) || errno == ERANGE) {
       throw InputError(what + " entry " + std::to_string(index) + " ('" + item +
                        "') is not finite");

@@ -8,3 +8,4 @@ ecotraj_add_test(solve_command_test SOURCES solve_command_test.cc
                  LIBS ecotraj::cli ecotraj::dynamics nlohmann_json::nlohmann_json)
 ecotraj_add_test(train_command_test SOURCES train_command_test.cc
                  LIBS ecotraj::cli ecotraj::learning nlohmann_json::nlohmann_json)
+ecotraj_add_test(cli_test SOURCES cli_test.cc LIBS ecotraj::cli)
