@@ -54,6 +54,8 @@ const char* StatusName(OracleSolution::Status status) {
       return "no_convergence";
     case OracleSolution::Status::kFailed:
       return "failed";
+    case OracleSolution::Status::kVerificationFailed:
+      return "verification_failed";
   }
   return "unknown";
 }
@@ -181,8 +183,13 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
   trajectory->SetFreeCoefficients(x);
   solution.energy = EvaluateEnergy(model, *trajectory, options_.energy);
   if (options_.verify) {
-    solution.verification = VerifyBySimulation(robot_, *trajectory, options_.verification);
+    solution.verification =
+        VerifyBySimulation(robot_, *trajectory, options_.verification, solution.energy.energy_j);
     solution.verified = true;
+    if (solution.status == OracleSolution::Status::kConverged && !solution.verification.passed) {
+      solution.status = OracleSolution::Status::kVerificationFailed;
+      solution.message = "verification failed: " + solution.verification.failure;
+    }
   }
   return solution;
 }

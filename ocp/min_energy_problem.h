@@ -63,9 +63,11 @@ struct OracleOptions {
 
 struct OracleSolution {
   enum class Status {
-    kConverged,      ///< Ceres met a convergence tolerance
-    kNoConvergence,  ///< iteration or time budget exhausted: not an optimum
-    kFailed          ///< numerical failure (e.g. non-finite torques)
+    kConverged,           ///< Ceres met a convergence tolerance
+    kNoConvergence,       ///< iteration or time budget exhausted: not an optimum
+    kFailed,              ///< numerical failure (e.g. non-finite torques)
+    kVerificationFailed,  ///< Ceres converged but the simulation check did not pass
+                          ///< (verifier.h): the result is not a trajectory to trust
   };
   Status status = Status::kFailed;
   std::string message;      ///< Ceres' termination message, or why it failed
@@ -79,6 +81,7 @@ struct OracleSolution {
   bool verified = false;      ///< `verification` was computed (OracleOptions::verify)
   Verification verification;  ///< the CVODES re-simulation of the solution
 
+  /// Converged and, when verification was on, verified: the only status to trust.
   bool converged() const { return status == Status::kConverged; }
   /// (prior_energy - energy) / |prior_energy|: 1 - energy / prior_energy for the usual positive
   /// prior energy, and still positive when the optimum regenerates more than the prior does.

@@ -53,6 +53,12 @@ bool VerificationOptions::IsValid(std::string* error) const {
   if (max_steps < 1) {
     return fail("VerificationOptions.max_steps = " + std::to_string(max_steps) + " must be >= 1");
   }
+  if (!(std::isfinite(window_s) && window_s > 0.0)) {
+    return fail("VerificationOptions.window_s must be finite and > 0");
+  }
+  for (double tol : {position_tolerance_rad, velocity_tolerance_rad_s, energy_tolerance}) {
+    if (!(tol >= 0.0)) return fail("VerificationOptions tolerances must be >= 0");
+  }
   return true;
 }
 
@@ -261,8 +267,157 @@ std::string FlagName(int flag) {
 
 }  // namespace
 
+namespace {
+
+// One CVODES integrator reused for every replay of a verification (CVodeReInit between them).
+class Replayer {
+ public:
+  Replayer(Simulation* sim, const VerificationOptions& options) : sim_(sim), options_(options) {}
+
+  // The outcome of one replay from t0 (state x0) to t1.
+  struct Outcome {
+    bool ok = false;
+    std::string message;  // why not ok
+    double t_reached = 0.0;
+    double max_deviation = 0;  // over the samples of [t0, t1]
+    double end_position_error = std::numeric_limits<double>::infinity();
+    double end_velocity_error = std::numeric_limits<double>::infinity();
+    double energy_j = std::numeric_limits<double>::quiet_NaN();
+    long steps = 0;
+  };
+
+  Outcome Run(double t0, double t1, const Eigen::VectorXd& x0, int samples) {
+    Outcome out;
+    out.t_reached = t0;
+    const int n = sim_->n();
+    auto failure = [&](const std::string& what, int flag) {
+      out.ok = false;
+      out.message = what + " returned " + FlagName(flag) +
+                    " at t = " + FormatDouble(out.t_reached) + " s (window ends at " +
+                    FormatDouble(t1) + " s)";
+      if (!sim_->error().empty()) out.message += "; " + sim_->error();
+      if (!cvodes_error_.empty()) out.message += "; " + cvodes_error_;
+      out.end_position_error = out.end_velocity_error = std::numeric_limits<double>::infinity();
+      out.energy_j = std::numeric_limits<double>::quiet_NaN();
+      return out;
+    };
+    if (!setup_error_.empty() || (!mem_ && !Setup(n))) {
+      out.message = "CVODES setup failed: " + setup_error_;
+      return out;
+    }
+    double* x = N_VGetArrayPointer(y_.get());
+    for (int i = 0; i < 2 * n; ++i) x[i] = x0(i);
+    N_VGetArrayPointer(yq_.get())[0] = 0.0;
+    int flag;
+    if (!initialised_) {
+      if ((flag = CVodeInit(mem_.get(), StateRhsCallback, t0, y_.get())) < 0)
+        return failure("CVodeInit", flag);
+      if ((flag = CVodeSetUserData(mem_.get(), sim_)) < 0) return failure("CVodeSetUserData", flag);
+      flag =
+          CVodeSStolerances(mem_.get(), options_.relative_tolerance, options_.absolute_tolerance);
+      if (flag < 0) return failure("CVodeSStolerances", flag);
+      if ((flag = CVodeSetLinearSolver(mem_.get(), linear_solver_.get(), jac_.get())) < 0)
+        return failure("CVodeSetLinearSolver", flag);
+      if ((flag = CVodeQuadInit(mem_.get(), QuadratureRhsCallback, yq_.get())) < 0)
+        return failure("CVodeQuadInit", flag);
+      flag = CVodeQuadSStolerances(mem_.get(), options_.relative_tolerance,
+                                   options_.absolute_tolerance);
+      if (flag < 0) return failure("CVodeQuadSStolerances", flag);
+      if ((flag = CVodeSetQuadErrCon(mem_.get(), SUNTRUE)) < 0)
+        return failure("CVodeSetQuadErrCon", flag);
+      initialised_ = true;
+    } else {
+      if ((flag = CVodeReInit(mem_.get(), t0, y_.get())) < 0) return failure("CVodeReInit", flag);
+      if ((flag = CVodeQuadReInit(mem_.get(), yq_.get())) < 0)
+        return failure("CVodeQuadReInit", flag);
+    }
+    if ((flag = CVodeSetStopTime(mem_.get(), t1)) < 0) return failure("CVodeSetStopTime", flag);
+
+    for (int k = 1; k <= samples; ++k) {
+      const double t_out = (k == samples) ? t1 : t0 + (t1 - t0) * static_cast<double>(k) / samples;
+      // max_steps is a budget for the whole replay; CVodeSetMaxNumSteps counts per CVode call.
+      long steps = 0;
+      CVodeGetNumSteps(mem_.get(), &steps);
+      out.steps = steps;
+      const long remaining = options_.max_steps - steps;
+      if (remaining < 1) {
+        return failure("CVode (step budget max_steps exhausted)", CV_TOO_MUCH_WORK);
+      }
+      if ((flag = CVodeSetMaxNumSteps(mem_.get(), remaining)) < 0)
+        return failure("CVodeSetMaxNumSteps", flag);
+      double t_ret = out.t_reached;
+      flag = CVode(mem_.get(), t_out, y_.get(), &t_ret, CV_NORMAL);
+      CVodeGetNumSteps(mem_.get(), &steps);
+      out.steps = steps;
+      out.t_reached = t_ret;
+      if (flag < 0) return failure("CVode", flag);
+      sim_->EvaluatePlan(t_out);
+      for (int i = 0; i < n; ++i) {
+        const double dev = std::abs(x[i] - sim_->q_plan()(i));
+        out.max_deviation = std::max(
+            out.max_deviation, std::isnan(dev) ? std::numeric_limits<double>::infinity() : dev);
+      }
+    }
+    // At t1: the errors against the plan (q_plan / v_plan hold the plan at t1).
+    out.end_position_error = out.end_velocity_error = 0.0;
+    for (int i = 0; i < n; ++i) {
+      out.end_position_error = std::max(out.end_position_error, std::abs(x[i] - sim_->q_plan()(i)));
+      out.end_velocity_error =
+          std::max(out.end_velocity_error, std::abs(x[n + i] - sim_->v_plan()(i)));
+    }
+    double t_quad = 0.0;
+    if ((flag = CVodeGetQuad(mem_.get(), &t_quad, yq_.get())) < 0)
+      return failure("CVodeGetQuad", flag);
+    out.energy_j = N_VGetArrayPointer(yq_.get())[0];
+    bool finite = std::isfinite(out.energy_j);
+    for (int i = 0; i < 2 * n; ++i) finite = finite && std::isfinite(x[i]);
+    if (!finite) {
+      out.message = "the simulated state or energy at t = " + FormatDouble(t1) + " s is not finite";
+      out.end_position_error = out.end_velocity_error = std::numeric_limits<double>::infinity();
+      return out;
+    }
+    out.ok = true;
+    return out;
+  }
+
+ private:
+  bool Setup(int n) {
+    SUNContext raw_ctx = nullptr;
+    if (SUNContext_Create(nullptr, &raw_ctx) != 0 || raw_ctx == nullptr) {
+      setup_error_ = "SUNContext_Create";
+      return false;
+    }
+    ctx_.reset(raw_ctx);
+    y_.reset(N_VNew_Serial(2 * n, ctx_.get()));
+    yq_.reset(N_VNew_Serial(1, ctx_.get()));
+    if (!y_ || !yq_) return setup_error_ = "N_VNew_Serial", false;
+    jac_.reset(SUNDenseMatrix(2 * n, 2 * n, ctx_.get()));
+    if (!jac_) return setup_error_ = "SUNDenseMatrix", false;
+    linear_solver_.reset(SUNLinSol_Dense(y_.get(), jac_.get(), ctx_.get()));
+    if (!linear_solver_) return setup_error_ = "SUNLinSol_Dense", false;
+    mem_.reset(CVodeCreate(CV_BDF, ctx_.get()));
+    if (!mem_) return setup_error_ = "CVodeCreate", false;
+    CVodeSetErrHandlerFn(mem_.get(), ErrorHandler, &cvodes_error_);
+    return true;
+  }
+
+  Simulation* sim_;
+  const VerificationOptions& options_;
+  std::string setup_error_, cvodes_error_;
+  bool initialised_ = false;
+  // Construction order = the order the SUNDIALS objects reference each other; members are
+  // destroyed in reverse, the integrator first and the context last.
+  ContextPtr ctx_;
+  VectorPtr y_, yq_;
+  MatrixPtr jac_;
+  LinearSolverPtr linear_solver_;
+  CvodePtr mem_;
+};
+
+}  // namespace
+
 Verification VerifyBySimulation(const dynamics::Robot& robot, const Trajectory& planned,
-                                const VerificationOptions& options) {
+                                const VerificationOptions& options, double planned_energy_j) {
   const int n = robot.model.nv();
   if (planned.nv() != n) {
     throw InvalidArgument("VerifyBySimulation: planned.nv() = " + std::to_string(planned.nv()) +
@@ -290,123 +445,71 @@ Verification VerifyBySimulation(const dynamics::Robot& robot, const Trajectory& 
                           " must be finite and > 0");
   }
 
-  Verification result;
   Simulation sim(robot, planned);
-  std::string cvodes_error;
-  double t_reached = 0.0;
-
-  auto failure = [&](const std::string& what, int flag) {
-    result.integrated = false;
-    result.message = what + " returned " + FlagName(flag) + " at t = " + FormatDouble(t_reached) +
-                     " s (tf = " + FormatDouble(tf) + " s)";
-    if (!sim.error().empty()) result.message += "; " + sim.error();
-    if (!cvodes_error.empty()) result.message += "; " + cvodes_error;
-    // tf was not reached: nothing about the end of the motion is known.
-    result.terminal_position_error = std::numeric_limits<double>::infinity();
-    result.terminal_velocity_error = std::numeric_limits<double>::infinity();
-    result.energy_j = std::numeric_limits<double>::quiet_NaN();
-    return result;
-  };
-  auto setup_failure = [&](const std::string& what) {
-    result.integrated = false;
-    result.message = "CVODES setup failed: " + what;
-    result.terminal_position_error = std::numeric_limits<double>::infinity();
-    result.terminal_velocity_error = std::numeric_limits<double>::infinity();
-    result.energy_j = std::numeric_limits<double>::quiet_NaN();
-    return result;
+  Replayer replayer(&sim, options);
+  auto planned_state = [&](double t) {
+    sim.EvaluatePlan(t);
+    Eigen::VectorXd x(2 * n);
+    x << sim.q_plan(), sim.v_plan();
+    return x;
   };
 
-  SUNContext raw_ctx = nullptr;
-  if (SUNContext_Create(nullptr, &raw_ctx) != 0 || raw_ctx == nullptr) {
-    return setup_failure("SUNContext_Create");
-  }
-  const ContextPtr ctx(raw_ctx);
-  const VectorPtr y(N_VNew_Serial(2 * n, ctx.get()));
-  const VectorPtr yq(N_VNew_Serial(1, ctx.get()));
-  if (!y || !yq) return setup_failure("N_VNew_Serial");
-  const MatrixPtr jac(SUNDenseMatrix(2 * n, 2 * n, ctx.get()));
-  if (!jac) return setup_failure("SUNDenseMatrix");
-  const LinearSolverPtr linear_solver(SUNLinSol_Dense(y.get(), jac.get(), ctx.get()));
-  if (!linear_solver) return setup_failure("SUNLinSol_Dense");
-  const CvodePtr mem(CVodeCreate(CV_BDF, ctx.get()));
-  if (!mem) return setup_failure("CVodeCreate");
-  CVodeSetErrHandlerFn(mem.get(), ErrorHandler, &cvodes_error);
+  // Open loop from x(0) = (q_plan(0), 0): the motion starts at rest where the plan starts.
+  Eigen::VectorXd x0 = planned_state(0.0);
+  x0.tail(n).setZero();
+  const Replayer::Outcome open = replayer.Run(0.0, tf, x0, options.deviation_samples);
+  Verification result;
+  result.integrated = open.ok;
+  result.message = open.message;
+  result.terminal_position_error = open.end_position_error;
+  result.terminal_velocity_error = open.end_velocity_error;
+  result.max_deviation = open.max_deviation;
+  result.energy_j = open.energy_j;
+  result.steps = open.steps;
 
-  // x(0) = (q_plan(0), 0): the motion starts at rest where the plan starts.
-  double* x = N_VGetArrayPointer(y.get());
-  sim.EvaluatePlan(0.0);
-  for (int i = 0; i < n; ++i) {
-    x[i] = sim.q_plan()(i);
-    x[n + i] = 0.0;
-  }
-  N_VGetArrayPointer(yq.get())[0] = 0.0;
-
-  int flag = CVodeInit(mem.get(), StateRhsCallback, 0.0, y.get());
-  if (flag < 0) return failure("CVodeInit", flag);
-  if ((flag = CVodeSetUserData(mem.get(), &sim)) < 0) return failure("CVodeSetUserData", flag);
-  flag = CVodeSStolerances(mem.get(), options.relative_tolerance, options.absolute_tolerance);
-  if (flag < 0) return failure("CVodeSStolerances", flag);
-  flag = CVodeSetLinearSolver(mem.get(), linear_solver.get(), jac.get());
-  if (flag < 0) return failure("CVodeSetLinearSolver", flag);
-  if ((flag = CVodeQuadInit(mem.get(), QuadratureRhsCallback, yq.get())) < 0) {
-    return failure("CVodeQuadInit", flag);
-  }
-  flag = CVodeQuadSStolerances(mem.get(), options.relative_tolerance, options.absolute_tolerance);
-  if (flag < 0) return failure("CVodeQuadSStolerances", flag);
-  if ((flag = CVodeSetQuadErrCon(mem.get(), SUNTRUE)) < 0) {
-    return failure("CVodeSetQuadErrCon", flag);
-  }
-  if ((flag = CVodeSetStopTime(mem.get(), tf)) < 0) return failure("CVodeSetStopTime", flag);
-
-  const int samples = options.deviation_samples;
-  for (int k = 1; k <= samples; ++k) {
-    const double t_out = (k == samples) ? tf : tf * static_cast<double>(k) / samples;
-    // max_steps is a budget for the whole horizon; CVodeSetMaxNumSteps counts per CVode call.
-    long steps = 0;
-    CVodeGetNumSteps(mem.get(), &steps);
-    result.steps = steps;
-    const long remaining = options.max_steps - steps;
-    if (remaining < 1) return failure("CVode (step budget max_steps exhausted)", CV_TOO_MUCH_WORK);
-    if ((flag = CVodeSetMaxNumSteps(mem.get(), remaining)) < 0) {
-      return failure("CVodeSetMaxNumSteps", flag);
-    }
-    double t_ret = t_reached;
-    flag = CVode(mem.get(), t_out, y.get(), &t_ret, CV_NORMAL);
-    CVodeGetNumSteps(mem.get(), &steps);
-    result.steps = steps;
-    t_reached = t_ret;
-    if (flag < 0) return failure("CVode", flag);
-
-    sim.EvaluatePlan(t_out);
-    for (int i = 0; i < n; ++i) {
-      const double dev = std::abs(x[i] - sim.q_plan()(i));
-      result.max_deviation = std::max(
-          result.max_deviation, std::isnan(dev) ? std::numeric_limits<double>::infinity() : dev);
+  // Windowed: equal windows of at most window_s, each from the planned state at its start.
+  const int windows = std::max(1, static_cast<int>(std::ceil(tf / options.window_s - 1e-9)));
+  result.windows = windows;
+  if (windows == 1) {
+    result.window_position_error = open.end_position_error;
+    result.window_velocity_error = open.end_velocity_error;
+    result.windowed_energy_j = open.energy_j;
+    if (!open.ok) result.failure = "the replay failed: " + open.message;
+  } else {
+    const int samples = std::max(1, options.deviation_samples / windows);
+    for (int w = 0; w < windows && result.failure.empty(); ++w) {
+      const double t0 = tf * w / windows, t1 = w + 1 == windows ? tf : tf * (w + 1) / windows;
+      const Replayer::Outcome o = replayer.Run(t0, t1, planned_state(t0), samples);
+      if (!o.ok) {
+        result.failure = "window " + std::to_string(w + 1) + " of " + std::to_string(windows) +
+                         " failed: " + o.message;
+        result.window_position_error = result.window_velocity_error =
+            std::numeric_limits<double>::infinity();
+        result.windowed_energy_j = std::numeric_limits<double>::quiet_NaN();
+        break;
+      }
+      result.window_position_error = std::max(result.window_position_error, o.end_position_error);
+      result.window_velocity_error = std::max(result.window_velocity_error, o.end_velocity_error);
+      result.windowed_energy_j += o.energy_j;
     }
   }
-
-  // At tf: terminal errors against the plan (q_plan_ / v_plan_ hold the plan at tf).
-  for (int i = 0; i < n; ++i) {
-    result.terminal_position_error =
-        std::max(result.terminal_position_error, std::abs(x[i] - sim.q_plan()(i)));
-    result.terminal_velocity_error =
-        std::max(result.terminal_velocity_error, std::abs(x[n + i] - sim.v_plan()(i)));
+  if (result.failure.empty()) {
+    if (!(result.window_position_error <= options.position_tolerance_rad)) {
+      result.failure = "the replay ends " + FormatDouble(result.window_position_error) +
+                       " rad from the plan (tolerance " +
+                       FormatDouble(options.position_tolerance_rad) + " rad)";
+    } else if (!(result.window_velocity_error <= options.velocity_tolerance_rad_s)) {
+      result.failure = "the replay ends " + FormatDouble(result.window_velocity_error) +
+                       " rad/s from the plan's velocity (tolerance " +
+                       FormatDouble(options.velocity_tolerance_rad_s) + " rad/s)";
+    } else if (std::isfinite(planned_energy_j) &&
+               !(std::abs(result.windowed_energy_j - planned_energy_j) <=
+                 options.energy_tolerance * std::max(1.0, std::abs(planned_energy_j)))) {
+      result.failure = "the simulated energy " + FormatDouble(result.windowed_energy_j) +
+                       " J differs from the planned " + FormatDouble(planned_energy_j) + " J";
+    }
   }
-  double t_quad = 0.0;
-  if ((flag = CVodeGetQuad(mem.get(), &t_quad, yq.get())) < 0) {
-    return failure("CVodeGetQuad", flag);
-  }
-  result.energy_j = N_VGetArrayPointer(yq.get())[0];
-
-  bool finite = std::isfinite(result.energy_j);
-  for (int i = 0; i < 2 * n; ++i) finite = finite && std::isfinite(x[i]);
-  if (!finite) {
-    result.integrated = false;
-    result.message =
-        "the simulated state or energy at tf = " + FormatDouble(tf) + " s is not finite";
-    return result;
-  }
-  result.integrated = true;
+  result.passed = result.failure.empty();
   return result;
 }
 

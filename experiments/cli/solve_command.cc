@@ -56,8 +56,8 @@ class SolveCommand : public Command {
     if (!out_csv_.empty()) {
       const std::string note = !s.converged() ? std::string("not an optimum: ") +
                                                     ocp::StatusName(s.status) + ": " + s.message
-                               : !ver.integrated ? "verification failed: " + ver.message
-                                                 : "";
+                               : !ver.passed ? "verification failed: " + ver.failure
+                                             : "";
       WriteFileAtomically(out_csv_, TrajectoryCsv(robot.model, *s.trajectory, rate_hz_, note));
     }
     if (json_) {
@@ -77,11 +77,17 @@ class SolveCommand : public Command {
       j["resolution"] = {{"degree", options_.degree},
                          {"segments", options_.segments},
                          {"knot_grading", options_.knot_grading}};
-      j["verification"] = {{"integrated", ver.integrated},
+      j["verification"] = {{"passed", ver.passed},
+                           {"windows", ver.windows},
+                           {"window_position_error", ver.window_position_error},
+                           {"window_velocity_error", ver.window_velocity_error},
+                           {"windowed_energy_j", ver.windowed_energy_j},
+                           {"integrated", ver.integrated},
                            {"terminal_position_error", ver.terminal_position_error},
                            {"terminal_velocity_error", ver.terminal_velocity_error},
                            {"max_deviation", ver.max_deviation},
                            {"energy_j", ver.energy_j}};
+      if (!ver.passed) j["verification"]["failure"] = ver.failure;
       if (!ver.integrated) j["verification"]["message"] = ver.message;
       out << j.dump(2) << "\n";
     } else {
@@ -90,19 +96,22 @@ class SolveCommand : public Command {
           << " iterations in " << s.solve_time_s * 1e3 << " ms\n"
           << "  energy " << s.energy.energy_j << " J, cubic prior " << s.prior_energy.energy_j
           << " J, saving " << 100.0 * s.saving() << " %\n"
-          << "  verification: terminal position error " << ver.terminal_position_error
+          << "  verification " << (ver.passed ? "passed" : "FAILED") << " (" << ver.windows
+          << (ver.windows == 1 ? " window" : " windows") << "): end error "
+          << ver.window_position_error << " rad, " << ver.window_velocity_error
+          << " rad/s, simulated energy " << ver.windowed_energy_j << " J\n"
+          << "  open-loop replay: terminal position error " << ver.terminal_position_error
           << " rad, velocity error " << ver.terminal_velocity_error << " rad/s, max deviation "
           << ver.max_deviation << " rad, simulated energy " << ver.energy_j << " J\n";
       if (!s.converged()) out << "  NOT an optimum: " << s.message << "\n";
       if (!out_csv_.empty()) out << "  trajectory written to " << out_csv_ << "\n";
     }
     if (!s.converged()) {
-      err << "error: the solve did not converge (" << ocp::StatusName(s.status)
-          << "): " << s.message << "\n";
+      err << "error: not an optimum (" << ocp::StatusName(s.status) << "): " << s.message << "\n";
       return 3;
     }
-    if (!ver.integrated) {
-      err << "error: verification failed: " << ver.message << "\n";
+    if (!ver.passed) {
+      err << "error: verification failed: " << ver.failure << "\n";
       return 3;
     }
     return 0;

@@ -15,6 +15,7 @@
 #include "ecotraj/dynamics/power.h"
 #include "ecotraj/dynamics/rnea.h"
 #include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/ocp/min_energy_problem.h"
 #include "ecotraj/ocp/prior.h"
 #include "tests/common/robots.h"
 
@@ -150,6 +151,16 @@ TEST(VerifyBySimulation, CubicPlansOfShippedRobotsAreReproduced) {
     EXPECT_GT(r.steps, 0);
     const double reference = ReferenceEnergy(robot, plan);
     EXPECT_NEAR(r.energy_j, reference, 1e-6 * std::abs(reference));
+    // The windowed replay: windows of at most 1 s, and it passes against the plan's energy.
+    EXPECT_EQ(r.windows, static_cast<int>(std::ceil(c.tf / VerificationOptions{}.window_s)));
+    EXPECT_TRUE(r.passed) << r.failure;
+    EXPECT_LE(r.window_position_error, c.tolerance);
+    const Verification with_energy = VerifyBySimulation(robot, plan, {}, reference);
+    EXPECT_TRUE(with_energy.passed) << with_energy.failure;
+    const Verification wrong_energy = VerifyBySimulation(robot, plan, {}, 1.01 * reference);
+    EXPECT_FALSE(wrong_energy.passed);
+    EXPECT_NE(wrong_energy.failure.find("differs from the planned"), std::string::npos)
+        << wrong_energy.failure;
     std::printf(
         "[ verifier ] %-8s |dq(tf)| %.2e  |dv(tf)| %.2e  max dev %.2e  E %.9g J (ref %.9g, rel "
         "%.1e)  steps %ld  %.1f ms\n",
@@ -201,9 +212,30 @@ TEST(VerifyBySimulation, InconsistentPlansFail) {
     ASSERT_TRUE(v.integrated) << v.message;  // it simulates fine: it just does not arrive
     EXPECT_GT(v.terminal_position_error, 1e-3);
     EXPECT_GT(v.max_deviation, 1e-3);
+    EXPECT_FALSE(v.passed);
+    EXPECT_GT(v.window_position_error, 1e-4);
+    EXPECT_NE(v.failure.find("rad from the plan"), std::string::npos) << v.failure;
     std::printf("[ verifier ] %-8s wrong plan (1.1 a): |dq(tf)| %.3e  |dv(tf)| %.3e\n", name,
                 v.terminal_position_error, v.terminal_velocity_error);
   }
+}
+
+TEST(VerifyBySimulation, LongHorizonOptimaPassTheWindowedReplayOnly) {
+  // An unstable arm amplifies the open-loop replay's integration error over a long horizon;
+  // windows that restart from the plan check the same dynamics without that amplification.
+  const dynamics::Robot robot = dynamics::LoadRobot("ur5e");
+  const Task task{Vec({0, -1.5, 1.2, -1.2, -1.57, 0}), Vec({3, -0.5, -1.2, 1.0, 1.57, 3}), 20.0};
+  const MinEnergyOracle oracle(robot);
+  const OracleSolution s = oracle.Solve(task);
+  ASSERT_TRUE(s.converged()) << StatusName(s.status) << ": " << s.message;
+  const Verification& v = s.verification;
+  EXPECT_TRUE(v.passed) << v.failure;
+  EXPECT_EQ(v.windows, 20);
+  EXPECT_LE(v.window_position_error, 1e-6);
+  EXPECT_NEAR(v.windowed_energy_j, s.energy.energy_j, 1e-6 * std::abs(s.energy.energy_j));
+  EXPECT_GT(v.terminal_position_error, 1e-3);  // the open loop has drifted away
+  std::printf("[ verifier ] ur5e tf 20 s: windowed end error %.2e rad, open loop %.2e rad\n",
+              v.window_position_error, v.terminal_position_error);
 }
 
 TEST(VerifyBySimulation, PlanThatDoesNotStartAtRestDeviates) {
@@ -240,6 +272,8 @@ TEST(VerifyBySimulation, NumericalFailuresAreReportedNotThrown) {
   EXPECT_NE(budget.message.find("t = "), std::string::npos) << budget.message;
   EXPECT_LE(budget.steps, 5);
   EXPECT_FALSE(budget.terminal_position_error <= 1e-6);  // a failure never looks like a pass
+  EXPECT_FALSE(budget.passed);
+  EXPECT_NE(budget.failure.find("failed"), std::string::npos) << budget.failure;
 
   const ThrowingTrajectory throwing(plan, 1.0);
   Verification thrown;
@@ -282,6 +316,10 @@ TEST(VerifyBySimulation, RefusesBadInput) {
       {with([](auto& o) { o.absolute_tolerance = INFINITY; }), "absolute_tolerance"},
       {with([](auto& o) { o.deviation_samples = 0; }), "deviation_samples"},
       {with([](auto& o) { o.max_steps = 0; }), "max_steps"},
+      {with([](auto& o) { o.window_s = 0.0; }), "window_s"},
+      {with([&](auto& o) { o.window_s = nan; }), "window_s"},
+      {with([](auto& o) { o.position_tolerance_rad = -1.0; }), "tolerances"},
+      {with([&](auto& o) { o.energy_tolerance = nan; }), "tolerances"},
   };
   for (const auto& [options, field] : bad) {
     SCOPED_TRACE(field);

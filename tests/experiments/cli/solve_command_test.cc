@@ -151,7 +151,7 @@ TEST(SolveCommand, StoppingEarlyIsExitStatus3WithTheResult) {
   const Result r = RunCli({"solve", "--robot", "scara", "--q0", "0,0.3", "--qf", "1,-0.5", "--tf",
                            "1.5", "--max-iterations", "1", "--json"});
   EXPECT_EQ(r.code, 3);
-  EXPECT_NE(r.err.find("did not converge (no_convergence)"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("not an optimum (no_convergence)"), std::string::npos) << r.err;
   const nlohmann::json j = test::ParseJson(r.out);
   EXPECT_FALSE(j["converged"].get<bool>());
   EXPECT_EQ(j["status"], "no_convergence");
@@ -175,8 +175,10 @@ TEST(SolveCommand, RefusesBadInput) {
       {{"--q0", "0,nan", "--qf", "1,2", "--tf", "1"}, "--q0 entry 2 ('nan') is not finite"},
       {{"--q0", "0,0", "--qf", "1,2", "--tf", "-1"}, "tf = -1 must be a finite duration > 0 s"},
       {{"--q0", "0,0", "--qf", "1,9", "--tf", "1"}, "qf[1] = 9 is above the upper limit 3"},
-      {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--rate", "0"}, "--rate must be a finite rate > 0"},
-      {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--segments", "0"}, "segments = 0 must be in [1, 1000]"},
+      {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--rate", "0"},
+       "--rate must be a finite rate > 0"},
+      {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--segments", "0"},
+       "segments = 0 must be in [1, 1000]"},
       {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--knot-grading", "1"},
        "knot_grading must be in [0, 1)"},
       {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--degree", "9"}, "degree must be in"},
