@@ -15,8 +15,8 @@ add_library(ecotraj::reproduce ALIAS ecotraj_reproduce)
 target_include_directories(ecotraj_reproduce PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
 target_link_libraries(ecotraj_reproduce
   PUBLIC ecotraj::learning
-  PRIVATE ecotraj::report ecotraj::ocp ecotraj::dynamics nlohmann_json::nlohmann_json
-          ecotraj::warnings)
+  PRIVATE ecotraj::report ecotraj::dataset ecotraj::ocp ecotraj::dynamics
+          nlohmann_json::nlohmann_json ecotraj::warnings)
 
 add_subdirectory(cli)
 if(ECOTRAJ_BUILD_BENCHMARKS)
@@ -28,5 +28,5 @@ target_link_libraries(oracle_resolution PRIVATE ecotraj::ocp ecotraj::warnings)
 target_include_directories(oracle_resolution PRIVATE ${PROJECT_BINARY_DIR}/include)
 
 add_executable(dataset_table dataset_table.cc)
-target_link_libraries(dataset_table PRIVATE ecotraj::ocp ecotraj::warnings)
+target_link_libraries(dataset_table PRIVATE ecotraj::dataset ecotraj::warnings)
 target_include_directories(dataset_table PRIVATE ${PROJECT_BINARY_DIR}/include)

@@ -10,7 +10,9 @@
 #include <vector>
 
 #include "ecotraj/dynamics/robot_loader.h"
-#include "ecotraj/ocp/dataset.h"
+#include "ecotraj/ocp/dataset/config.h"
+#include "ecotraj/ocp/dataset/generate.h"
+#include "ecotraj/ocp/dataset/grid.h"
 
 using namespace ecotraj;
 

@@ -18,7 +18,6 @@
 #include "ecotraj/dynamics/base/format.h"
 #include "ecotraj/dynamics/base/hash.h"
 #include "ecotraj/dynamics/base/parallel_for.h"
-#include "ecotraj/ocp/dataset.h"
 #include "ecotraj/ocp/prior.h"
 #include "ecotraj/ocp/residual_spline.h"
 

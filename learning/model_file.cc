@@ -6,7 +6,6 @@
 
 #include "ecotraj/dynamics/base/atomic_file.h"
 #include "ecotraj/dynamics/base/hash.h"
-#include "ecotraj/ocp/dataset.h"
 
 namespace ecotraj::learning::model_file {
 

@@ -12,7 +12,6 @@
 #include <sstream>
 
 #include "ecotraj/dynamics/base/hash.h"
-#include "ecotraj/ocp/dataset.h"
 
 namespace ecotraj::learning {
 namespace {

@@ -1,4 +1,5 @@
-// Loading a residual dataset (ocp/dataset.h files) for training, and splitting it.
+// Loading a residual dataset (samples.csv + meta.json, ocp/dataset/) for training, and splitting
+// it.
 //
 // Inputs x = (xi, q0_1..q0_n, qf_1..qf_n, tf) per sample (d = 2n + 2 columns); targets: the
 // residual r = q* - prior (residual models) or the optimal q* itself (naive models).

@@ -1,4 +1,4 @@
-// ecotraj dataset: residual datasets from a grid config (ocp/dataset.h), with the evaluation sets.
+// ecotraj dataset: residual datasets from a grid config (ocp/dataset/), with the evaluation sets.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -14,7 +14,11 @@
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/experiments/cli/commands.h"
 #include "ecotraj/experiments/cli/parse.h"
-#include "ecotraj/ocp/dataset.h"
+#include "ecotraj/ocp/dataset/config.h"
+#include "ecotraj/ocp/dataset/evaluation_set.h"
+#include "ecotraj/ocp/dataset/generate.h"
+#include "ecotraj/ocp/dataset/grid.h"
+#include "ecotraj/ocp/dataset/merge.h"
 
 namespace ecotraj::cli {
 namespace {

@@ -8,7 +8,7 @@
 #include "ecotraj/experiments/cli/commands.h"
 #include "ecotraj/experiments/cli/parse.h"
 #include "ecotraj/experiments/reproduce/reproduce.h"
-#include "ecotraj/ocp/dataset.h"
+#include "ecotraj/ocp/dataset/config.h"
 
 namespace ecotraj::cli {
 namespace {

@@ -1,4 +1,4 @@
-// ecotraj train: fit a residual regressor (learning/) to a dataset (ocp/dataset.h files).
+// ecotraj train: fit a residual regressor (learning/) to a dataset (ocp/dataset/ files).
 #include <CLI/CLI.hpp>
 #include <iomanip>
 #include <ostream>

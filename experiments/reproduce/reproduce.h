@@ -1,6 +1,7 @@
 // The paper-reproduction chain for one system: dataset -> training -> evaluation, as used by
 // `ecotraj reproduce`. Every stage writes into OUT/SYSTEM/ and resumes: a finished dataset is
-// reused (ocp/dataset.h), and a model file whose data hash matches the dataset is not retrained.
+// reused (ocp/dataset/generate.h), and a model file whose data hash matches the dataset is not
+// retrained.
 //
 //   OUT/SYSTEM/dataset/{,inside/,outside/}   the grid and the two evaluation sets (oracle optima)
 //   OUT/SYSTEM/models/{nn,gp,naive-nn,naive-gp}.json

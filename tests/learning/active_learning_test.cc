@@ -22,7 +22,9 @@
 
 #include "ecotraj/dynamics/base/error.h"
 #include "ecotraj/dynamics/robot_loader.h"
-#include "ecotraj/ocp/dataset.h"
+#include "ecotraj/ocp/dataset/config.h"
+#include "ecotraj/ocp/dataset/generate.h"
+#include "ecotraj/ocp/dataset/grid.h"
 #include "ecotraj/ocp/prior.h"
 
 namespace ecotraj::learning {

@@ -23,7 +23,9 @@
 
 #include "ecotraj/dynamics/base/hash.h"
 #include "ecotraj/dynamics/robot_loader.h"
-#include "ecotraj/ocp/dataset.h"
+#include "ecotraj/ocp/dataset/config.h"
+#include "ecotraj/ocp/dataset/generate.h"
+#include "ecotraj/ocp/dataset/grid.h"
 
 namespace ecotraj::learning {
 namespace {
