@@ -18,24 +18,14 @@
 #include "ecotraj/dynamics/base/format.h"
 #include "ecotraj/dynamics/base/hash.h"
 #include "ecotraj/dynamics/base/parallel_for.h"
-#include "ecotraj/ocp/prior.h"
-#include "ecotraj/ocp/residual_spline.h"
+#include "ecotraj/ocp/dataset/samples_file.h"
+#include "ecotraj/ocp/dataset/sampling.h"
 
 namespace ecotraj::learning {
 namespace {
 
-// The rows as text (what the data hash covers): traj, inputs, q, residual per line, %.17g.
-std::string RowsText(const ResidualDataset& d) {
-  std::string text;
-  for (int k = 0; k < d.size(); ++k) {
-    text += std::to_string(d.trajectory[k]);
-    for (int c = 0; c < d.inputs.cols(); ++c) text += "," + FormatExact(d.inputs(k, c));
-    for (int c = 0; c < d.q.cols(); ++c) text += "," + FormatExact(d.q(k, c));
-    for (int c = 0; c < d.residual.cols(); ++c) text += "," + FormatExact(d.residual(k, c));
-    text += "\n";
-  }
-  return text;
-}
+// The rows as text (what the data hash covers, ocp::HashText).
+std::string RowsText(const ResidualDataset& d) { return ocp::HashText(ToSampleRows(d)); }
 
 void Append(ResidualDataset* to, const ResidualDataset& rows) {
   const int old = to->size(), add = rows.size();
@@ -255,51 +245,20 @@ ActiveLearningReport ActiveLearn(const dynamics::Robot& robot, const std::vector
 ResidualDataset SamplesOf(const ocp::Task& task, const ocp::Trajectory& optimum, double rate_hz,
                           int trajectory_id, const ResidualDataset& like) {
   const int n = static_cast<int>(task.q0.size());
-  if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) {
-    throw InvalidArgument("SamplesOf: rate_hz = " + FormatExact(rate_hz) +
-                          " must be finite and > 0");
+  if (like.nv > 0 && like.nv != n) {
+    throw InvalidArgument("SamplesOf: the task has " + std::to_string(n) + " joints, the data " +
+                          std::to_string(like.nv));
   }
-  if (task.qf.size() != n || optimum.nv() != n || (like.nv > 0 && like.nv != n)) {
-    throw InvalidArgument("SamplesOf: the task has " + std::to_string(n) + "/" +
-                          std::to_string(task.qf.size()) + " (q0/qf) entries, the trajectory " +
-                          std::to_string(optimum.nv()) + " and the data " +
-                          std::to_string(like.nv) + " joints");
+  ocp::SampleRows rows;
+  try {
+    rows = ocp::SampleTrajectory(task, optimum, rate_hz, trajectory_id);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(std::string("SamplesOf: ") + e.what());
   }
-  if (!(task.tf > 0.0) || optimum.tf() != task.tf) {
-    throw InvalidArgument("SamplesOf: the trajectory lasts " + FormatExact(optimum.tf()) +
-                          " s, the task " + FormatExact(task.tf) + " s");
-  }
-  const auto* spline = dynamic_cast<const ocp::ResidualSplineTrajectory*>(&optimum);
-  if (spline != nullptr && (spline->task().q0 != task.q0 || spline->task().qf != task.qf)) {
-    throw InvalidArgument("SamplesOf: the trajectory is of another task (q0 or qf differ)");
-  }
-  const ocp::CubicPrior prior(task.q0, task.qf, task.tf);
-  const int steps = std::max(1, static_cast<int>(std::ceil(task.tf * rate_hz - 1e-9)));
-  ResidualDataset d;
-  d.nv = n;
+  ResidualDataset d = ToResidualDataset(rows);
   d.system = like.system;
   d.robot = like.robot;
-  d.inputs.resize(steps + 1, 2 * n + 2);
-  d.residual.resize(steps + 1, n);
-  d.q.resize(steps + 1, n);
-  d.trajectory.assign(steps + 1, trajectory_id);
-  Eigen::VectorXd r(n), dr(n), ddr(n), p(n), pv(n), pa(n), q(n), v(n), a(n);
-  for (int k = 0; k <= steps; ++k) {
-    const double t = k == steps ? task.tf : k / rate_hz;
-    const double xi = k == steps ? 1.0 : t / task.tf;
-    if (spline != nullptr) {
-      spline->EvaluateResidual(xi, r, dr, ddr);
-      spline->prior().Evaluate(t, p, pv, pa);
-    } else {
-      optimum.Evaluate(t, q, v, a);
-      prior.Evaluate(t, p, pv, pa);
-      r = q - p;
-    }
-    d.inputs.row(k) << xi, task.q0.transpose(), task.qf.transpose(), task.tf;
-    d.residual.row(k) = r.transpose();
-    d.q.row(k) = (p + r).transpose();
-  }
-  d.hash = HashBytes(RowsText(d));
+  d.hash = HashBytes(ocp::HashText(rows));
   return d;
 }
 

@@ -9,9 +9,10 @@
 //   solve     each picked task is solved by the oracle (ocp/min_energy_problem.h). A solve that
 //             does not converge, fails, or (when verified) fails its re-simulation or ends
 //             further than max_terminal_position_error from qf is not added; the report says why.
-//   add       each added solution is sampled exactly as ocp/dataset.cc writes samples.csv
-//             (SamplesOf): rows at sample_rate_hz from t = 0 to t = tf inclusive, residual =
-//             q - prior, under a new trajectory id (one more than the largest in train and test).
+//   add       each added solution is sampled exactly as the dataset generator writes samples.csv
+//             (SamplesOf, ocp/dataset/sampling.h): rows at sample_rate_hz from t = 0 to t = tf
+//             inclusive, residual = q - prior, under a new trajectory id (one more than the
+//             largest in train and test).
 //             The new rows are split like the dataset (SplitBySample, test_fraction, split_seed;
 //             the paper's 80/20 by default): the training share is appended to `train`, the rest
 //             to `test`, so the enlarged data keeps a held-out share of the new tasks.
@@ -115,12 +116,13 @@ ActiveLearningReport ActiveLearn(const dynamics::Robot& robot, const std::vector
                                  const ActiveLearningOptions& options, GpRegressor* model,
                                  ResidualDataset* train, ResidualDataset* test);
 
-/// The dataset rows of one solution, exactly those ocp/dataset.cc writes for it: samples at
+/// The dataset rows of one solution, exactly those ocp::GenerateDataset writes for it
+/// (ocp::SampleTrajectory, ocp/dataset/sampling.h): samples at
 /// t_j = j / rate_hz for j < ceil(tf rate_hz) and the last at t = tf (xi = 1 exactly), each with
 /// input (xi, q0, qf, tf), residual r and q = prior + r, all under `trajectory_id`. For the
 /// oracle's ocp::ResidualSplineTrajectory r is its spline residual, exactly 0 at xi = 0 and 1;
 /// for any other trajectory r = q(t) - prior(t). The metadata (nv, system, robot) is copied from
-/// `like`; `hash` is HashBytes of the rows as text. Throws InvalidArgument for
+/// `like`; `hash` is HashBytes of ocp::HashText of the rows. Throws InvalidArgument for
 /// rate_hz <= 0, or a task or trajectory whose joint count differs from `like`'s (when
 /// like.nv > 0) or from each other, or whose tf differ.
 ResidualDataset SamplesOf(const ocp::Task& task, const ocp::Trajectory& optimum, double rate_hz,

@@ -1,5 +1,5 @@
-// Loading a residual dataset (samples.csv + meta.json, ocp/dataset/) for training, and splitting
-// it.
+// Loading a residual dataset (samples.csv + meta.json, ocp/dataset/samples_file.h and
+// meta_file.h) for training, and splitting it.
 //
 // Inputs x = (xi, q0_1..q0_n, qf_1..qf_n, tf) per sample (d = 2n + 2 columns); targets: the
 // residual r = q* - prior (residual models) or the optimal q* itself (naive models).
@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/ocp/dataset/samples_file.h"
 
 namespace ecotraj::learning {
 
@@ -33,8 +34,17 @@ struct ResidualDataset {
   ResidualDataset Subset(const std::vector<int>& rows) const;
 };
 
-/// Reads DIR/samples.csv and DIR/meta.json; validates the header, sizes and finiteness.
+/// Reads DIR/samples.csv and DIR/meta.json; validates the header, sizes and finiteness. Throws
+/// LearningDataError naming the file (and the line) for anything unusable.
 ResidualDataset LoadResidualDataset(const std::string& dir);
+
+/// The training view of dataset rows: inputs, residual, q and trajectory ids (nv from the rows;
+/// system, robot and hash left empty).
+ResidualDataset ToResidualDataset(const ocp::SampleRows& rows);
+
+/// Back to dataset rows, e.g. for the data hash's text (ocp::HashText). A ResidualDataset does
+/// not hold t and prior: they are derived as t = xi tf and prior = q - residual.
+ocp::SampleRows ToSampleRows(const ResidualDataset& data);
 
 /// Seeded split into train and test row indices: by sample (`test_fraction` of the rows, the
 /// paper's 80/20 split), or by trajectory (whole trajectories go to test), so the test error
