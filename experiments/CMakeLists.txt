@@ -15,8 +15,7 @@ add_library(ecotraj::reproduce ALIAS ecotraj_reproduce)
 target_include_directories(ecotraj_reproduce PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
 target_link_libraries(ecotraj_reproduce
   PUBLIC ecotraj::learning
-  PRIVATE ecotraj::report ecotraj::dataset ecotraj::ocp ecotraj::dynamics
-          nlohmann_json::nlohmann_json ecotraj::warnings)
+  PRIVATE ecotraj::report ecotraj::dataset ecotraj::ocp ecotraj::dynamics ecotraj::warnings)
 
 add_subdirectory(cli)
 if(ECOTRAJ_BUILD_BENCHMARKS)

@@ -4,10 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <iomanip>
 #include <map>
-#include <nlohmann/json.hpp>
 #include <ostream>
 #include <random>
 #include <sstream>
@@ -25,6 +23,7 @@
 #include "ecotraj/ocp/dataset/evaluation_set.h"
 #include "ecotraj/ocp/dataset/generate.h"
 #include "ecotraj/ocp/dataset/grid.h"
+#include "ecotraj/ocp/dataset/meta_file.h"
 #include "ecotraj/ocp/energy.h"
 #include "ecotraj/ocp/min_energy_problem.h"
 #include "ecotraj/ocp/residual_spline.h"
@@ -97,20 +96,16 @@ struct EvalTask {
 };
 
 std::vector<EvalTask> ReadTasks(const std::string& dir) {
-  std::ifstream in(fs::path(dir) / "meta.json");
-  if (!in) throw std::runtime_error("cannot read " + dir + "/meta.json");
-  const nlohmann::json meta = nlohmann::json::parse(in);
+  const char* converged = ocp::StatusName(ocp::OracleSolution::Status::kConverged);
   std::vector<EvalTask> tasks;
-  for (const nlohmann::json& t : meta.at("trajectories")) {
+  for (const ocp::TrajectoryRecord& r : ocp::ReadMetaFile(ocp::MetaFilePath(dir)).records) {
+    if (r.status != converged) continue;
     EvalTask e;
-    const std::vector<double> q0 = t.at("q0"), qf = t.at("qf");
-    e.task.q0 = Eigen::Map<const Eigen::VectorXd>(q0.data(), q0.size());
-    e.task.qf = Eigen::Map<const Eigen::VectorXd>(qf.data(), qf.size());
-    e.task.tf = t.at("tf");
-    e.ocp_energy = t.at("energy_j");
-    e.prior_energy = t.at("prior_energy_j");
-    e.converged = t.at("status") == "converged";
-    if (e.converged) tasks.push_back(e);
+    e.task = r.task;
+    e.ocp_energy = r.energy_j;
+    e.prior_energy = r.prior_energy_j;
+    e.converged = true;
+    tasks.push_back(e);
   }
   return tasks;
 }
