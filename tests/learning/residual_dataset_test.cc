@@ -26,6 +26,7 @@
 #include "ecotraj/ocp/dataset/config.h"
 #include "ecotraj/ocp/dataset/generate.h"
 #include "ecotraj/ocp/dataset/grid.h"
+#include "ecotraj/ocp/dataset/samples_file.h"
 
 namespace ecotraj::learning {
 namespace {
@@ -226,6 +227,35 @@ TEST(ResidualDataset, LoadsAScaraDatasetWithTwoJoints) {
   EXPECT_EQ(g.trajectories, 4);
   EXPECT_EQ(g.samples, 4 * 51);
   CheckLoaded("scara");
+}
+
+// The training view and dataset rows (ocp/dataset/samples_file.h) convert into each other.
+TEST(ResidualDataset, ConvertsToAndFromSampleRows) {
+  const Generated& g = Dataset("scara");
+  const ocp::SamplesFile file = ocp::ReadSamplesFile(*g.dir / "samples.csv", g.nv);
+  const ResidualDataset d = ToResidualDataset(file.rows);
+  const ResidualDataset loaded = LoadResidualDataset(g.dir->str());
+  EXPECT_EQ(d.nv, 2);
+  EXPECT_EQ(d.inputs, loaded.inputs);
+  EXPECT_EQ(d.residual, loaded.residual);
+  EXPECT_EQ(d.q, loaded.q);
+  EXPECT_EQ(d.trajectory, loaded.trajectory);
+  EXPECT_EQ(loaded.hash, file.hash);
+
+  const ocp::SampleRows back = ToSampleRows(loaded);
+  EXPECT_EQ(back.nv, 2);
+  EXPECT_EQ(back.traj, file.rows.traj);
+  EXPECT_EQ(back.xi, file.rows.xi);
+  EXPECT_EQ(back.tf, file.rows.tf);
+  EXPECT_EQ(back.q0, file.rows.q0);
+  EXPECT_EQ(back.qf, file.rows.qf);
+  EXPECT_EQ(back.q, file.rows.q);
+  EXPECT_EQ(back.residual, file.rows.residual);
+  // Derived: t = xi tf and prior = q - residual.
+  EXPECT_LE((back.t - file.rows.t).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LE((back.prior - file.rows.prior).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_EQ(ocp::HashText(back), ocp::HashText(file.rows));
+  EXPECT_EQ(ToSampleRows(ResidualDataset{}).size(), 0);
 }
 
 TEST(ResidualDataset, SubsetPicksRows) {
