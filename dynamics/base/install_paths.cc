@@ -12,9 +12,10 @@ std::string ShareDirectory() {
   Dl_info info{};
   if (dladdr(reinterpret_cast<void*>(&ShareDirectory), &info) != 0 && info.dli_fname) {
     std::error_code ec;
-    const fs::path image = fs::weakly_canonical(fs::path(info.dli_fname), ec).lexically_normal();
+    const fs::path image = fs::weakly_canonical(fs::path(info.dli_fname), ec);
     if (!ec) {
-      const fs::path share = image.parent_path() / ECOTRAJ_LIB_TO_SHARE / "ecotraj";
+      const fs::path share =
+          (image.parent_path() / ECOTRAJ_LIB_TO_SHARE / "ecotraj").lexically_normal();
       if (fs::is_directory(share, ec)) return share.string();
     }
   }
