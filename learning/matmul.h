@@ -1,4 +1,5 @@
-// The two kernels of the planner's batched network evaluation, for column-major doubles:
+// The two kernels of the batched forward mode through a network (Mlp::ForwardAlongInput, the
+// planner's candidate evaluation), for column-major doubles:
 //   MatMul     C = A B (one layer's pre-activations and their xi-derivatives);
 //   TanhLayer  the tanh activation in forward mode: h = tanh z with dh, ddh from dz, ddz.
 // On CPUs with AVX2 and FMA (checked once at run time) hand-vectorised kernels are used (unless

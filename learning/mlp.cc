@@ -5,6 +5,8 @@
 #include <cmath>
 #include <random>
 
+#include "ecotraj/learning/matmul.h"
+
 namespace ecotraj::learning {
 
 Mlp::Mlp(std::vector<int> sizes) : sizes_(std::move(sizes)) {
@@ -86,30 +88,82 @@ void Mlp::ForwardWithInputDerivatives(const Eigen::Ref<const Eigen::VectorXd>& p
                                       const Eigen::Ref<const Eigen::VectorXd>& x, int input,
                                       Eigen::Ref<Eigen::VectorXd> y, Eigen::Ref<Eigen::VectorXd> dy,
                                       Eigen::Ref<Eigen::VectorXd> ddy) const {
-  const int layers = static_cast<int>(sizes_.size()) - 1;
-  Eigen::VectorXd h = x, dh = Eigen::VectorXd::Zero(x.size()), ddh = dh;
-  dh(input) = 1.0;
-  for (int l = 1; l <= layers; ++l) {
-    const Eigen::Map<const Eigen::MatrixXd> w(params.data() + weight_offset_[l - 1], sizes_[l],
-                                              sizes_[l - 1]);
-    const Eigen::Map<const Eigen::VectorXd> b(params.data() + bias_offset_[l - 1], sizes_[l]);
-    Eigen::VectorXd z = w * h + b, dz = w * dh, ddz = w * ddh;
-    if (l < layers) {
-      // h = tanh z: h' = (1 - h^2) z', h'' = (1 - h^2) z'' - 2 h (1 - h^2) z'^2.
-      const Eigen::ArrayXd t = z.array().tanh();
-      const Eigen::ArrayXd sech2 = 1.0 - t.square();
-      h = t.matrix();
-      dh = (sech2 * dz.array()).matrix();
-      ddh = (sech2 * ddz.array() - 2.0 * t * sech2 * dz.array().square()).matrix();
-    } else {
-      h = z;
-      dh = dz;
-      ddh = ddz;
-    }
+  ForwardModeWorkspace ws = MakeForwardModeWorkspace(1);
+  // First layer at the one point: z = W_1 x + b_1, dz = W_1[:, input], ddz = 0.
+  const Eigen::Map<const Eigen::MatrixXd> w(params.data() + weight_offset_[0], sizes_[1],
+                                            sizes_[0]);
+  const Eigen::Map<const Eigen::VectorXd> b(params.data() + bias_offset_[0], sizes_[1]);
+  Eigen::MatrixXd& first = ws.layers[0];
+  first.col(0).noalias() = w * x;
+  first.col(0) += b;
+  first.col(1) = w.col(input);
+  first.col(2).setZero();
+  ForwardModeLayers(params, 1, &ws);
+  const Eigen::MatrixXd& out = ws.layers.back();
+  y = out.col(0);
+  dy = out.col(1);
+  ddy = out.col(2);
+}
+
+Mlp::ForwardModeWorkspace Mlp::MakeForwardModeWorkspace(int capacity) const {
+  ForwardModeWorkspace ws;
+  ws.capacity = capacity;
+  for (size_t l = 1; l < sizes_.size(); ++l) {
+    ws.layers.push_back(Eigen::MatrixXd::Zero(sizes_[l], 3 * capacity));
   }
-  y = h;
-  dy = dh;
-  ddy = ddh;
+  return ws;
+}
+
+void Mlp::FirstLayerBase(const Eigen::Ref<const Eigen::VectorXd>& params,
+                         const Eigen::Ref<const Eigen::VectorXd>& x, int input,
+                         Eigen::Ref<Eigen::VectorXd> base) const {
+  const int h1 = sizes_[1], d = sizes_[0];
+  const Eigen::Map<const Eigen::MatrixXd> w1(params.data() + weight_offset_[0], h1, d);
+  base = Eigen::Map<const Eigen::VectorXd>(params.data() + bias_offset_[0], h1);
+  for (int j = 0; j < d; ++j) {
+    if (j != input) base += w1.col(j) * x(j);
+  }
+}
+
+void Mlp::ForwardAlongInput(const Eigen::Ref<const Eigen::VectorXd>& params,
+                            const Eigen::Ref<const Eigen::VectorXd>& base, int input, double shift,
+                            double gain, const double* t, int count,
+                            ForwardModeWorkspace* ws) const {
+  assert(count <= ws->capacity);
+  // First layer: z = base + w_in x(t), dz/dt = w_in gain (constant), d2z/dt2 = 0.
+  const Eigen::Map<const Eigen::MatrixXd> w1(params.data() + weight_offset_[0], sizes_[1],
+                                             sizes_[0]);
+  Eigen::MatrixXd& a = ws->layers[0];
+  for (int g = 0; g < count; ++g) a.col(g) = base + w1.col(input) * ((t[g] - shift) * gain);
+  for (int g = 0; g < count; ++g) {
+    a.col(count + g) = w1.col(input) * gain;
+    a.col(2 * count + g).setZero();
+  }
+  ForwardModeLayers(params, count, ws);
+}
+
+void Mlp::ForwardModeLayers(const Eigen::Ref<const Eigen::VectorXd>& params, int count,
+                            ForwardModeWorkspace* ws) const {
+  // Each layer's activations are [h, dh/dt, d2h/dt2] side by side (3 count columns), so the
+  // pre-activations of the next layer are one matrix product; its bias enters the values only.
+  const int layers = static_cast<int>(sizes_.size()) - 1;
+  std::vector<Eigen::MatrixXd>& act = ws->layers;
+  if (layers > 1) {
+    const long size = static_cast<long>(sizes_[1]) * count;
+    double* a = act[0].data();
+    TanhLayer(a, a + size, a + 2 * size, size);
+  }
+  for (int l = 2; l <= layers; ++l) {
+    const int rows = sizes_[l], cols = sizes_[l - 1];
+    const Eigen::Map<const Eigen::VectorXd> b(params.data() + bias_offset_[l - 1], rows);
+    Eigen::MatrixXd& out = act[l - 1];
+    MatMul(params.data() + weight_offset_[l - 1], rows, act[l - 2].data(), cols, out.data(), rows,
+           rows, cols, 3 * count);
+    out.leftCols(count).colwise() += b;
+    if (l == layers) break;
+    const long size = static_cast<long>(rows) * count;
+    TanhLayer(out.data(), out.data() + size, out.data() + 2 * size, size);
+  }
 }
 
 }  // namespace ecotraj::learning

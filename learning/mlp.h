@@ -50,13 +50,44 @@ class Mlp {
   int BlockColumns() const;
 
   /// One input x: outputs y and their first and second derivatives with respect to input
-  /// `input` (forward-mode), e.g. the normalised time xi.
+  /// `input` (forward-mode), e.g. the normalised time xi. Allocates; the batched form below
+  /// does not.
   void ForwardWithInputDerivatives(const Eigen::Ref<const Eigen::VectorXd>& params,
                                    const Eigen::Ref<const Eigen::VectorXd>& x, int input,
                                    Eigen::Ref<Eigen::VectorXd> y, Eigen::Ref<Eigen::VectorXd> dy,
                                    Eigen::Ref<Eigen::VectorXd> ddy) const;
 
+  /// Buffers of the batched forward mode: per layer l = 1..L a sizes[l] x 3 capacity matrix
+  /// [z | dz | ddz] (count columns each), for hidden layers overwritten in place by
+  /// [h | dh | ddh], h = tanh z.
+  struct ForwardModeWorkspace {
+    std::vector<Eigen::MatrixXd> layers;
+    int capacity = 0;
+  };
+  ForwardModeWorkspace MakeForwardModeWorkspace(int capacity) const;
+
+  /// The first layer's part from every input but `input`: base = b_1 + sum_{j != input}
+  /// W_1[:, j] x_j (sizes[1] entries, summed in increasing j); x(input) is not read.
+  void FirstLayerBase(const Eigen::Ref<const Eigen::VectorXd>& params,
+                      const Eigen::Ref<const Eigen::VectorXd>& x, int input,
+                      Eigen::Ref<Eigen::VectorXd> base) const;
+
+  /// Batched forward mode along one input: the network at `count` points that share every input
+  /// but `input` (through `base`, FirstLayerBase), where that input is x_g = (t_g - shift) gain,
+  /// with the outputs' first two derivatives with respect to t (gain = 1 / scale normalises t,
+  /// and the derivatives come out in t's units). Every layer is one product of the three blocks
+  /// (matmul.h's kernels). Result in ws->layers.back() (outputs x 3 capacity): columns
+  /// [0, count) the outputs, [count, 2 count) d/dt, [2 count, 3 count) d2/dt2. count <=
+  /// ws->capacity; allocates nothing.
+  void ForwardAlongInput(const Eigen::Ref<const Eigen::VectorXd>& params,
+                         const Eigen::Ref<const Eigen::VectorXd>& base, int input, double shift,
+                         double gain, const double* t, int count, ForwardModeWorkspace* ws) const;
+
  private:
+  // Layers 1..L of the forward mode from the first layer's [z | dz | ddz] in ws->layers[0].
+  void ForwardModeLayers(const Eigen::Ref<const Eigen::VectorXd>& params, int count,
+                         ForwardModeWorkspace* ws) const;
+
   std::vector<int> sizes_;
   std::vector<int> weight_offset_, bias_offset_;
   std::vector<int> weight_indices_;

@@ -44,29 +44,52 @@ void ResidualNetwork::Predict(double xi, const Eigen::VectorXd& q0, const Eigen:
                               double tf, Eigen::Ref<Eigen::VectorXd> y,
                               Eigen::Ref<Eigen::VectorXd> dy_dxi,
                               Eigen::Ref<Eigen::VectorXd> ddy_dxi) const {
+  Eigen::VectorXd x(2 * nv_ + 2), base(mlp_.sizes()[1]);
+  TaskBase(q0, qf, tf, x, base);
+  Mlp::ForwardModeWorkspace ws = mlp_.MakeForwardModeWorkspace(1);
+  Eigen::MatrixXd out(nv_, 3);
+  PredictAlongXi(base, &xi, 1, &ws, out.col(0), out.col(1), out.col(2));
+  y = out.col(0);
+  dy_dxi = out.col(1);
+  ddy_dxi = out.col(2);
+}
+
+void ResidualNetwork::TaskBase(const Eigen::Ref<const Eigen::VectorXd>& q0,
+                               const Eigen::Ref<const Eigen::VectorXd>& qf, double tf,
+                               Eigen::Ref<Eigen::VectorXd> x,
+                               Eigen::Ref<Eigen::VectorXd> base) const {
   const int d = 2 * nv_ + 2;
-  Eigen::VectorXd x(d);
-  x(0) = xi;
-  x.segment(1, nv_) = q0;
-  x.segment(1 + nv_, nv_) = qf;
-  x(d - 1) = tf;
-  const Eigen::VectorXd xn = (x - input.shift).cwiseQuotient(input.scale);
-  Eigen::VectorXd o(nv_), doz(nv_), ddoz(nv_);
-  mlp_.ForwardWithInputDerivatives(parameters, xn, 0, o, doz, ddoz);
-  const double k = 1.0 / input.scale(0);  // d xi~ / d xi
-  const Eigen::ArrayXd sigma = output.scale.array();
-  const Eigen::ArrayXd so = sigma * o.array(), sdo = sigma * doz.array() * k,
-                       sddo = sigma * ddoz.array() * (k * k);
-  if (kind_ == TargetKind::kNaive) {
-    y = output.shift + so.matrix();
-    dy_dxi = sdo.matrix();
-    ddy_dxi = sddo.matrix();
-    return;
+  x(0) = 0.0;  // xi: not part of the task
+  for (int j = 1; j < d; ++j) {
+    const double raw = j <= nv_ ? q0(j - 1) : j <= 2 * nv_ ? qf(j - 1 - nv_) : tf;
+    x(j) = (raw - input.shift(j)) / input.scale(j);
   }
-  const ocp::Derivatives2 s = ocp::BoundaryScaling(xi);
-  y = (s.value * so).matrix();
-  dy_dxi = (s.d1 * so + s.value * sdo).matrix();
-  ddy_dxi = (s.d2 * so + 2.0 * s.d1 * sdo + s.value * sddo).matrix();
+  mlp_.FirstLayerBase(parameters, x, 0, base);
+}
+
+void ResidualNetwork::PredictAlongXi(const Eigen::Ref<const Eigen::VectorXd>& base,
+                                     const double* xi, int count, Mlp::ForwardModeWorkspace* ws,
+                                     Eigen::Ref<Eigen::MatrixXd> y,
+                                     Eigen::Ref<Eigen::MatrixXd> dy_dxi,
+                                     Eigen::Ref<Eigen::MatrixXd> ddy_dxi) const {
+  mlp_.ForwardAlongInput(parameters, base, 0, input.shift(0), 1.0 / input.scale(0), xi, count, ws);
+  const Eigen::MatrixXd& o = ws->layers.back();
+  const auto sigma = output.scale.array();
+  for (int g = 0; g < count; ++g) {
+    const auto so = sigma * o.col(g).array();
+    const auto sdo = sigma * o.col(count + g).array();
+    const auto sddo = sigma * o.col(2 * count + g).array();
+    if (kind_ == TargetKind::kNaive) {
+      y.col(g) = output.shift + so.matrix();
+      dy_dxi.col(g) = sdo.matrix();
+      ddy_dxi.col(g) = sddo.matrix();
+    } else {
+      const ocp::Derivatives2 s = ocp::BoundaryScaling(xi[g]);
+      y.col(g) = (s.value * so).matrix();
+      dy_dxi.col(g) = (s.d1 * so + s.value * sdo).matrix();
+      ddy_dxi.col(g) = (s.d2 * so + 2.0 * s.d1 * sdo + s.value * sddo).matrix();
+    }
+  }
 }
 
 Eigen::MatrixXd ResidualNetwork::PredictBatch(const Eigen::MatrixXd& inputs) const {

@@ -6,7 +6,8 @@
 //   naive model:     q(xi) = mu + sigma o(x~)
 // sigma (and mu) normalise the targets per joint. For the residual model r, r' vanish at xi = 0
 // and 1 for any weights; the naive model has no such property (that is the ablation).
-// Derivatives with respect to xi are exact (forward mode through the network).
+// Derivatives with respect to xi are exact (forward mode through the network, mlp.h); Predict
+// is PredictAlongXi at one point.
 #pragma once
 
 #include <Eigen/Core>
@@ -41,10 +42,28 @@ class ResidualNetwork {
   Normalizer output;  ///< over the targets (shift 0 for the residual model)
   Eigen::VectorXd parameters;
 
-  /// The prediction (r or q) and its first two xi-derivatives at one input.
+  /// The prediction (r or q) and its first two xi-derivatives at one input (allocates).
   void Predict(double xi, const Eigen::VectorXd& q0, const Eigen::VectorXd& qf, double tf,
                Eigen::Ref<Eigen::VectorXd> y, Eigen::Ref<Eigen::VectorXd> dy_dxi,
                Eigen::Ref<Eigen::VectorXd> ddy_dxi) const;
+
+  /// The task's part of the first layer (Mlp::FirstLayerBase over the normalised q0, qf, tf):
+  /// sizes()[1] entries into `base`; `x` (2n + 2 entries) receives the normalised inputs.
+  void TaskBase(const Eigen::Ref<const Eigen::VectorXd>& q0,
+                const Eigen::Ref<const Eigen::VectorXd>& qf, double tf,
+                Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::VectorXd> base) const;
+
+  /// The prediction and its first two xi-derivatives at xi[0..count) of the task of `base`
+  /// (TaskBase), into the first count columns of y, dy_dxi, ddy_dxi (n x >= count); the
+  /// output chain rule from the network's o, o', o'' (in xi):
+  ///   residual: y = s sigma o,  y' = s' sigma o + s sigma o',
+  ///             y'' = s'' sigma o + 2 s' sigma o' + s sigma o'';
+  ///   naive:    y = mu + sigma o,  y' = sigma o',  y'' = sigma o''.
+  /// count <= ws->capacity (mlp().MakeForwardModeWorkspace); allocates nothing.
+  void PredictAlongXi(const Eigen::Ref<const Eigen::VectorXd>& base, const double* xi, int count,
+                      Mlp::ForwardModeWorkspace* ws, Eigen::Ref<Eigen::MatrixXd> y,
+                      Eigen::Ref<Eigen::MatrixXd> dy_dxi,
+                      Eigen::Ref<Eigen::MatrixXd> ddy_dxi) const;
 
   /// Batched prediction for dataset inputs (N x (2n + 2)); N x n.
   Eigen::MatrixXd PredictBatch(const Eigen::MatrixXd& inputs) const;

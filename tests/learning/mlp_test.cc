@@ -1,7 +1,8 @@
 // The tanh MLP (learning/mlp.h): parameter layout and a hand-computed forward pass, the parameter
 // count, the block size for blocked evaluation, seeded Glorot initialisation with zero biases,
-// back-propagation against central finite differences for several architectures, and the
-// forward-mode input derivatives (first and second) against finite differences.
+// back-propagation against central finite differences for several architectures, the
+// forward-mode input derivatives (first and second) against finite differences, and the batched
+// forward mode along one input against the one-point one.
 #include "ecotraj/learning/mlp.h"
 
 #include <gtest/gtest.h>
@@ -296,6 +297,46 @@ TEST(Mlp, ForwardWithInputDerivativesMatchesForwardAndFiniteDifferences) {
         mlp.ForwardWithInputDerivatives(p, x, other, y2, dy2, ddy2);
         EXPECT_EQ(y2, y);
         EXPECT_GT((dy2 - dy).cwiseAbs().maxCoeff(), 1e-8);
+      }
+    }
+  }
+}
+
+// The batched forward mode along one input (the planner's path): at every point of a batch the
+// outputs and their t-derivatives are the one-point forward mode's at x with x(input) =
+// (t - shift) gain, its derivatives times gain and gain^2; batches of any size, including the
+// tails of the vector kernels, and a workspace reused across sizes.
+TEST(Mlp, ForwardAlongInputMatchesTheOnePointForwardMode) {
+  std::mt19937 rng(7);
+  for (const auto& sizes : kArchitectures) {
+    const Mlp mlp(sizes);
+    const Eigen::VectorXd p = RandomVector(mlp.num_parameters(), rng, 0.8);
+    const Eigen::VectorXd x = RandomVector(mlp.inputs(), rng);
+    const int input = static_cast<int>(rng() % mlp.inputs());
+    const double shift = 0.3, gain = 1.7;
+    Eigen::VectorXd base(sizes[1]);
+    mlp.FirstLayerBase(p, x, input, base);
+    Mlp::ForwardModeWorkspace ws = mlp.MakeForwardModeWorkspace(13);
+    for (int count : {13, 1, 4, 5, 8}) {
+      SCOPED_TRACE(testing::Message() << "inputs " << sizes.front() << ", " << sizes.size()
+                                      << " layers, input " << input << ", count " << count);
+      std::vector<double> t(count);
+      for (int g = 0; g < count; ++g) t[g] = -1.0 + 0.37 * g;
+      mlp.ForwardAlongInput(p, base, input, shift, gain, t.data(), count, &ws);
+      const Eigen::MatrixXd& out = ws.layers.back();
+      ASSERT_EQ(out.rows(), mlp.outputs());
+      const int n = mlp.outputs();
+      for (int g = 0; g < count; ++g) {
+        Eigen::VectorXd xg = x;
+        xg(input) = (t[g] - shift) * gain;
+        Eigen::VectorXd y(n), dy(n), ddy(n);
+        mlp.ForwardWithInputDerivatives(p, xg, input, y, dy, ddy);
+        const double scale = 1.0 + y.cwiseAbs().maxCoeff() + dy.cwiseAbs().maxCoeff() * gain +
+                             ddy.cwiseAbs().maxCoeff() * gain * gain;
+        EXPECT_LE((out.col(g) - y).cwiseAbs().maxCoeff(), 1e-13 * scale) << "point " << g;
+        EXPECT_LE((out.col(count + g) - gain * dy).cwiseAbs().maxCoeff(), 1e-13 * scale);
+        EXPECT_LE((out.col(2 * count + g) - gain * gain * ddy).cwiseAbs().maxCoeff(),
+                  1e-13 * scale);
       }
     }
   }

@@ -1,7 +1,8 @@
 // The residual regressor (learning/residual_network.h): the residual model and its first
 // xi-derivative vanish at xi = 0 and 1 for any weights (also large ones), its xi-derivatives
 // agree with finite differences, Predict agrees with an independent computation through the MLP
-// and with PredictBatch; the naive model has no boundary property; Normalizer::Fit.
+// and with PredictBatch, the batched PredictAlongXi with Predict; the naive model has no boundary
+// property; Normalizer::Fit.
 #include "ecotraj/learning/residual_network.h"
 
 #include <gtest/gtest.h>
@@ -291,6 +292,38 @@ TEST(Normalizer, FitZeroShiftUsesTheRootMeanSquare) {
   EXPECT_EQ(m.scale(1), 1.0);
   EXPECT_EQ(m.shift(0), 0.0);
   EXPECT_NEAR(m.shift(1), -4.0, 1e-14);
+}
+
+// PredictAlongXi (the planner's batched path) gives Predict's values and derivatives at every
+// point of a batch, for both kinds, and the residual model's vanish at xi = 0 and 1.
+TEST(ResidualNetwork, PredictAlongXiMatchesPredict) {
+  std::mt19937 rng(5);
+  for (TargetKind kind : {TargetKind::kResidual, TargetKind::kNaive}) {
+    const ResidualNetwork net = RandomNetwork(kind, 3, {9, 7}, 11, 0.7);
+    Mlp::ForwardModeWorkspace ws = net.mlp().MakeForwardModeWorkspace(7);
+    Eigen::VectorXd x(8), base(9);
+    Eigen::MatrixXd y(3, 7), dy(3, 7), ddy(3, 7);
+    const double xi[7] = {0.0, 0.05, 0.3, 0.5, 0.71, 0.99, 1.0};
+    for (int trial = 0; trial < 4; ++trial) {
+      const Task t = RandomTask(3, rng);
+      net.TaskBase(t.q0, t.qf, t.tf, x, base);
+      net.PredictAlongXi(base, xi, 7, &ws, y, dy, ddy);
+      for (int g = 0; g < 7; ++g) {
+        const Prediction p = PredictAt(net, xi[g], t);
+        const double scale = 1.0 + p.y.cwiseAbs().maxCoeff() + p.dy.cwiseAbs().maxCoeff() +
+                             p.ddy.cwiseAbs().maxCoeff();
+        EXPECT_LE((y.col(g) - p.y).cwiseAbs().maxCoeff(), 1e-13 * scale);
+        EXPECT_LE((dy.col(g) - p.dy).cwiseAbs().maxCoeff(), 1e-13 * scale);
+        EXPECT_LE((ddy.col(g) - p.ddy).cwiseAbs().maxCoeff(), 1e-13 * scale);
+      }
+      if (kind == TargetKind::kResidual) {
+        for (int g : {0, 6}) {
+          EXPECT_EQ(y.col(g).cwiseAbs().maxCoeff(), 0.0);
+          EXPECT_EQ(dy.col(g).cwiseAbs().maxCoeff(), 0.0);
+        }
+      }
+    }
+  }
 }
 
 }  // namespace
