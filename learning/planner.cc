@@ -265,7 +265,10 @@ class GpPredictor final : public CandidatePredictor {
     out_.resize(capacity, samples + 1);
     dout_.resize(capacity, samples + 1);
     ddout_.resize(capacity, samples + 1);
-    kp_.resize(capacity, joints_.empty() ? 0 : joints_.front().u.rows());
+    // Joints may have different numbers of inducing inputs (a warm-start refit).
+    Eigen::Index inducing = 0;
+    for (const Joint& j : joints_) inducing = std::max(inducing, j.u.rows());
+    kp_.resize(capacity, inducing);
     Allocate(num_candidates() + 1, n_, capacity);  // + the polished slot
   }
 
@@ -297,10 +300,11 @@ class GpPredictor final : public CandidatePredictor {
   void StdDev(int count, Eigen::Ref<Eigen::MatrixXd> std_dev) override {
     for (int i = 0; i < n_; ++i) {
       const Joint& j = joints_[i];
-      kp_.topRows(count).noalias() = j.k.topRows(count) * j.p;
+      auto kp = kp_.topLeftCorner(count, j.u.rows());
+      kp.noalias() = j.k.topRows(count) * j.p;
       for (int g = 0; g < count; ++g) {
         const double s = j.boundary ? ocp::BoundaryScaling(xi_last_[g]).value : 1.0;
-        const double var = j.sf2 * s * s - kp_.row(g).dot(j.k.row(g));
+        const double var = j.sf2 * s * s - kp.row(g).dot(j.k.row(g));
         std_dev(i, g) = output_.scale(i) * std::sqrt(std::max(var, 0.0));
       }
     }

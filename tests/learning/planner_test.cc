@@ -437,6 +437,37 @@ TEST_F(PlannerTest, GpPathwiseSamplesHaveThePosteriorSpread) {
   }
 }
 
+// Joints with different numbers of inducing inputs (a warm-start refit may append some per
+// joint, gp_regressor.h): the standard deviation is still the posterior's for every joint.
+TEST_F(PlannerTest, GpJointsMayHaveDifferentInducingInputs) {
+  GpRegressor gp = *gp_;
+  ResidualDataset data = testing::SyntheticResiduals(20, 9);
+  for (int j = 0; j < 2; ++j) {
+    const int m = j == 0 ? 12 : 30;  // inducing inputs of joint j: the first m rows
+    const Eigen::MatrixXd z = data.inputs.topRows(m);
+    Eigen::VectorXd y = data.residual.col(j);
+    y = (y.array() - gp.output.shift(j)) / gp.output.scale(j);
+    gp.joints[j].Fit(gp.input, data.inputs, y, z, gp_->joints[j].hyperparameters());
+  }
+  ASSERT_NE(gp.joints[0].inducing().rows(), gp.joints[1].inducing().rows());
+  Planner p(robot_->model, gp);
+  ASSERT_EQ(p.status(), PlanStatus::kOk) << p.message();
+  for (const ocp::Task& task : Tasks(5, 1.0, 46)) {
+    ASSERT_EQ(p.Plan(task), PlanStatus::kOk);
+    const PlanResult& r = p.result();
+    for (int g = 0; g < r.node_t.size(); g += 3) {
+      Eigen::VectorXd mean, std_dev;
+      gp.Predict(r.node_t(g) / task.tf, task.q0, task.qf, task.tf, &mean, &std_dev);
+      for (int j = 0; j < 2; ++j) {
+        const double sc = gp.output.scale(j);
+        const double sf2 = std::exp(gp.joints[j].hyperparameters().log_signal_variance);
+        EXPECT_NEAR(r.node_std(j, g) * r.node_std(j, g), std_dev(j) * std_dev(j),
+                    1e-9 * sc * sc * sf2);
+      }
+    }
+  }
+}
+
 TEST_F(PlannerTest, OutputAtAnyRateEndsExactlyAtTheGoal) {
   for (bool exact : {false, true}) {
     PlannerOptions o;
