@@ -981,10 +981,7 @@ std::unique_ptr<ocp::Trajectory> Planner::CandidateTrajectory(int candidate) con
 
 ocp::OracleSolution Planner::Refine(const dynamics::Robot& robot,
                                     const RefineOptions& options) const {
-  ocp::OracleOptions o = options.oracle;
-  o.max_iterations = options.max_iterations;
-  o.max_solver_time_s = options.max_time_s;
-  const ocp::MinEnergyOracle oracle(robot, o);
+  const ocp::MinEnergyOracle oracle(robot, options.oracle);
   const std::unique_ptr<ocp::Trajectory> warm =
       CandidateTrajectory(result_.returned == kPolished ? kPolished : std::max(0, result_.best));
   return oracle.Solve(task_, *warm);

@@ -130,12 +130,13 @@ struct PlanResult {
   Eigen::MatrixXd q, v, a;
 };
 
-/// Options of the refine step (beyond the paper): the oracle warm-started from the best
-/// candidate, stopped by whichever budget is met first.
+/// Options of the refine step (beyond the paper): the oracle warm-started from the returned
+/// trajectory.
 struct RefineOptions {
-  int max_iterations = 10;
-  double max_time_s = 1e6;
-  ocp::OracleOptions oracle;  ///< resolution etc.; budgets above override its own
+  RefineOptions() { oracle.max_iterations = 10; }
+  /// The oracle's settings; its budgets max_iterations (10 by default here) and
+  /// max_solver_time_s stop the warm-started solve, whichever is met first.
+  ocp::OracleOptions oracle;
 };
 
 class CandidatePredictor;  // internal (planner.cc)

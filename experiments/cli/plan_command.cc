@@ -33,10 +33,10 @@ learning::RefineOptions ParseBudget(const std::string& text) {
   if (!(value > 0.0) || !std::isfinite(value)) fail();
   if (unit == "it") {
     if (value != std::floor(value)) fail();
-    r.max_iterations = static_cast<int>(value);
+    r.oracle.max_iterations = static_cast<int>(value);
   } else if (unit == "ms" || unit == "s") {
-    r.max_iterations = 1000;
-    r.max_time_s = unit == "ms" ? value * 1e-3 : value;
+    r.oracle.max_iterations = 1000;
+    r.oracle.max_solver_time_s = unit == "ms" ? value * 1e-3 : value;
   } else {
     fail();
   }

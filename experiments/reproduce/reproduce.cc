@@ -603,8 +603,8 @@ class Chain {
         double time = nn.result().plan_time_s;
         if (budget > 0) {
           learning::RefineOptions ro;
-          ro.max_iterations = budget;
           ro.oracle = config_.oracle;
+          ro.oracle.max_iterations = budget;
           ro.oracle.verify = false;
           const auto start = Clock::now();
           const ocp::OracleSolution s = nn.Refine(robot_, ro);

@@ -621,7 +621,7 @@ TEST_F(PlannerTest, RefineLowersTheEnergyTowardTheOracle) {
   const double candidate =
       ocp::EvaluateEnergy(robot_->model, *nn.CandidateTrajectory(nn.result().best)).energy_j;
   RefineOptions ro;
-  ro.max_iterations = 50;
+  ro.oracle.max_iterations = 50;
   ro.oracle.verify = false;
   const ocp::OracleSolution refined = nn.Refine(*robot_, ro);
   ocp::OracleOptions oo;
