@@ -3,7 +3,8 @@ project(ecotraj VERSION 0.1.0 LANGUAGES CXX)
 
 # Near-minimum-energy, fixed-time point-to-point trajectories for robot manipulators.
 # Libraries (one per module; dependencies point one way):
-#   ecotraj::base <- ecotraj::dynamics <- ecotraj::ocp <- ecotraj::learning   (installed, exported)
+#   ecotraj::base <- ecotraj::dynamics <- ecotraj::ocp <- ecotraj::learning <- ecotraj::planner
+#   <- ecotraj::active_learning   (installed, exported)
 #   experiments: the `ecotraj` command line (installed), the reproduction chain, benchmarks.
 # Public headers are included as "ecotraj/<module>/<file>.h" in the tree and when installed.
 
@@ -120,7 +121,8 @@ install(EXPORT ecotrajTargets NAMESPACE ecotraj:: FILE ecotrajTargets.cmake
 # The package configuration (kept here: the top level holds only the design card's folders).
 file(WRITE ${PROJECT_BINARY_DIR}/ecotraj-config.cmake.in [=[
 # ecotraj package configuration: find_package(ecotraj REQUIRED) then link
-#   ecotraj::learning (planner, regressors), ecotraj::ocp (oracle, datasets),
+#   ecotraj::planner (the real-time planner), ecotraj::active_learning,
+#   ecotraj::learning (regressors), ecotraj::ocp (oracle, datasets),
 #   ecotraj::dynamics (robots, rigid-body algorithms) or ecotraj::base (files, hashes).
 @PACKAGE_INIT@
 

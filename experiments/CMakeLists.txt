@@ -14,7 +14,7 @@ add_library(ecotraj_reproduce STATIC reproduce/reproduce.cc)
 add_library(ecotraj::reproduce ALIAS ecotraj_reproduce)
 target_include_directories(ecotraj_reproduce PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
 target_link_libraries(ecotraj_reproduce
-  PUBLIC ecotraj::learning
+  PUBLIC ecotraj::active_learning ecotraj::planner ecotraj::learning
   PRIVATE ecotraj::report ecotraj::ocp ecotraj::dynamics nlohmann_json::nlohmann_json
           ecotraj::warnings)
 

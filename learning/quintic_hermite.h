@@ -6,7 +6,7 @@
 //
 // The planner uses it to sample the best candidate at the output rate from the regressor's
 // xi-derivatives at the score nodes and both ends, instead of evaluating the regressor at every
-// output point (planner.h, PlannerOptions::exact_output).
+// output point (planner/planner_options.h, PlannerOptions::exact_output).
 #pragma once
 
 #include <Eigen/Core>

@@ -8,6 +8,6 @@ target_link_libraries(oracle_benchmark PRIVATE ecotraj::ocp benchmark::benchmark
 target_include_directories(oracle_benchmark PRIVATE ${PROJECT_BINARY_DIR}/include)
 
 add_executable(planner_benchmark planner_benchmark.cc)
-target_link_libraries(planner_benchmark PRIVATE ecotraj::learning ecotraj::ocp benchmark::benchmark
+target_link_libraries(planner_benchmark PRIVATE ecotraj::planner ecotraj::ocp benchmark::benchmark
                                                 ecotraj::warnings)
 target_include_directories(planner_benchmark PRIVATE ${PROJECT_BINARY_DIR}/include)

@@ -14,7 +14,7 @@
 #include <random>
 
 #include "ecotraj/experiments/common/task_sampler.h"
-#include "ecotraj/learning/planner.h"
+#include "ecotraj/learning/planner/planner.h"
 #include "ecotraj/ocp/min_energy_problem.h"
 
 namespace {
@@ -81,11 +81,12 @@ void BM_Plan(benchmark::State& state, const char* name, bool gp) {
   o.samples = 10;
   o.output_rate_hz = s.rate_hz;
   o.max_duration_s = 4.0;
-  learning::Planner planner = gp ? learning::Planner(s.robot.model, s.gp, o)
-                                 : learning::Planner(s.robot.model, s.ensemble, o);
+  const learning::Planner planner = gp ? learning::Planner(s.robot.model, s.gp, o)
+                                       : learning::Planner(s.robot.model, s.ensemble, o);
+  learning::PlannerWorkspace ws(planner);
   size_t k = 0;
   for (auto _ : state) {
-    const learning::PlanStatus st = planner.Plan(s.tasks[k++ % s.tasks.size()]);
+    const learning::PlanStatus st = planner.Plan(s.tasks[k++ % s.tasks.size()], &ws);
     benchmark::DoNotOptimize(st);
     if (st != learning::PlanStatus::kOk) state.SkipWithError("plan failed");
   }

@@ -10,7 +10,9 @@
 #include "ecotraj/experiments/cli/commands.h"
 #include "ecotraj/experiments/cli/parse.h"
 #include "ecotraj/experiments/cli/trajectory_csv.h"
-#include "ecotraj/learning/planner.h"
+#include "ecotraj/learning/planner/candidate_trajectory.h"
+#include "ecotraj/learning/planner/model_loading.h"
+#include "ecotraj/learning/planner/refine.h"
 #include "ecotraj/ocp/energy.h"
 
 namespace ecotraj::cli {
@@ -86,9 +88,9 @@ class PlanCommand : public Command {
     learning::PlannerOptions options = options_;
     options.output_rate_hz = rate_hz_;
     options.max_duration_s = std::isfinite(tf_) && tf_ > 0.0 ? std::max(tf_, 1.0) : 1.0;
-    learning::Planner planner = learning::MakePlanner(robot.model, model, options);
-    if (planner.status() != learning::PlanStatus::kOk) throw InputError(planner.message());
-    const learning::PlanStatus status = planner.Plan(task);
+    const learning::Planner planner = learning::MakePlanner(robot.model, model, options);
+    learning::PlannerWorkspace ws(planner);
+    const learning::PlanStatus status = planner.Plan(task, &ws);
     if (status == learning::PlanStatus::kInvalidTask) {
       throw InputError(planner.DescribeInvalidTask(task));
     }
@@ -96,8 +98,8 @@ class PlanCommand : public Command {
       err << "error: planning failed: " << learning::PlanStatusName(status) << "\n";
       return 3;
     }
-    const learning::PlanResult& r = planner.result();
-    std::unique_ptr<ocp::Trajectory> best = planner.CandidateTrajectory(r.returned);
+    const learning::PlanResult& r = ws.result;
+    std::unique_ptr<ocp::Trajectory> best = learning::CandidateTrajectory(planner, &ws, r.returned);
 
     double energy = r.energy_j, prior = r.prior_energy_j;
     nlohmann::ordered_json refine_json;
@@ -105,7 +107,7 @@ class PlanCommand : public Command {
     if (!refine_.empty()) {
       learning::RefineOptions ro = ParseBudget(refine_);
       ro.oracle.verify = false;
-      const ocp::OracleSolution s = planner.Refine(robot, ro);
+      const ocp::OracleSolution s = learning::Refine(robot, planner, &ws, ro);
       // Both on the adaptive evaluator (ocp/energy.h), so they compare exactly.
       const double candidate = ocp::EvaluateEnergy(robot.model, *best).energy_j;
       const bool better = s.status != ocp::OracleSolution::Status::kFailed && s.trajectory &&
@@ -136,7 +138,7 @@ class PlanCommand : public Command {
       j["saving"] = saving;
       j["uncertainty"] = r.uncertainty;
       j["plan_time_s"] = r.plan_time_s;
-      j["best"] = planner.CandidateName(r.returned);
+      j["best"] = planner.ReturnedName(r);
       j["candidate_energy_j"] = r.candidate_energy_j;
       nlohmann::ordered_json candidates = nlohmann::ordered_json::array();
       for (int c = 0; c < planner.num_candidates(); ++c) {
@@ -150,7 +152,7 @@ class PlanCommand : public Command {
       out << std::setprecision(6);
       out << robot.name << " (" << model.kind << ", " << learning::TargetKindName(model.target())
           << "): planned in " << r.plan_time_s * 1e3 << " ms, best of " << planner.num_candidates()
-          << " candidates: " << planner.CandidateName(r.returned) << "\n"
+          << " candidates: " << planner.ReturnedName(r) << "\n"
           << "  energy " << energy << " J, cubic prior " << prior << " J, saving " << 100.0 * saving
           << " %\n"
           << "  uncertainty " << r.uncertainty << " rad (RMS std), boundary error "

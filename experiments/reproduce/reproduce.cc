@@ -17,10 +17,12 @@
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/experiments/common/paper_settings.h"
 #include "ecotraj/experiments/common/report.h"
-#include "ecotraj/learning/active_learning.h"
+#include "ecotraj/learning/active_learning/active_learning.h"
 #include "ecotraj/learning/gp_regressor.h"
 #include "ecotraj/learning/nn_ensemble.h"
-#include "ecotraj/learning/planner.h"
+#include "ecotraj/learning/planner/candidate_trajectory.h"
+#include "ecotraj/learning/planner/planner.h"
+#include "ecotraj/learning/planner/refine.h"
 #include "ecotraj/ocp/dataset.h"
 #include "ecotraj/ocp/energy.h"
 #include "ecotraj/ocp/min_energy_problem.h"
@@ -129,21 +131,25 @@ struct PlanOutcome {
   bool ok = false;
 };
 
-PlanOutcome PlanOnce(learning::Planner& planner, const ocp::Task& task) {
+PlanOutcome PlanOnce(const learning::Planner& planner, learning::PlannerWorkspace* ws,
+                     const ocp::Task& task) {
   PlanOutcome o;
-  if (planner.Plan(task) != learning::PlanStatus::kOk) return o;
-  const learning::PlanResult& r = planner.result();
+  if (planner.Plan(task, ws) != learning::PlanStatus::kOk) return o;
+  const learning::PlanResult& r = ws->result;
   o.ok = true;
   o.plan_time_s = r.plan_time_s;
   o.boundary_error = r.boundary_error;
   o.uncertainty = r.uncertainty;
   o.best_energy =
-      ocp::EvaluateEnergy(planner.model(), *planner.CandidateTrajectory(r.best)).energy_j;
-  o.returned_energy =
-      r.returned == r.best
-          ? o.best_energy
-          : ocp::EvaluateEnergy(planner.model(), *planner.CandidateTrajectory(r.returned)).energy_j;
-  o.mean_energy = ocp::EvaluateEnergy(planner.model(), *planner.CandidateTrajectory(0)).energy_j;
+      ocp::EvaluateEnergy(planner.model(), *learning::CandidateTrajectory(planner, ws, r.best))
+          .energy_j;
+  o.returned_energy = r.returned == r.best
+                          ? o.best_energy
+                          : ocp::EvaluateEnergy(planner.model(), *learning::CandidateTrajectory(
+                                                                     planner, ws, r.returned))
+                                .energy_j;
+  o.mean_energy =
+      ocp::EvaluateEnergy(planner.model(), *learning::CandidateTrajectory(planner, ws, 0)).energy_j;
   o.score_error = std::max(std::abs(r.candidate_energy_j - o.best_energy) / std::abs(o.best_energy),
                            std::abs(r.energy_j - o.returned_energy) / std::abs(o.returned_energy));
   return o;
@@ -341,7 +347,8 @@ class Chain {
                  {"paper_GP_%", "%.1f"},
                  {"paper_muGP_%", "%.1f"}},
                 system_ + ": saving vs the cubic prior (Table III for the pendulum)");
-    learning::Planner nn = MakePlanner(false, false), gp = MakePlanner(true, false);
+    const learning::Planner nn = MakePlanner(false, false), gp = MakePlanner(true, false);
+    learning::PlannerWorkspace nn_ws(nn), gp_ws(gp);
     ViolinPlot violin;
     violin.title = system_ + ": saving vs the cubic prior";
     violin.y_label = "saving (%)";
@@ -354,7 +361,7 @@ class Chain {
       std::vector<double> ocp, bn, mn, bg, mg, pn, pg, score_error;
       for (size_t k = 0; k < tasks.size(); ++k) {
         const EvalTask& t = tasks[k];
-        const PlanOutcome a = PlanOnce(nn, t.task), b = PlanOnce(gp, t.task);
+        const PlanOutcome a = PlanOnce(nn, &nn_ws, t.task), b = PlanOnce(gp, &gp_ws, t.task);
         if (!a.ok || !b.ok) {
           log_ << "  warning: planning failed on " << set << " task " << k << "\n";
           failed_ = true;
@@ -411,14 +418,16 @@ class Chain {
                                                           {"naive NN", false, true},
                                                           {"GP", true, false},
                                                           {"naive GP", true, true}}) {
-      learning::Planner p = MakePlanner(gp, naive);
+      const learning::Planner p = MakePlanner(gp, naive);
+      learning::PlannerWorkspace ws(p);
       for (const std::string set : {"training", "inside", "outside"}) {
         const std::vector<EvalTask>& tasks = set == "training" ? grid_
                                              : set == "inside" ? inside_
                                                                : outside_;
         std::vector<double> e;
         for (const EvalTask& t : tasks) {
-          if (p.Plan(t.task) == learning::PlanStatus::kOk) e.push_back(p.result().boundary_error);
+          if (p.Plan(t.task, &ws) == learning::PlanStatus::kOk)
+            e.push_back(ws.result.boundary_error);
         }
         Cell paper;
         if (naive && set == "training") paper = Cell(gp ? 0.3 : 0.2);
@@ -477,11 +486,12 @@ class Chain {
                                                           {"GP", true, false},
                                                           {"naive NN", false, true},
                                                           {"naive GP", true, true}}) {
-      learning::Planner p = MakePlanner(gp, naive);
+      const learning::Planner p = MakePlanner(gp, naive);
+      learning::PlannerWorkspace ws(p);
       for (bool outside : {false, true}) {
         std::vector<double> e;
         for (const ocp::Task& t : RandomTasks(outside, count, outside ? 77 : 76)) {
-          if (p.Plan(t) == learning::PlanStatus::kOk) e.push_back(p.result().boundary_error);
+          if (p.Plan(t, &ws) == learning::PlanStatus::kOk) e.push_back(ws.result.boundary_error);
         }
         const double worst = Max(e);
         if (!naive && !(worst <= 1e-12)) failed_ = true;
@@ -539,21 +549,22 @@ class Chain {
       // 0: the planner as shipped; 1: exact output; 2: without the polish (the paper's planner).
       for (int variant : {0, 1, 2}) {
         const bool exact = variant == 1;
-        learning::Planner p =
+        const learning::Planner p =
             MakePlanner(gp, false, config_.sample_rate_hz, exact, /*polish=*/variant != 2);
+        learning::PlannerWorkspace ws(p);
         std::vector<double> t;
         for (int rep = 0; rep < 3; ++rep) {
           for (const ocp::Task& task : tasks) {
-            if (p.Plan(task) == learning::PlanStatus::kOk) t.push_back(p.result().plan_time_s);
+            if (p.Plan(task, &ws) == learning::PlanStatus::kOk) t.push_back(ws.result.plan_time_s);
           }
         }
         // The interpolated output against the regressor at every output point (untimed).
         double err[3] = {0, 0, 0};
         for (const ocp::Task& task : variant != 0 ? std::vector<ocp::Task>{} : tasks) {
-          if (p.Plan(task) != learning::PlanStatus::kOk) continue;
-          const learning::PlanResult& r = p.result();
+          if (p.Plan(task, &ws) != learning::PlanStatus::kOk) continue;
+          const learning::PlanResult& r = ws.result;
           Eigen::MatrixXd q(r.q.rows(), r.points), v = q, a = q;
-          p.EvaluateCandidate(r.returned, r.t.data(), r.points, q, v, a);
+          learning::EvaluateCandidate(p, &ws, r.returned, r.t.data(), r.points, q, v, a);
           err[0] = std::max(err[0], (r.q.leftCols(r.points) - q).cwiseAbs().maxCoeff());
           err[1] = std::max(err[1], (r.v.leftCols(r.points) - v).cwiseAbs().maxCoeff());
           err[2] = std::max(err[2], (r.a.leftCols(r.points) - a).cwiseAbs().maxCoeff());
@@ -585,7 +596,8 @@ class Chain {
                 system_ +
                     ": refine (oracle warm-started from the NN planner's trajectory), inside "
                     "tasks; share of the OCP's saving");
-    learning::Planner nn = MakePlanner(false, false);
+    const learning::Planner nn = MakePlanner(false, false);
+    learning::PlannerWorkspace ws(nn);
     LinePlot plot;
     plot.title = system_ + ": refine";
     Panel panel{"", "iteration budget", "share of the OCP saving (%)", false, {}};
@@ -596,18 +608,18 @@ class Chain {
       int within = 0;
       for (size_t k = 0; k < count; ++k) {
         const EvalTask& t = inside_[k];
-        if (nn.Plan(t.task) != learning::PlanStatus::kOk) continue;
-        double energy =
-            ocp::EvaluateEnergy(robot_.model, *nn.CandidateTrajectory(nn.result().returned))
-                .energy_j;
-        double time = nn.result().plan_time_s;
+        if (nn.Plan(t.task, &ws) != learning::PlanStatus::kOk) continue;
+        double energy = ocp::EvaluateEnergy(robot_.model, *learning::CandidateTrajectory(
+                                                              nn, &ws, ws.result.returned))
+                            .energy_j;
+        double time = ws.result.plan_time_s;
         if (budget > 0) {
           learning::RefineOptions ro;
           ro.oracle = config_.oracle;
           ro.oracle.max_iterations = budget;
           ro.oracle.verify = false;
           const auto start = Clock::now();
-          const ocp::OracleSolution s = nn.Refine(robot_, ro);
+          const ocp::OracleSolution s = learning::Refine(robot_, nn, &ws, ro);
           time += Seconds(start);
           if (s.trajectory && s.status != ocp::OracleSolution::Status::kFailed)
             energy = std::min(energy, s.energy.energy_j);
@@ -666,20 +678,22 @@ class Chain {
       learning::NnEnsemble nn = models_.nn;
       learning::GpRegressor g = models_.gp;
       // Savings on the pool before.
-      learning::Planner before = gp ? learning::Planner(robot_.model, g, al.planner)
-                                    : learning::Planner(robot_.model, nn, al.planner);
+      const learning::Planner before = gp ? learning::Planner(robot_.model, g, al.planner)
+                                          : learning::Planner(robot_.model, nn, al.planner);
+      learning::PlannerWorkspace before_ws(before);
       std::vector<double> pre(pool.size());
       for (size_t k = 0; k < pool.size(); ++k) {
-        const PlanOutcome r = PlanOnce(before, pool[k]);
+        const PlanOutcome r = PlanOnce(before, &before_ws, pool[k]);
         pre[k] = 100 * Saving(outside_[k].prior_energy, r.best_energy);
       }
       const learning::ActiveLearningReport rep =
           gp ? learning::ActiveLearn(robot_, pool, al, &g, &train, &test)
              : learning::ActiveLearn(robot_, pool, al, &nn, &train, &test);
-      learning::Planner after = gp ? learning::Planner(robot_.model, g, al.planner)
-                                   : learning::Planner(robot_.model, nn, al.planner);
+      const learning::Planner after = gp ? learning::Planner(robot_.model, g, al.planner)
+                                         : learning::Planner(robot_.model, nn, al.planner);
+      learning::PlannerWorkspace after_ws(after);
       for (int k : rep.picked) {
-        const PlanOutcome r = PlanOnce(after, pool[k]);
+        const PlanOutcome r = PlanOnce(after, &after_ws, pool[k]);
         const bool paper = system_ == "pendulum";
         table.AddRow(
             {gp ? "GP" : "NN (fine-tuned)", k, rep.uncertainty_before[k], rep.uncertainty_after[k],
@@ -696,17 +710,19 @@ class Chain {
     ocp::OracleOptions oo = config_.oracle;
     oo.verify = false;
     const ocp::MinEnergyOracle oracle(robot_, oo);
-    learning::Planner nn = MakePlanner(false, false), gp = MakePlanner(true, false);
+    const learning::Planner nn = MakePlanner(false, false), gp = MakePlanner(true, false);
+    learning::PlannerWorkspace nn_ws(nn), gp_ws(gp);
     const int n = robot_.model.nv();
     for (const std::string set : {"inside", "outside"}) {
       const std::vector<EvalTask>& tasks = set == "inside" ? inside_ : outside_;
       if (tasks.empty()) continue;
       const ocp::Task& task = tasks.front().task;
       const ocp::OracleSolution s = oracle.Solve(task);
-      if (nn.Plan(task) != learning::PlanStatus::kOk || gp.Plan(task) != learning::PlanStatus::kOk)
+      if (nn.Plan(task, &nn_ws) != learning::PlanStatus::kOk ||
+          gp.Plan(task, &gp_ws) != learning::PlanStatus::kOk)
         continue;
-      const auto traj_nn = nn.CandidateTrajectory(nn.result().returned);
-      const auto traj_gp = gp.CandidateTrajectory(gp.result().returned);
+      const auto traj_nn = learning::CandidateTrajectory(nn, &nn_ws, nn_ws.result.returned);
+      const auto traj_gp = learning::CandidateTrajectory(gp, &gp_ws, gp_ws.result.returned);
       const ocp::ResidualSplineTrajectory prior(task, 5, 1);
       LinePlot plot;
       plot.title = system_ + ": example " + set + " task";

@@ -6,11 +6,11 @@ ecotraj_add_test(residual_dataset_test SOURCES residual_dataset_test.cc LIBS ${_
 ecotraj_add_test(nn_ensemble_test SOURCES nn_ensemble_test.cc LIBS ${_libs})
 ecotraj_add_test(svgp_test SOURCES svgp_test.cc LIBS ${_libs})
 ecotraj_add_test(gp_regressor_test SOURCES gp_regressor_test.cc LIBS ${_libs})
-ecotraj_add_test(planner_test SOURCES planner_test.cc LIBS ${_libs})
-ecotraj_add_test(planner_alloc_test SOURCES planner_alloc_test.cc LIBS ${_libs})
-ecotraj_add_test(active_learning_test SOURCES active_learning_test.cc LIBS ${_libs})
 ecotraj_add_test(matmul_test SOURCES matmul_test.cc LIBS ${_libs})
 # The same kernels' portable path (the AVX2 one is used wherever the CPU has it).
 add_test(NAME MatMulPortablePath COMMAND matmul_test)
 set_tests_properties(MatMulPortablePath PROPERTIES ENVIRONMENT ECOTRAJ_NO_AVX2=1 TIMEOUT 600)
 ecotraj_add_test(quintic_hermite_test SOURCES quintic_hermite_test.cc LIBS ${_libs})
+
+add_subdirectory(planner)
+add_subdirectory(active_learning)

@@ -2,7 +2,8 @@
 // on which the planner is least certain, solve them with the oracle, add their samples to the
 // training data, and update the regressor.
 //
-//   pick      every pool task is planned (planner.h) and ranked by PlanResult::uncertainty, the
+//   pick      every pool task is planned (planner/planner.h) and ranked by PlanResult::uncertainty,
+//   the
 //             RMS of the regressor's standard deviation over the score nodes and joints (rad);
 //             the k largest are picked, most uncertain first (ties: the lower pool index first).
 //             A task whose plan fails numerically ranks as uncertainty +inf.
@@ -42,7 +43,7 @@
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/learning/gp_regressor.h"
 #include "ecotraj/learning/nn_ensemble.h"
-#include "ecotraj/learning/planner.h"
+#include "ecotraj/learning/planner/planner.h"
 #include "ecotraj/learning/residual_dataset.h"
 #include "ecotraj/ocp/min_energy_problem.h"
 #include "ecotraj/ocp/task.h"

@@ -1,11 +1,11 @@
-// Active learning (learning/active_learning.h) on the SCARA (2 joints), with regressors trained
-// briefly on oracle solutions of tasks inside a small box: the picked tasks are the k most
-// uncertain, the update splits the new rows between train and test under new ids, the GP refit
-// lowers the uncertainty where data was added and moves the planner's saving on a far task toward
-// the oracle's, ensembles are fine-tuned from their weights (and, on the pendulum, their spread
-// drops at the added tasks), the added rows are the oracle's
-// trajectory (and exactly what the dataset generator writes), and bad input is refused by name.
-#include "ecotraj/learning/active_learning.h"
+// Active learning (learning/active_learning/active_learning.h) on the SCARA (2 joints), with
+// regressors trained briefly on oracle solutions of tasks inside a small box: the picked tasks are
+// the k most uncertain, the update splits the new rows between train and test under new ids, the GP
+// refit lowers the uncertainty where data was added and moves the planner's saving on a far task
+// toward the oracle's, ensembles are fine-tuned from their weights (and, on the pendulum, their
+// spread drops at the added tasks), the added rows are the oracle's trajectory (and exactly what
+// the dataset generator writes), and bad input is refused by name.
+#include "ecotraj/learning/active_learning/active_learning.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -119,21 +119,22 @@ class ActiveLearningTest : public ::testing::Test {
   static std::vector<double> PlannerUncertainties(const Model& model,
                                                   const std::vector<ocp::Task>& pool,
                                                   const PlannerOptions& options) {
-    Planner planner(robot_->model, model, options);
-    EXPECT_EQ(planner.status(), PlanStatus::kOk) << planner.message();
+    const Planner planner(robot_->model, model, options);  // throws if it refused the model
+    PlannerWorkspace ws(planner);
     std::vector<double> u;
     for (const ocp::Task& task : pool) {
-      EXPECT_EQ(planner.Plan(task), PlanStatus::kOk);
-      u.push_back(planner.result().uncertainty);
+      EXPECT_EQ(planner.Plan(task, &ws), PlanStatus::kOk);
+      u.push_back(ws.result.uncertainty);
     }
     return u;
   }
 
   template <typename Model>
   static double PlannerSaving(const Model& model, const ocp::Task& task) {
-    Planner planner(robot_->model, model, Options(1).planner);
-    EXPECT_EQ(planner.Plan(task), PlanStatus::kOk);
-    return planner.result().saving;
+    const Planner planner(robot_->model, model, Options(1).planner);
+    PlannerWorkspace ws(planner);
+    EXPECT_EQ(planner.Plan(task, &ws), PlanStatus::kOk);
+    return ws.result.saving;
   }
 
   static dynamics::Robot* robot_;

@@ -1,4 +1,4 @@
-#include "ecotraj/learning/active_learning.h"
+#include "ecotraj/learning/active_learning/active_learning.h"
 
 #include <algorithm>
 #include <atomic>
@@ -53,22 +53,33 @@ void Append(ResidualDataset* to, const ResidualDataset& rows) {
 }
 
 // Planner uncertainty of every pool task (+inf for a numerical failure).
-std::vector<double> Uncertainties(Planner* planner, const std::vector<ocp::Task>& pool) {
+std::vector<double> Uncertainties(const Planner& planner, const std::vector<ocp::Task>& pool) {
+  PlannerWorkspace ws(planner);
   std::vector<double> u(pool.size());
   for (size_t j = 0; j < pool.size(); ++j) {
-    const PlanStatus status = planner->Plan(pool[j]);
+    const PlanStatus status = planner.Plan(pool[j], &ws);
     if (status == PlanStatus::kOk) {
-      u[j] = planner->result().uncertainty;
+      u[j] = ws.result.uncertainty;
     } else if (status == PlanStatus::kNumericalFailure) {
       u[j] = std::numeric_limits<double>::infinity();
-    } else if (status == PlanStatus::kInvalidTask) {
-      throw InvalidArgument("ActiveLearn: pool task " + std::to_string(j) +
-                            " cannot be planned: " + planner->DescribeInvalidTask(pool[j]));
     } else {
-      throw InvalidArgument("ActiveLearn: the planner refuses the model: " + planner->message());
+      throw InvalidArgument("ActiveLearn: pool task " + std::to_string(j) +
+                            " cannot be planned: " + planner.DescribeInvalidTask(pool[j]));
     }
   }
   return u;
+}
+
+// The planner of `model` for the uncertainties; `what` names the model in the error.
+template <typename Model>
+Planner UncertaintyPlanner(const dynamics::Robot& robot, const Model& model,
+                           const PlannerOptions& options, const char* what) {
+  try {
+    return Planner(robot.model, model, options);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(std::string("ActiveLearn: the planner refuses the ") + what + ": " +
+                          e.what());
+  }
 }
 
 // Why a solution is not added; empty when it is.
@@ -117,13 +128,8 @@ ActiveLearningReport ActiveLearnImpl(const dynamics::Robot& robot,
   }
 
   ActiveLearningReport report;
-  {
-    Planner planner(robot.model, *model, options.planner);
-    if (planner.status() != PlanStatus::kOk) {
-      throw InvalidArgument("ActiveLearn: the planner refuses the model: " + planner.message());
-    }
-    report.uncertainty_before = Uncertainties(&planner, pool);
-  }
+  report.uncertainty_before =
+      Uncertainties(UncertaintyPlanner(robot, *model, options.planner, "model"), pool);
   std::vector<int> order(pool.size());
   std::iota(order.begin(), order.end(), 0);
   const std::vector<double>& u = report.uncertainty_before;
@@ -187,14 +193,8 @@ ActiveLearningReport ActiveLearnImpl(const dynamics::Robot& robot,
     update(&report);
     model->data_hash = train->hash;
   }
-  {
-    Planner planner(robot.model, *model, options.planner);
-    if (planner.status() != PlanStatus::kOk) {
-      throw InvalidArgument("ActiveLearn: the planner refuses the updated model: " +
-                            planner.message());
-    }
-    report.uncertainty_after = Uncertainties(&planner, pool);
-  }
+  report.uncertainty_after =
+      Uncertainties(UncertaintyPlanner(robot, *model, options.planner, "updated model"), pool);
   report.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
 }

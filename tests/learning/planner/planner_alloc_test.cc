@@ -1,11 +1,11 @@
-// Plan() allocates nothing after construction (NN ensemble and GP, with output sampling and
-// the polish), counted by tests/allocation_counter.h.
+// Plan() allocates nothing once the planner and its workspace are made (NN ensemble and GP,
+// with output sampling and the polish), counted by tests/allocation_counter.h.
 #include <gtest/gtest.h>
 
 #include <cstddef>
 
 #include "ecotraj/dynamics/robot_loader.h"
-#include "ecotraj/learning/planner.h"
+#include "ecotraj/learning/planner/planner.h"
 #include "tests/allocation_counter.h"
 #include "tests/learning/synthetic_residuals.h"
 
@@ -29,26 +29,27 @@ TEST(PlannerAllocation, PlanAllocatesNothing) {
   o.output_rate_hz = 100.0;
   o.max_duration_s = 4.0;
   o.samples = 10;
-  Planner planners[2] = {Planner(robot.model, ensemble, o), Planner(robot.model, gp, o)};
+  const Planner planners[2] = {Planner(robot.model, ensemble, o), Planner(robot.model, gp, o)};
   const ocp::Task tasks[2] = {{(Eigen::VectorXd(2) << 0.1, -0.4).finished(),
                                (Eigen::VectorXd(2) << 0.9, 0.5).finished(), 1.3},
                               {(Eigen::VectorXd(2) << -0.7, 0.2).finished(),
                                (Eigen::VectorXd(2) << 0.3, 0.8).finished(), 3.1}};
   ocp::Task bad = tasks[0];
   bad.tf = -1.0;
-  for (Planner& p : planners) {
-    ASSERT_EQ(p.Plan(tasks[0]), PlanStatus::kOk);
+  for (const Planner& p : planners) {
+    PlannerWorkspace ws(p);
+    ASSERT_EQ(p.Plan(tasks[0], &ws), PlanStatus::kOk);
     const long before = g_allocations;
     int polished = 0;
     for (int k = 0; k < 5; ++k) {
-      EXPECT_EQ(p.Plan(tasks[k % 2]), PlanStatus::kOk);
-      if (p.result().returned == Planner::kPolished) ++polished;
-      EXPECT_EQ(p.Plan(bad), PlanStatus::kInvalidTask);
+      EXPECT_EQ(p.Plan(tasks[k % 2], &ws), PlanStatus::kOk);
+      if (ws.result.returned == Planner::kPolished) ++polished;
+      EXPECT_EQ(p.Plan(bad, &ws), PlanStatus::kInvalidTask);
     }
     EXPECT_EQ(g_allocations - before, 0);
     EXPECT_GT(polished, 0);  // the polish path ran
-    ASSERT_EQ(p.Plan(tasks[1]), PlanStatus::kOk);
-    EXPECT_EQ(p.result().points, 311);
+    ASSERT_EQ(p.Plan(tasks[1], &ws), PlanStatus::kOk);
+    EXPECT_EQ(ws.result.points, 311);
   }
 }
 

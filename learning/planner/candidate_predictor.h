@@ -1,0 +1,65 @@
+// The candidate predictors of the planner: a regressor evaluated for one task at batches of
+// normalised times xi in [0, 1], as every candidate trajectory it offers.
+//
+// A predictor is a const model (shareable by threads); its per-thread buffers live in the
+// PredictorWorkspace it makes. For candidate c the workspace holds a Prediction: the
+// regressor's output (the residual r, or q itself for the naive models) and its first two
+// xi-derivatives at the evaluation points, n x capacity each, column g at xi[g]. The planner turns
+// a prediction into a trajectory (candidate_trajectory.h) and scores it (energy_score.h).
+//
+// Implementations: EnsemblePredictor (ensemble_predictor.h: the mean and every member) and
+// GpSamplePaths (gp_sample_paths.h: the posterior mean and posterior sample functions).
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ecotraj/learning/residual_network.h"
+#include "ecotraj/ocp/task.h"
+
+namespace ecotraj::learning {
+
+/// A prediction at `capacity` points: y and its xi-derivatives dy, ddy (n x capacity each).
+struct Prediction {
+  Prediction(int n, int capacity) : y(Eigen::MatrixXd::Zero(n, capacity)), dy(y), ddy(y) {}
+  Eigen::MatrixXd y, dy, ddy;
+};
+
+/// Per-thread buffers of a predictor (CandidatePredictor::MakeWorkspace): every candidate's
+/// prediction at the points of the last evaluation, and what the predictor keeps per task.
+class PredictorWorkspace {
+ public:
+  virtual ~PredictorWorkspace() = default;
+  std::vector<Prediction> candidates;  ///< index = candidate (0 = the mean)
+};
+
+class CandidatePredictor {
+ public:
+  virtual ~CandidatePredictor() = default;
+
+  virtual int nv() const = 0;
+  virtual TargetKind target() const = 0;
+  /// Candidate 0 is the mean; the others are members or samples.
+  virtual int num_candidates() const = 0;
+  /// "mean", "member 3", "sample 7".
+  virtual std::string CandidateName(int candidate) const = 0;
+
+  /// Buffers for batches of up to `capacity` points (allocates; everything below does not).
+  virtual std::unique_ptr<PredictorWorkspace> MakeWorkspace(int capacity) const = 0;
+  /// The per-task constants (the task part of the inputs); q0, qf have nv() entries.
+  virtual void SetTask(const ocp::Task& task, PredictorWorkspace* ws) const noexcept = 0;
+  /// Every candidate at xi[0..count) (count <= capacity), after SetTask.
+  virtual void EvaluateAll(const double* xi, int count, PredictorWorkspace* ws) const noexcept = 0;
+  /// Candidate c at xi[0..count) into ws->candidates[c]; other candidates' predictions may be
+  /// overwritten too.
+  virtual void EvaluateOne(int c, const double* xi, int count,
+                           PredictorWorkspace* ws) const noexcept = 0;
+  /// The regressor's standard deviation (n x count, rad) at the points xi[0..count) of the last
+  /// EvaluateAll (same xi and count): across members, or the exact GP posterior one.
+  virtual void StdDev(const double* xi, int count, PredictorWorkspace* ws,
+                      Eigen::Ref<Eigen::MatrixXd> std_dev) const noexcept = 0;
+};
+
+}  // namespace ecotraj::learning

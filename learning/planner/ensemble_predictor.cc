@@ -1,0 +1,100 @@
+#include "ecotraj/learning/planner/ensemble_predictor.h"
+
+#include <cassert>
+
+#include "ecotraj/dynamics/base/error.h"
+
+namespace ecotraj::learning {
+namespace {
+
+struct EnsembleWorkspace final : PredictorWorkspace {
+  std::vector<Eigen::VectorXd> x, base;  // per member: normalised inputs, first-layer task part
+  Mlp::ForwardModeWorkspace layers;      // shared by the members (evaluated one after another)
+};
+
+EnsembleWorkspace& Cast(PredictorWorkspace* ws) {
+  assert(dynamic_cast<EnsembleWorkspace*>(ws) != nullptr);
+  return *static_cast<EnsembleWorkspace*>(ws);
+}
+
+}  // namespace
+
+EnsemblePredictor::EnsemblePredictor(const NnEnsemble& ensemble)
+    : members_(ensemble.members),
+      kind_(members_.empty() ? TargetKind::kResidual : members_.front().kind()),
+      n_(ensemble.nv()) {
+  if (members_.empty()) throw InvalidArgument("the ensemble has no members");
+  for (const ResidualNetwork& m : members_) {
+    if (m.mlp().sizes() != members_.front().mlp().sizes() || m.kind() != kind_) {
+      throw InvalidArgument("the ensemble's members differ in their layer sizes or kind");
+    }
+  }
+}
+
+std::string EnsemblePredictor::CandidateName(int candidate) const {
+  return candidate == 0 ? "mean" : "member " + std::to_string(candidate);
+}
+
+std::unique_ptr<PredictorWorkspace> EnsemblePredictor::MakeWorkspace(int capacity) const {
+  auto ws = std::make_unique<EnsembleWorkspace>();
+  ws->candidates.assign(num_candidates(), Prediction(n_, capacity));
+  const Mlp& mlp = members_.front().mlp();
+  ws->x.assign(members_.size(), Eigen::VectorXd::Zero(mlp.inputs()));
+  ws->base.assign(members_.size(), Eigen::VectorXd::Zero(mlp.sizes()[1]));
+  ws->layers = mlp.MakeForwardModeWorkspace(capacity);
+  return ws;
+}
+
+void EnsemblePredictor::SetTask(const ocp::Task& task, PredictorWorkspace* ws) const noexcept {
+  EnsembleWorkspace& w = Cast(ws);
+  for (size_t k = 0; k < members_.size(); ++k) {
+    members_[k].TaskBase(task.q0, task.qf, task.tf, w.x[k], w.base[k]);
+  }
+}
+
+void EnsemblePredictor::EvaluateMember(int k, const double* xi, int count,
+                                       PredictorWorkspace* ws) const noexcept {
+  EnsembleWorkspace& w = Cast(ws);
+  Prediction& p = w.candidates[k + 1];
+  members_[k].PredictAlongXi(w.base[k], xi, count, &w.layers, p.y, p.dy, p.ddy);
+}
+
+void EnsemblePredictor::EvaluateAll(const double* xi, int count,
+                                    PredictorWorkspace* ws) const noexcept {
+  const int m = static_cast<int>(members_.size());
+  for (int k = 0; k < m; ++k) EvaluateMember(k, xi, count, ws);
+  std::vector<Prediction>& c = ws->candidates;
+  const double inv = 1.0 / static_cast<double>(m);
+  c[0].y.leftCols(count).setZero();
+  c[0].dy.leftCols(count).setZero();
+  c[0].ddy.leftCols(count).setZero();
+  for (int k = 1; k <= m; ++k) {
+    c[0].y.leftCols(count) += inv * c[k].y.leftCols(count);
+    c[0].dy.leftCols(count) += inv * c[k].dy.leftCols(count);
+    c[0].ddy.leftCols(count) += inv * c[k].ddy.leftCols(count);
+  }
+}
+
+void EnsemblePredictor::EvaluateOne(int c, const double* xi, int count,
+                                    PredictorWorkspace* ws) const noexcept {
+  if (c == 0) {
+    EvaluateAll(xi, count, ws);
+  } else {
+    EvaluateMember(c - 1, xi, count, ws);
+  }
+}
+
+void EnsemblePredictor::StdDev(const double* xi, int count, PredictorWorkspace* ws,
+                               Eigen::Ref<Eigen::MatrixXd> std_dev) const noexcept {
+  const int m = static_cast<int>(members_.size());
+  const std::vector<Prediction>& c = ws->candidates;
+  std_dev.leftCols(count).setZero();
+  if (m < 2) return;
+  for (int k = 1; k <= m; ++k) {
+    std_dev.leftCols(count) +=
+        (c[k].y.leftCols(count) - c[0].y.leftCols(count)).array().square().matrix();
+  }
+  std_dev.leftCols(count) = (std_dev.leftCols(count) / (m - 1.0)).array().sqrt().matrix();
+}
+
+}  // namespace ecotraj::learning

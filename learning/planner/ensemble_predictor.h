@@ -1,0 +1,42 @@
+// The NN ensemble as planner candidates (the paper's): candidate 0 is the ensemble mean, candidate
+// k = 1..M member k. Every member is evaluated by ResidualNetwork::PredictAlongXi (batched forward
+// mode through the network, mlp.h), the task's part of the first layer once per task. The mean
+// is (1/M) sum_k of the members' predictions and derivatives; the standard deviation across the
+// members is sqrt(sum_k (y_k - mean)^2 / (M - 1)) (0 for one member).
+#pragma once
+
+#include <vector>
+
+#include "ecotraj/learning/nn_ensemble.h"
+#include "ecotraj/learning/planner/candidate_predictor.h"
+
+namespace ecotraj::learning {
+
+class EnsemblePredictor final : public CandidatePredictor {
+ public:
+  /// Copies the members. Throws InvalidArgument for an ensemble without members or with members
+  /// of different sizes or kinds.
+  explicit EnsemblePredictor(const NnEnsemble& ensemble);
+
+  int nv() const override { return n_; }
+  TargetKind target() const override { return kind_; }
+  int num_candidates() const override { return static_cast<int>(members_.size()) + 1; }
+  std::string CandidateName(int candidate) const override;
+
+  std::unique_ptr<PredictorWorkspace> MakeWorkspace(int capacity) const override;
+  void SetTask(const ocp::Task& task, PredictorWorkspace* ws) const noexcept override;
+  void EvaluateAll(const double* xi, int count, PredictorWorkspace* ws) const noexcept override;
+  void EvaluateOne(int c, const double* xi, int count,
+                   PredictorWorkspace* ws) const noexcept override;
+  void StdDev(const double* xi, int count, PredictorWorkspace* ws,
+              Eigen::Ref<Eigen::MatrixXd> std_dev) const noexcept override;
+
+ private:
+  void EvaluateMember(int k, const double* xi, int count, PredictorWorkspace* ws) const noexcept;
+
+  std::vector<ResidualNetwork> members_;
+  TargetKind kind_;
+  int n_;
+};
+
+}  // namespace ecotraj::learning

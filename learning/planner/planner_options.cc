@@ -1,0 +1,34 @@
+#include "ecotraj/learning/planner/planner_options.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "ecotraj/learning/planner/polish.h"
+
+namespace ecotraj::learning {
+
+bool PlannerOptions::IsValid(std::string* error) const {
+  std::ostringstream os;
+  if (samples < 0)
+    os << "samples = " << samples << " must be >= 0";
+  else if (prior_features < 0)
+    os << "prior_features = " << prior_features << " must be >= 0";
+  else if (score_intervals < 1)
+    os << "score_intervals = " << score_intervals << " must be >= 1";
+  else if (polish_iterations < 0)
+    os << "polish_iterations = " << polish_iterations << " must be >= 0";
+  else if (polish_basis < 0 || polish_basis > kMaxPolishBasis)
+    os << "polish_basis = " << polish_basis << " must be in [0, " << kMaxPolishBasis << "]";
+  else if (!(output_rate_hz >= 0.0) || !std::isfinite(output_rate_hz))
+    os << "output rate " << output_rate_hz << " Hz must be finite and >= 0";
+  else if (!(max_duration_s > 0.0) || !std::isfinite(max_duration_s))
+    os << "max_duration_s = " << max_duration_s << " must be finite and > 0";
+  else if (output_rate_hz * max_duration_s > 1e6)
+    os << "output of " << output_rate_hz * max_duration_s << " points is too large (> 1e6)";
+  else
+    return true;
+  if (error) *error = os.str();
+  return false;
+}
+
+}  // namespace ecotraj::learning

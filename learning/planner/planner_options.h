@@ -1,0 +1,36 @@
+// The planner's settings (planner.h). Every field is checked by IsValid; the Planner refuses
+// invalid options at construction.
+#pragma once
+
+#include <string>
+
+namespace ecotraj::learning {
+
+struct PlannerOptions {
+  int samples = 10;            ///< GP posterior sample functions (ignored for ensembles); >= 0
+  unsigned seed = 1;           ///< draws the GP sample functions
+  int prior_features = 32;     ///< random Fourier features per GP prior sample; >= 0
+  int score_intervals = 4;     ///< Gauss intervals (8 nodes each) of the energy score; >= 1
+  double output_rate_hz = 0;   ///< > 0: the returned trajectory sampled at this rate (PlanResult)
+  double max_duration_s = 30;  ///< output capacity: with output_rate_hz > 0, longer tasks are
+                               ///< refused (the buffers are sized from it); > 0
+  /// How the output samples are made. false: quintic Hermite interpolation (quintic_hermite.h)
+  /// of the returned prediction from its values and xi-derivatives at the evaluation points
+  /// (Planner::evaluation_points()), computed for scoring anyway, so the output costs almost
+  /// nothing at any rate. The ends, and so the boundary conditions, are reproduced exactly;
+  /// elsewhere the output differs from the regressor by the interpolation error. true: the
+  /// regressor is evaluated at every output point (for the ensemble mean: every member).
+  bool exact_output = false;
+  /// Gauss-Newton steps on the energy score around the best candidate (polish.h); 0 returns the
+  /// best candidate, as the paper's planner does. Residual models only; >= 0.
+  int polish_iterations = 1;
+  /// Polish directions per joint s(xi) P_k(2 xi - 1), k < polish_basis (polish.h); in [0, 8].
+  int polish_basis = 2;
+  /// Whether the other candidates are polish directions too (r_k - r_best, polish.h).
+  bool polish_candidates = false;
+
+  /// On failure returns false and writes the problem.
+  bool IsValid(std::string* error) const;
+};
+
+}  // namespace ecotraj::learning

@@ -1,0 +1,81 @@
+// The polish (beyond the paper): Gauss-Newton steps on the energy score (energy_score.h) around
+// the best candidate b of a plan, over the residual
+//
+//     r(x) = diag(1 + a) r_b + sum_{k != b} w_k (r_k - r_b) + sum_{j, k < K} c_jk s(xi) P_k(2 xi -
+//     1) e_j,
+//
+// x = (a, w, c): a per joint (n), w per other candidate (only with PlannerOptions::
+// polish_candidates), c per joint and basis degree (K = polish_basis; P_k the Legendre
+// polynomials, s = xi^2 (1 - xi)^2). r is linear in x and x = 0 is the best candidate; every
+// direction vanishes with its xi-derivative at xi = 0 and 1, so the boundary conditions hold
+// for any x.
+//
+// A step solves (H + ridge) dx = -g with the Gauss-Newton model of the score from the
+// inverse-dynamics derivatives at the score nodes (u ~ u(x) + J dx, J = dtau/dq dq/dx +
+// dtau/dv dv/dx + M da/dx):
+//     g = 2 sum_g w_g J^T R u + sum_g w_g phi'(v) dv/dx      (exact; phi = v tau_friction(v)),
+//     H = 2 sum_g w_g J^T R J + sum_g w_g 2 tau_friction'(v) (dv/dx)^T (dv/dx).
+// A step is kept when it scores lower (else halved, at most twice; no gain ends the iterations),
+// so the returned trajectory never scores above the best candidate. Residual models only.
+//
+// Sizes: m = PolishDirections::size() = n + (candidates - 1 with polish_candidates) + n K.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "ecotraj/learning/planner/candidate_predictor.h"
+
+namespace ecotraj::learning {
+
+class Planner;
+struct PlannerWorkspace;
+
+inline constexpr int kMaxPolishBasis = 8;  ///< largest PlannerOptions::polish_basis
+
+/// The directions of the polish, in the order of x above.
+class PolishDirections {
+ public:
+  PolishDirections(int nv, int candidates, int basis, bool span)
+      : n_(nv), candidates_(candidates), basis_(basis), span_(span) {}
+  int size() const { return n_ + num_span() + n_ * basis_; }
+  /// The other candidates' directions r_k - r_b (0 without polish_candidates).
+  int num_span() const { return span_ ? candidates_ - 1 : 0; }
+  int basis() const { return basis_; }  ///< K
+  bool span() const { return span_; }
+
+ private:
+  int n_, candidates_, basis_;
+  bool span_;
+};
+
+/// Per-thread buffers of the polish (part of PlannerWorkspace), sized at construction.
+struct PolishWorkspace {
+  PolishWorkspace(const PolishDirections& directions, int nv, int candidates, int capacity);
+  /// The combination r(x) for the coefficients below, at the points of its last evaluation.
+  Prediction combination;
+  Eigen::MatrixXd dir_q, dir_v, dir_a, jac, rjac;  // n x m: directions at one node, J, 2 w R J
+  Eigen::MatrixXd normal, factor;                  // m x m: H and its factor
+  Eigen::VectorXd gradient, step, trial;           // m
+  Eigen::VectorXd scale;                           // n: 1 + a
+  Eigen::VectorXd weight;                          // per candidate: w_k (0 for b)
+  Eigen::MatrixXd basis;                           // n x K: c
+};
+
+/// The polish of a planned workspace (Plan calls it after scoring): on success updates
+/// ws->result (energy_j, returned = Planner::kPolished) and leaves the combination at the
+/// evaluation points in ws->polish.combination. Allocates nothing.
+void PolishBest(const Planner& planner, PlannerWorkspace* ws) noexcept;
+
+/// The combination for the coefficients in ws->polish at xi[0..count), from the candidates'
+/// predictions at the same points (ws->prediction), into ws->polish.combination.
+void CombinePolished(const Planner& planner, PlannerWorkspace* ws, const double* xi,
+                     int count) noexcept;
+
+/// For tests and diagnostics (they allocate; the workspace's result stays as it was): the
+/// energy score of the last plan's combination r(x) (NaN for a wrong size of x, a naive model
+/// or no successful plan), and the score's analytic gradient g at x = 0 (empty in those cases).
+double ScorePolishCombination(const Planner& planner, PlannerWorkspace* ws,
+                              const Eigen::VectorXd& x);
+Eigen::VectorXd PolishGradient(const Planner& planner, PlannerWorkspace* ws);
+
+}  // namespace ecotraj::learning

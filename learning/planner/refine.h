@@ -1,0 +1,25 @@
+// The refine step (beyond the paper; not real-time): the oracle (ocp/min_energy_problem.h)
+// warm-started from a plan's returned trajectory (the polished one, or the best candidate), so
+// a few Levenberg-Marquardt iterations move it toward the optimum of the same task. It runs
+// Ceres and allocates.
+#pragma once
+
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/learning/planner/planner.h"
+#include "ecotraj/ocp/min_energy_problem.h"
+
+namespace ecotraj::learning {
+
+struct RefineOptions {
+  RefineOptions() { oracle.max_iterations = 10; }
+  /// The oracle's settings; its budgets max_iterations (10 by default here) and
+  /// max_solver_time_s stop the warm-started solve, whichever is met first.
+  ocp::OracleOptions oracle;
+};
+
+/// Refines the last plan on ws. Throws InvalidArgument when ws holds no successful plan of
+/// `planner`, when `robot` is not the planner's robot, or for invalid oracle options.
+ocp::OracleSolution Refine(const dynamics::Robot& robot, const Planner& planner,
+                           PlannerWorkspace* ws, const RefineOptions& options = {});
+
+}  // namespace ecotraj::learning

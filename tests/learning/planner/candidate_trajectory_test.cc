@@ -1,0 +1,80 @@
+// The candidates as trajectories (learning/planner/candidate_trajectory.h): velocity and
+// acceleration are the time derivatives of position, and the view refuses what it cannot show.
+#include "ecotraj/learning/planner/candidate_trajectory.h"
+
+#include <gtest/gtest.h>
+
+#include "ecotraj/dynamics/base/error.h"
+#include "tests/learning/planner/planner_fixture.h"
+
+namespace ecotraj::learning {
+namespace {
+
+using testing::TestPlanner;
+class CandidateTrajectoryTest : public testing::PlannerFixture {};
+
+// Velocity and acceleration are the time derivatives of position (central differences).
+TEST_F(CandidateTrajectoryTest, DerivativesMatchFiniteDifferences) {
+  PlannerOptions o;
+  o.samples = 3;
+  TestPlanner gp(Planner(robot_->model, *gp_, o));
+  TestPlanner nn(Planner(robot_->model, *ensemble_));
+  TestPlanner naive(Planner(robot_->model, *naive_));
+  const double h = 1e-5;
+  for (const ocp::Task& task : Tasks(10, 2.0, 15)) {
+    for (TestPlanner* p : {&nn, &gp, &naive}) {
+      ASSERT_EQ(p->Plan(task), PlanStatus::kOk);
+      for (int c = 0; c < p->planner.num_candidates(); ++c) {
+        for (double xi : {0.13, 0.5, 0.91}) {
+          const double t[3] = {xi * task.tf - h, xi * task.tf, xi * task.tf + h};
+          Eigen::MatrixXd q(2, 3), v(2, 3), a(2, 3);
+          p->Evaluate(c, t, 3, q, v, a);
+          const Eigen::VectorXd fv = (q.col(2) - q.col(0)) / (2 * h);
+          const Eigen::VectorXd fa = (v.col(2) - v.col(0)) / (2 * h);
+          EXPECT_LE((fv - v.col(1)).cwiseAbs().maxCoeff(), 1e-6 * (1.0 + v.col(1).norm()));
+          EXPECT_LE((fa - a.col(1)).cwiseAbs().maxCoeff(), 1e-5 * (1.0 + a.col(1).norm()));
+        }
+      }
+    }
+  }
+}
+
+// The view evaluates the same trajectory as EvaluateCandidate, and does not change the result.
+TEST_F(CandidateTrajectoryTest, ViewEvaluatesTheCandidateAndKeepsTheResult) {
+  TestPlanner nn(Planner(robot_->model, *ensemble_));
+  const ocp::Task task = Tasks(1, 1.0, 41).front();
+  ASSERT_EQ(nn.Plan(task), PlanStatus::kOk);
+  const PlanResult before = nn.result();
+  for (int c : {nn.result().returned, 0, 2}) {
+    const std::unique_ptr<ocp::Trajectory> view = nn.Candidate(c);
+    EXPECT_EQ(view->nv(), 2);
+    EXPECT_EQ(view->tf(), task.tf);
+    Eigen::VectorXd q(2), v(2), a(2);
+    view->Evaluate(0.3 * task.tf, q, v, a);
+    Eigen::MatrixXd q2(2, 1), v2(2, 1), a2(2, 1);
+    const double t = 0.3 * task.tf;
+    nn.Evaluate(c, &t, 1, q2, v2, a2);
+    EXPECT_EQ(q, q2.col(0));
+    EXPECT_EQ(v, v2.col(0));
+    EXPECT_EQ(a, a2.col(0));
+  }
+  EXPECT_EQ(nn.result().energies, before.energies);
+  EXPECT_EQ(nn.result().returned, before.returned);
+}
+
+TEST_F(CandidateTrajectoryTest, RefusesUnknownCandidatesAndWorkspacesWithoutAPlan) {
+  PlannerOptions o;
+  o.polish_iterations = 0;
+  TestPlanner nn(Planner(robot_->model, *ensemble_, o));
+  EXPECT_THROW(nn.Candidate(0), InvalidArgument);  // nothing planned yet
+  ASSERT_EQ(nn.Plan(Tasks(1, 1.0, 42).front()), PlanStatus::kOk);
+  EXPECT_NO_THROW(nn.Candidate(nn.planner.num_candidates() - 1));
+  EXPECT_THROW(nn.Candidate(nn.planner.num_candidates()), InvalidArgument);
+  EXPECT_THROW(nn.Candidate(-1), InvalidArgument);
+  EXPECT_THROW(nn.Candidate(Planner::kPolished), InvalidArgument);  // not polished
+  const Planner other(robot_->model, *ensemble_, o);
+  EXPECT_THROW(CandidateTrajectory(other, &nn.ws, 0), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace ecotraj::learning

@@ -1,0 +1,121 @@
+// The polish (learning/planner/polish.h): its gradient is the score's derivative, and the
+// returned trajectory never scores above the best candidate.
+#include "ecotraj/learning/planner/polish.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "tests/learning/planner/planner_fixture.h"
+
+namespace ecotraj::learning {
+namespace {
+
+using testing::TestPlanner;
+class PolishTest : public testing::PlannerFixture {};
+
+// The polish's gradient (the analytic derivative of the energy score over its directions)
+// against central differences of the score, on the UR5e (gravity, Coulomb and viscous friction)
+// with seeded random ensembles, with and without the other candidates as directions.
+TEST(PolishGradientTest, GradientMatchesCentralDifferences) {
+  const dynamics::Robot ur5e = dynamics::LoadRobot("ur5e");
+  const int n = ur5e.model.nv();
+  NnEnsemble e;
+  e.robot = "ur5e";
+  for (int m = 0; m < 3; ++m) {
+    ResidualNetwork net(TargetKind::kResidual, n, {8, 8});
+    net.parameters = net.mlp().InitialParameters(m + 1);
+    e.members.push_back(net);
+  }
+  for (bool span : {false, true}) {
+    PlannerOptions o;
+    o.polish_candidates = span;
+    TestPlanner p(Planner(ur5e.model, e, o));  // throws if the model were refused
+    EXPECT_EQ(p.planner.polish_directions().size(), n + (span ? 3 : 0) + 2 * n);
+    std::mt19937 rng(37);
+    std::uniform_real_distribution<double> u(-2.0, 2.0), t(1.0, 3.0);
+    for (int k = 0; k < 20; ++k) {
+      ocp::Task task{Eigen::VectorXd(n), Eigen::VectorXd(n), t(rng)};
+      for (int i = 0; i < n; ++i) task.q0(i) = u(rng), task.qf(i) = u(rng);
+      ASSERT_EQ(p.Plan(task), PlanStatus::kOk);
+      const Eigen::VectorXd g = PolishGradient(p.planner, &p.ws);
+      ASSERT_EQ(g.size(), p.planner.polish_directions().size());
+      const Eigen::VectorXd zero = Eigen::VectorXd::Zero(g.size());
+      EXPECT_DOUBLE_EQ(ScorePolishCombination(p.planner, &p.ws, zero),
+                       p.result().candidate_energy_j);
+      for (int j = 0; j < g.size(); ++j) {
+        const double h = 1e-5;
+        Eigen::VectorXd xp = zero, xm = zero;
+        xp(j) = h;
+        xm(j) = -h;
+        const double numeric = (ScorePolishCombination(p.planner, &p.ws, xp) -
+                                ScorePolishCombination(p.planner, &p.ws, xm)) /
+                               (2 * h);
+        EXPECT_NEAR(g(j), numeric, 1e-5 * (1.0 + std::abs(numeric) + g.lpNorm<Eigen::Infinity>()))
+            << "task " << k << " direction " << j;
+      }
+    }
+    EXPECT_TRUE(std::isnan(ScorePolishCombination(p.planner, &p.ws, Eigen::VectorXd::Zero(3))));
+  }
+}
+
+TEST_F(PolishTest, NeverScoresAboveTheBestCandidateAndCanBeTurnedOff) {
+  PlannerOptions o;
+  o.samples = 5;
+  o.polish_candidates = true;  // every direction
+  PlannerOptions off = o;
+  off.polish_iterations = 0;
+  TestPlanner nn(Planner(robot_->model, *ensemble_, o)), gp(Planner(robot_->model, *gp_, o));
+  TestPlanner nn_off(Planner(robot_->model, *ensemble_, off)),
+      gp_off(Planner(robot_->model, *gp_, off));
+  int polished = 0, plans = 0;
+  for (double spread : {1.0, 3.0}) {
+    for (const ocp::Task& task : Tasks(40, spread, 29)) {
+      for (auto [p, q] : {std::pair{&nn, &nn_off}, std::pair{&gp, &gp_off}}) {
+        ASSERT_EQ(p->Plan(task), PlanStatus::kOk);
+        ASSERT_EQ(q->Plan(task), PlanStatus::kOk);
+        const PlanResult& r = p->result();
+        // Without the polish the result is the best candidate, as in the paper.
+        EXPECT_EQ(q->result().returned, q->result().best);
+        EXPECT_EQ(q->result().energy_j, r.candidate_energy_j);
+        EXPECT_LE(r.energy_j, r.candidate_energy_j);
+        EXPECT_LE(r.boundary_error, 1e-12);
+        ++plans;
+        if (r.returned == Planner::kPolished) ++polished;
+      }
+    }
+  }
+  // It helps on most tasks (a step that does not lower the score is not taken).
+  EXPECT_GT(polished, plans / 2);
+}
+
+// The test hooks leave the plan as it was: the polished trajectory evaluates the same after them.
+TEST_F(PolishTest, DiagnosticsKeepThePlan) {
+  TestPlanner nn(Planner(robot_->model, *ensemble_));
+  for (const ocp::Task& task : Tasks(10, 1.0, 43)) {
+    ASSERT_EQ(nn.Plan(task), PlanStatus::kOk);
+    if (nn.result().returned != Planner::kPolished) continue;
+    const double t = 0.4 * task.tf;
+    Eigen::MatrixXd q(2, 1), v(2, 1), a(2, 1), q2(2, 1), v2(2, 1), a2(2, 1);
+    nn.Evaluate(Planner::kPolished, &t, 1, q, v, a);
+    const PlanResult before = nn.result();
+    PolishGradient(nn.planner, &nn.ws);
+    ScorePolishCombination(nn.planner, &nn.ws,
+                           Eigen::VectorXd::Ones(nn.planner.polish_directions().size()));
+    nn.Evaluate(Planner::kPolished, &t, 1, q2, v2, a2);
+    EXPECT_EQ(q, q2);
+    EXPECT_EQ(a, a2);
+    EXPECT_EQ(nn.result().energy_j, before.energy_j);
+  }
+  // A naive model is not polished; the hooks say so.
+  TestPlanner naive(Planner(robot_->model, *naive_));
+  ASSERT_EQ(naive.Plan(Tasks(1, 1.0, 44).front()), PlanStatus::kOk);
+  EXPECT_NE(naive.result().returned, Planner::kPolished);
+  EXPECT_EQ(PolishGradient(naive.planner, &naive.ws).size(), 0);
+  EXPECT_TRUE(std::isnan(ScorePolishCombination(
+      naive.planner, &naive.ws, Eigen::VectorXd::Zero(naive.planner.polish_directions().size()))));
+}
+
+}  // namespace
+}  // namespace ecotraj::learning
