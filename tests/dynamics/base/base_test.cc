@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -84,6 +85,8 @@ TEST(ParallelFor, RethrowsTheFirstErrorAndStartsNoNewIndexAfterIt) {
       ParallelFor(1000, threads, [&](int i) {
         ++ran;
         if (i == 3) throw InvalidArgument("job 3 failed");
+        // Jobs that take a while, as real ones do: the failure is seen long before they end.
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
       });
       FAIL() << "no exception";
     } catch (const InvalidArgument& e) {
