@@ -16,6 +16,18 @@
 #include <cmath>
 
 namespace ecotraj::dynamics {
+
+const char* ToString(UrIkStatus status) {
+  switch (status) {
+    case UrIkStatus::kOk:
+      return "ok";
+    case UrIkStatus::kUnreachable:
+      return "unreachable";
+    case UrIkStatus::kInvalidInput:
+      return "invalid_input";
+  }
+  return "unknown";
+}
 namespace {
 
 using Vector6d = Eigen::Matrix<double, 6, 1>;

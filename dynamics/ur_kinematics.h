@@ -59,6 +59,9 @@ enum class UrIkStatus {
   kInvalidInput  ///< the target has NaN/inf entries or is not a rigid transform
 };
 
+/// "ok", "unreachable", "invalid_input".
+const char* ToString(UrIkStatus status);
+
 /// Pose of DH frame 6 in DH frame 0 for joint angles q (radians).
 Eigen::Isometry3d UrForwardKinematics(const UrGeometry& geometry,
                                       const Eigen::Matrix<double, 6, 1>& q);

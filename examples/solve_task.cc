@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
     const ecotraj::ocp::MinEnergyOracle oracle(robot);
     const ecotraj::ocp::OracleSolution s = oracle.Solve(task);
     std::printf("%s: %s after %d iterations in %.2f ms\n", robot.name.c_str(),
-                ecotraj::ocp::StatusName(s.status), s.iterations, 1e3 * s.solve_time_s);
+                ecotraj::ocp::ToString(s.status), s.iterations, 1e3 * s.solve_time_s);
     std::printf("energy %.4f J, cubic prior %.4f J, saving %.1f %%\n", s.energy.energy_j,
                 s.prior_energy.energy_j, 100.0 * s.saving());
     std::printf("simulation: terminal error %.2e rad, energy %.4f J\n",

@@ -46,15 +46,15 @@ int OracleOptions::QuadraturePoints() const {
   return quadrature_points > 0 ? quadrature_points : std::max(2, degree - 1);
 }
 
-const char* StatusName(OracleSolution::Status status) {
+const char* ToString(SolveStatus status) {
   switch (status) {
-    case OracleSolution::Status::kConverged:
+    case SolveStatus::kConverged:
       return "converged";
-    case OracleSolution::Status::kNoConvergence:
+    case SolveStatus::kNoConvergence:
       return "no_convergence";
-    case OracleSolution::Status::kFailed:
+    case SolveStatus::kFailed:
       return "failed";
-    case OracleSolution::Status::kVerificationFailed:
+    case SolveStatus::kVerificationFailed:
       return "verification_failed";
   }
   return "unknown";
@@ -165,18 +165,18 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
   switch (summary.termination_type) {
     case ceres::CONVERGENCE:
     case ceres::USER_SUCCESS:
-      solution.status = OracleSolution::Status::kConverged;
+      solution.status = SolveStatus::kConverged;
       break;
     case ceres::NO_CONVERGENCE:
-      solution.status = OracleSolution::Status::kNoConvergence;
+      solution.status = SolveStatus::kNoConvergence;
       break;
     default:
-      solution.status = OracleSolution::Status::kFailed;
+      solution.status = SolveStatus::kFailed;
       break;
   }
-  if (options_.max_iterations == 0) solution.status = OracleSolution::Status::kNoConvergence;
+  if (options_.max_iterations == 0) solution.status = SolveStatus::kNoConvergence;
   if (!x.allFinite()) {
-    solution.status = OracleSolution::Status::kFailed;
+    solution.status = SolveStatus::kFailed;
     solution.message = "non-finite coefficients: " + solution.message;
     return solution;
   }
@@ -186,8 +186,8 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
     solution.verification =
         VerifyBySimulation(robot_, *trajectory, options_.verification, solution.energy.energy_j);
     solution.verified = true;
-    if (solution.status == OracleSolution::Status::kConverged && !solution.verification.passed) {
-      solution.status = OracleSolution::Status::kVerificationFailed;
+    if (solution.status == SolveStatus::kConverged && !solution.verification.passed) {
+      solution.status = SolveStatus::kVerificationFailed;
       solution.message = "verification failed: " + solution.verification.failure;
     }
   }

@@ -61,15 +61,21 @@ struct OracleOptions {
   int QuadraturePoints() const;
 };
 
+/// How a solve ended (the status convention is in dynamics/base/error.h).
+enum class SolveStatus {
+  kConverged,           ///< Ceres met a convergence tolerance and, with verification on, the
+                        ///< simulation check passed
+  kNoConvergence,       ///< iteration or time budget exhausted: not an optimum
+  kFailed,              ///< numerical failure (e.g. non-finite torques)
+  kVerificationFailed,  ///< Ceres converged but the simulation check did not pass
+                        ///< (verifier.h): the result is not a trajectory to trust
+};
+
+/// The status's stable name: "converged", "no_convergence", "failed", "verification_failed".
+const char* ToString(SolveStatus status);
+
 struct OracleSolution {
-  enum class Status {
-    kConverged,           ///< Ceres met a convergence tolerance
-    kNoConvergence,       ///< iteration or time budget exhausted: not an optimum
-    kFailed,              ///< numerical failure (e.g. non-finite torques)
-    kVerificationFailed,  ///< Ceres converged but the simulation check did not pass
-                          ///< (verifier.h): the result is not a trajectory to trust
-  };
-  Status status = Status::kFailed;
+  SolveStatus status = SolveStatus::kFailed;
   std::string message;      ///< Ceres' termination message, or why it failed
   int iterations = 0;       ///< Levenberg-Marquardt iterations (successful + unsuccessful)
   double solve_time_s = 0;  ///< wall time of the Ceres solve
@@ -82,7 +88,7 @@ struct OracleSolution {
   Verification verification;  ///< the CVODES re-simulation of the solution
 
   /// Converged and, when verification was on, verified: the only status to trust.
-  bool converged() const { return status == Status::kConverged; }
+  bool converged() const { return status == SolveStatus::kConverged; }
   /// (prior_energy - energy) / |prior_energy|: 1 - energy / prior_energy for the usual positive
   /// prior energy, and still positive when the optimum regenerates more than the prior does.
   /// 0 when the prior needs no energy at all (q0 = qf without gravity: nothing to save).
@@ -91,8 +97,6 @@ struct OracleSolution {
     return (prior_energy.energy_j - energy.energy_j) / std::abs(prior_energy.energy_j);
   }
 };
-
-const char* StatusName(OracleSolution::Status status);
 
 class MinEnergyOracle {
  public:

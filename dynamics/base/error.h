@@ -8,7 +8,12 @@
 //                            actuator file), DatasetError, ModelFileError, LearningDataError
 //
 // Expected numerical outcomes (a solve that did not converge, a plan that breaks a limit) are
-// never exceptions: they are statuses (see status.h). Internal invariants are asserts.
+// never exceptions but statuses, all of one shape: an `enum class <Thing>Status` at namespace
+// scope whose first value is the success (kOk / kConverged), a `const char* ToString(status)`
+// giving the stable snake_case name that JSON and files carry, and a result struct holding
+// `status` with a `message` saying why. The statuses: ocp::SolveStatus (the oracle),
+// learning::PlanStatus (the planner), dynamics::UrIkStatus (inverse kinematics).
+// Internal invariants are asserts.
 #pragma once
 
 #include <stdexcept>

@@ -95,7 +95,7 @@ class PlanCommand : public Command {
       throw InputError(planner.DescribeInvalidTask(task));
     }
     if (status != learning::PlanStatus::kOk) {
-      err << "error: planning failed: " << learning::PlanStatusName(status) << "\n";
+      err << "error: planning failed: " << learning::ToString(status) << "\n";
       return 3;
     }
     const learning::PlanResult& r = ws.result;
@@ -110,10 +110,10 @@ class PlanCommand : public Command {
       const ocp::OracleSolution s = learning::Refine(robot, planner, &ws, ro);
       // Both on the adaptive evaluator (ocp/energy.h), so they compare exactly.
       const double candidate = ocp::EvaluateEnergy(robot.model, *best).energy_j;
-      const bool better = s.status != ocp::OracleSolution::Status::kFailed && s.trajectory &&
-                          s.energy.energy_j < candidate;
+      const bool better =
+          s.status != ocp::SolveStatus::kFailed && s.trajectory && s.energy.energy_j < candidate;
       refine_json = {{"budget", refine_},
-                     {"status", ocp::StatusName(s.status)},
+                     {"status", ocp::ToString(s.status)},
                      {"iterations", s.iterations},
                      {"solve_time_s", s.solve_time_s},
                      {"candidate_energy_j", candidate},

@@ -55,7 +55,7 @@ class SolveCommand : public Command {
     const ocp::Verification& ver = s.verification;
     if (!out_csv_.empty()) {
       const std::string note = !s.converged() ? std::string("not an optimum: ") +
-                                                    ocp::StatusName(s.status) + ": " + s.message
+                                                    ocp::ToString(s.status) + ": " + s.message
                                : !ver.passed ? "verification failed: " + ver.failure
                                              : "";
       WriteFileAtomically(out_csv_, TrajectoryCsv(robot.model, *s.trajectory, rate_hz_, note));
@@ -67,7 +67,7 @@ class SolveCommand : public Command {
       j["prior_energy_j"] = s.prior_energy.energy_j;
       j["saving"] = s.saving();
       j["converged"] = s.converged();
-      j["status"] = ocp::StatusName(s.status);
+      j["status"] = ocp::ToString(s.status);
       j["message"] = s.message;
       j["iterations"] = s.iterations;
       j["solve_time_s"] = s.solve_time_s;
@@ -92,7 +92,7 @@ class SolveCommand : public Command {
       out << j.dump(2) << "\n";
     } else {
       out << std::setprecision(6);
-      out << robot.name << ": " << ocp::StatusName(s.status) << " after " << s.iterations
+      out << robot.name << ": " << ocp::ToString(s.status) << " after " << s.iterations
           << " iterations in " << s.solve_time_s * 1e3 << " ms\n"
           << "  energy " << s.energy.energy_j << " J, cubic prior " << s.prior_energy.energy_j
           << " J, saving " << 100.0 * s.saving() << " %\n"
@@ -107,7 +107,7 @@ class SolveCommand : public Command {
       if (!out_csv_.empty()) out << "  trajectory written to " << out_csv_ << "\n";
     }
     if (!s.converged()) {
-      err << "error: not an optimum (" << ocp::StatusName(s.status) << "): " << s.message << "\n";
+      err << "error: not an optimum (" << ocp::ToString(s.status) << "): " << s.message << "\n";
       return 3;
     }
     if (!ver.passed) {

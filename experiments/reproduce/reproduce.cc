@@ -98,7 +98,7 @@ struct EvalTask {
 };
 
 std::vector<EvalTask> ReadTasks(const std::string& dir) {
-  const char* converged = ocp::StatusName(ocp::OracleSolution::Status::kConverged);
+  const char* converged = ocp::ToString(ocp::SolveStatus::kConverged);
   std::vector<EvalTask> tasks;
   for (const ocp::TrajectoryRecord& r : ocp::ReadMetaFile(ocp::MetaFilePath(dir)).records) {
     if (r.status != converged) continue;
@@ -619,7 +619,7 @@ class Chain {
           const auto start = Clock::now();
           const ocp::OracleSolution s = learning::Refine(robot_, nn, &ws, ro);
           time += Seconds(start);
-          if (s.trajectory && s.status != ocp::OracleSolution::Status::kFailed)
+          if (s.trajectory && s.status != ocp::SolveStatus::kFailed)
             energy = std::min(energy, s.energy.energy_j);
         }
         model_saving.push_back(Saving(t.prior_energy, energy));

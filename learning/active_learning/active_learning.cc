@@ -73,7 +73,7 @@ Planner UncertaintyPlanner(const dynamics::Robot& robot, const Model& model,
 
 // Why a solution is not added; empty when it is.
 std::string Rejection(const ocp::OracleSolution& s, double max_terminal_position_error) {
-  if (!s.converged()) return std::string("oracle ") + ocp::StatusName(s.status) + ": " + s.message;
+  if (!s.converged()) return std::string("oracle ") + ocp::ToString(s.status) + ": " + s.message;
   if (!s.trajectory) return "oracle returned no trajectory";
   if (s.verified && !s.verification.integrated) {
     return "verification failed: " + s.verification.message;
@@ -132,7 +132,7 @@ ActiveLearningReport ActiveLearnImpl(const dynamics::Robot& robot,
     try {
       report.solutions[i] = oracle.Solve(pool[report.picked[i]]);
     } catch (const std::exception& e) {
-      report.solutions[i].status = ocp::OracleSolution::Status::kFailed;
+      report.solutions[i].status = ocp::SolveStatus::kFailed;
       report.solutions[i].message = std::string("refused: ") + e.what();
     }
   });

@@ -16,7 +16,7 @@ enum class PlanStatus {
   kWrongWorkspace,    ///< the workspace was not made for this planner (or a copy of it)
 };
 
-inline const char* PlanStatusName(PlanStatus status) {
+inline const char* ToString(PlanStatus status) {
   switch (status) {
     case PlanStatus::kOk:
       return "ok";

@@ -67,8 +67,8 @@ bool CoordinateMap::ToJoints(const Eigen::VectorXd& coordinates, Eigen::VectorXd
     const auto status = dynamics::UrInverseKinematics(geometry_, target, branch_, &sol);
     if (status != dynamics::UrIkStatus::kOk) {
       std::ostringstream os;
-      os << "pose (" << coordinates.transpose() << ") m is unreachable on branch "
-         << branch_.Name();
+      os << "pose (" << coordinates.transpose() << ") m: " << dynamics::ToString(status)
+         << " on branch " << branch_.Name();
       *why = os.str();
       return false;
     }

@@ -48,13 +48,13 @@ Finished SolveOne(const DatasetConfig& config, const MinEnergyOracle& oracle,
     return out;
   }
   r.solved = true;
-  r.status = StatusName(s.status);
+  r.status = ToString(s.status);
   r.iterations = s.iterations;
   r.energy_j = s.energy.energy_j;
   r.prior_energy_j = s.prior_energy.energy_j;
   r.verification = s.verification;
   if (!s.converged()) {
-    r.failure = std::string("oracle ") + StatusName(s.status) + ": " + s.message;
+    r.failure = std::string("oracle ") + ToString(s.status) + ": " + s.message;
   } else if (!s.verification.integrated) {
     r.failure = "verification failed: " + s.verification.message;
   } else if (!(s.verification.terminal_position_error <= config.max_terminal_position_error)) {

@@ -37,7 +37,7 @@ struct TrajectoryRecord {
   /// The oracle solved the task. False when it refused it: the solver fields below are then
   /// not recorded.
   bool solved = false;
-  std::string status;  ///< StatusName of the oracle's status
+  std::string status;  ///< ToString of the oracle's status
   int iterations = 0;
   double energy_j = 0.0;        ///< energy of the optimum (J)
   double prior_energy_j = 0.0;  ///< energy of the cubic prior (J)

@@ -351,3 +351,15 @@ TEST(UrKinematicsTest, SingularWristWithZeroTheta6ReturnsItself) {
 
 }  // namespace
 }  // namespace ecotraj::dynamics
+
+namespace ecotraj::dynamics {
+namespace {
+
+TEST(UrIkStatus, HasStableNames) {
+  EXPECT_STREQ(ToString(UrIkStatus::kOk), "ok");
+  EXPECT_STREQ(ToString(UrIkStatus::kUnreachable), "unreachable");
+  EXPECT_STREQ(ToString(UrIkStatus::kInvalidInput), "invalid_input");
+}
+
+}  // namespace
+}  // namespace ecotraj::dynamics

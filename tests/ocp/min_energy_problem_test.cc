@@ -26,7 +26,7 @@
 namespace ecotraj::ocp {
 namespace {
 
-using Status = OracleSolution::Status;
+using Status = SolveStatus;
 
 double Seconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -75,7 +75,7 @@ TEST(MinEnergyOracle, PureInertiaOptimumIsTheCubicPrior) {
     std::printf(
         "[ oracle ] pure inertia p=%d m=%-2d: %s in %d it, max|c| %.1e, E %.12g J (exact %.12g, "
         "rel %.1e)\n",
-        res.degree, res.segments, StatusName(s.status), s.iterations, max_free, s.energy.energy_j,
+        res.degree, res.segments, ToString(s.status), s.iterations, max_free, s.energy.energy_j,
         expected, RelativeDifference(s.energy.energy_j, expected));
   }
 }
@@ -178,7 +178,7 @@ void CheckViscousOptimum(const OracleOptions& options, const char* label) {
       "[ oracle ] viscous (%s): lambda %.4f, %s in %d it (%.1f ms), max|q - q*| %.2e, max|v - "
       "v*| %.2e, |q* - cubic| %.3f\n"
       "           E %.10g J, closed form %.10g J (rel %.1e), cubic %.10g J (saving %.2f%%)\n",
-      label, exact.lambda, StatusName(s.status), s.iterations, 1e3 * seconds, max_q_error,
+      label, exact.lambda, ToString(s.status), s.iterations, 1e3 * seconds, max_q_error,
       max_v_error, max_deviation_from_cubic, s.energy.energy_j, exact_energy,
       RelativeDifference(s.energy.energy_j, exact_energy), cubic_energy, 100 * s.saving());
 }
@@ -317,7 +317,7 @@ TEST(MinEnergyOracle, ShippedRobotsOptimalResolvedAndVerified) {
           "           100 perturbations: min (E_p - E)/|E| %.2e (%d better); m=24: E %.8g J (rel "
           "%.1e, %d it, %.0f ms)\n"
           "           sim: |dq(tf)| %.2e, max dev %.2e, E_sim %.8g J (rel %.1e), %.0f ms\n",
-          c.robot, t, StatusName(s.status), s.iterations, solve_ms, e, s.prior_energy.energy_j,
+          c.robot, t, ToString(s.status), s.iterations, solve_ms, e, s.prior_energy.energy_j,
           100 * s.saving(), min_increase, worse, f.energy.energy_j, resolution_change, f.iterations,
           fine_ms, ver.terminal_position_error, ver.max_deviation, ver.energy_j,
           RelativeDifference(ver.energy_j, e), verify_ms);
@@ -520,7 +520,7 @@ TEST(MinEnergyOracle, IterationBudgetExhaustedIsNotConvergence) {
   EXPECT_EQ(s.status, Status::kNoConvergence) << s.message;
   EXPECT_NE(s.status, Status::kConverged);
   EXPECT_FALSE(s.converged());
-  EXPECT_STREQ(StatusName(s.status), "no_convergence");
+  EXPECT_STREQ(ToString(s.status), "no_convergence");
   EXPECT_LE(s.iterations, 1);
   ASSERT_TRUE(s.trajectory);  // the last iterate is still reported
   EXPECT_TRUE(std::isfinite(s.energy.energy_j));
@@ -536,13 +536,13 @@ TEST(MinEnergyOracle, IterationBudgetExhaustedIsNotConvergence) {
   EXPECT_NEAR(z.energy.energy_j, z.prior_energy.energy_j,
               1e-12 * std::abs(z.prior_energy.energy_j));
 
-  EXPECT_STREQ(StatusName(Status::kConverged), "converged");
-  EXPECT_STREQ(StatusName(Status::kFailed), "failed");
+  EXPECT_STREQ(ToString(Status::kConverged), "converged");
+  EXPECT_STREQ(ToString(Status::kFailed), "failed");
   std::printf(
       "[ oracle ] budget: full solve %d it (E %.8g J); max_iterations=1: %s, %d it, E %.8g J "
       "(\"%s\"); max_iterations=0: %s, %d it\n",
-      full.iterations, full.energy.energy_j, StatusName(s.status), s.iterations, s.energy.energy_j,
-      s.message.c_str(), StatusName(z.status), z.iterations);
+      full.iterations, full.energy.energy_j, ToString(s.status), s.iterations, s.energy.energy_j,
+      s.message.c_str(), ToString(z.status), z.iterations);
 }
 
 }  // namespace

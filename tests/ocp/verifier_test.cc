@@ -227,7 +227,7 @@ TEST(VerifyBySimulation, LongHorizonOptimaPassTheWindowedReplayOnly) {
   const Task task{Vec({0, -1.5, 1.2, -1.2, -1.57, 0}), Vec({3, -0.5, -1.2, 1.0, 1.57, 3}), 20.0};
   const MinEnergyOracle oracle(robot);
   const OracleSolution s = oracle.Solve(task);
-  ASSERT_TRUE(s.converged()) << StatusName(s.status) << ": " << s.message;
+  ASSERT_TRUE(s.converged()) << ToString(s.status) << ": " << s.message;
   const Verification& v = s.verification;
   EXPECT_TRUE(v.passed) << v.failure;
   EXPECT_EQ(v.windows, 20);
