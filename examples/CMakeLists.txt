@@ -17,3 +17,7 @@ add_executable(own_robot own_robot.cc)
 target_link_libraries(own_robot PRIVATE ecotraj::dynamics)
 target_compile_definitions(own_robot PRIVATE
     EXAMPLE_URDF="${CMAKE_CURRENT_SOURCE_DIR}/two_link_arm.urdf")
+
+# Plan with a learned planner from a model file (`ecotraj train` writes one).
+add_executable(plan_from_model plan_from_model.cc)
+target_link_libraries(plan_from_model PRIVATE ecotraj::planner)

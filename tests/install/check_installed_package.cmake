@@ -31,3 +31,11 @@ run("build examples" COMMAND ${CMAKE_COMMAND} --build ${WORK}/build -j2)
 
 run("solve_task" COMMAND ${WORK}/build/solve_task pendulum EXPECT "pendulum: converged")
 run("own_robot" COMMAND ${WORK}/build/own_robot EXPECT "two_link_arm: 2 joints")
+
+# The installed command line makes a dataset and a model; the example plans with it.
+run("ecotraj dataset" COMMAND ${prefix}/bin/ecotraj dataset --robot pendulum --out ${WORK}/data
+    --sets grid)
+run("ecotraj train" COMMAND ${prefix}/bin/ecotraj train --robot pendulum --data ${WORK}/data
+    --model nn --members 3 --hidden 16,16 --max-iterations 200 --out ${WORK}/nn.json)
+run("plan_from_model" COMMAND ${WORK}/build/plan_from_model ${WORK}/nn.json pendulum
+    -0.5 0.7 1.2 EXPECT "saving [0-9.]+ %")
