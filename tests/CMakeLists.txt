@@ -6,8 +6,9 @@ if(ECOTRAJ_BUILD_EXPERIMENTS)
 endif()
 add_subdirectory(learning)
 
-# The installed package: `cmake --install` into a scratch prefix, examples/ built against it.
-if(ECOTRAJ_BUILD_EXPERIMENTS)
+# The installed package: `cmake --install` into a scratch prefix, examples/ built against it
+# (not in a sanitizer build: its flags are not part of the exported targets).
+if(ECOTRAJ_BUILD_EXPERIMENTS AND NOT ECOTRAJ_SANITIZE)
   add_test(NAME InstalledPackage.ExamplesBuildAndRun
            COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
                    -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK=${PROJECT_BINARY_DIR}/installed-package
