@@ -9,14 +9,16 @@ namespace ecotraj::learning {
 
 bool PlannerOptions::IsValid(std::string* error) const {
   std::ostringstream os;
-  if (samples < 0)
-    os << "samples = " << samples << " must be >= 0";
-  else if (prior_features < 0)
-    os << "prior_features = " << prior_features << " must be >= 0";
-  else if (score_intervals < 1)
-    os << "score_intervals = " << score_intervals << " must be >= 1";
-  else if (polish_iterations < 0)
-    os << "polish_iterations = " << polish_iterations << " must be >= 0";
+  if (samples < 0 || samples > kMaxSamples)
+    os << "samples = " << samples << " must be in [0, " << kMaxSamples << "]";
+  else if (prior_features < 0 || prior_features > kMaxPriorFeatures)
+    os << "prior_features = " << prior_features << " must be in [0, " << kMaxPriorFeatures << "]";
+  else if (score_intervals < 1 || score_intervals > kMaxScoreIntervals)
+    os << "score_intervals = " << score_intervals << " must be in [1, " << kMaxScoreIntervals
+       << "]";
+  else if (polish_iterations < 0 || polish_iterations > kMaxPolishIterations)
+    os << "polish_iterations = " << polish_iterations << " must be in [0, " << kMaxPolishIterations
+       << "]";
   else if (polish_basis < 0 || polish_basis > kMaxPolishBasis)
     os << "polish_basis = " << polish_basis << " must be in [0, " << kMaxPolishBasis << "]";
   else if (!(output_rate_hz >= 0.0) || !std::isfinite(output_rate_hz))

@@ -7,9 +7,16 @@
 namespace ecotraj::learning {
 
 struct PlannerOptions {
-  int samples = 10;            ///< GP posterior sample functions (ignored for ensembles); >= 0
+  /// Bounds IsValid enforces: far past any useful setting, they keep the buffers a planner
+  /// allocates at construction bounded.
+  static constexpr int kMaxSamples = 1000;
+  static constexpr int kMaxPriorFeatures = 4096;
+  static constexpr int kMaxScoreIntervals = 256;
+  static constexpr int kMaxPolishIterations = 100;
+
+  int samples = 10;            ///< GP posterior sample functions (ignored for ensembles); <= kMax
   unsigned seed = 1;           ///< draws the GP sample functions
-  int prior_features = 32;     ///< random Fourier features per GP prior sample; >= 0
+  int prior_features = 32;     ///< random Fourier features per GP prior sample; <= kMax
   int score_intervals = 4;     ///< Gauss intervals (8 nodes each) of the energy score; >= 1
   double output_rate_hz = 0;   ///< > 0: the returned trajectory sampled at this rate (PlanResult)
   double max_duration_s = 30;  ///< output capacity: with output_rate_hz > 0, longer tasks are

@@ -5,3 +5,4 @@ foreach(_test planner_test planner_alloc_test candidate_trajectory_test energy_s
 endforeach()
 ecotraj_add_test(model_loading_test SOURCES model_loading_test.cc
                  LIBS ${_libs} nlohmann_json::nlohmann_json)
+ecotraj_add_test(planner_options_test SOURCES planner_options_test.cc LIBS ${_libs})
