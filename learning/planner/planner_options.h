@@ -9,7 +9,7 @@ namespace ecotraj::learning {
 struct PlannerOptions {
   /// Bounds IsValid enforces: far past any useful setting, they keep the buffers a planner
   /// allocates at construction bounded.
-  static constexpr int kMaxSamples = 1000;
+  static constexpr int kMaxSamples = 10000;
   static constexpr int kMaxPriorFeatures = 4096;
   static constexpr int kMaxScoreIntervals = 256;
   static constexpr int kMaxPolishIterations = 100;
