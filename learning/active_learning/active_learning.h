@@ -17,12 +17,13 @@
 //             The new rows are split like the dataset (SplitBySample, test_fraction, split_seed;
 //             the paper's 80/20 by default): the training share is appended to `train`, the rest
 //             to `test`, so the enlarged data keeps a held-out share of the new tasks.
-//   update    GP: a full refit on the enlarged data (TrainGp with `refit`; GpTrainOptions has no
-//             warm start, so hyperparameters and inducing points are fitted afresh; pass the
-//             inducing count and seed the model was trained with so that only the data change).
-//             TrainGp draws the inducing inputs uniformly from the training rows, so with far
-//             fewer inducing inputs than rows a new task may get none, and the refit then cannot
-//             lower the uncertainty there.
+//   update    GP: a refit on the enlarged data (TrainGp with `refit`). With
+//             GpTrainOptions::warm_start the kept model's normalisers and inducing inputs stay,
+//             the hyperparameters start from the current ones, and `added_inducing` rows per
+//             joint join the inducing inputs where the kernel is worst explained, so the new
+//             tasks can lower the uncertainty; without it everything is fitted afresh (pass the
+//             inducing count and seed the model was trained with so that only the data change),
+//             and with far fewer inducing inputs than rows a new task may get none.
 //             NN ensemble: every member is fine-tuned from its current weights with its
 //             normalisers kept (NnTrainOptions::fine_tune). The paper fine-tunes for 200 epochs
 //             of AdamW at learning rate 1e-4; the equivalent here is a short full-batch L-BFGS
