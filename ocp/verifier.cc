@@ -1,3 +1,5 @@
+// Longer than most files: the SUNDIALS objects' owners, the simulation's right-hand sides and
+// the replay that the open-loop and windowed checks share belong together; none is used elsewhere.
 #include "ecotraj/ocp/verifier.h"
 
 #include <cvodes/cvodes.h>

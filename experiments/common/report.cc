@@ -1,3 +1,6 @@
+// One concept over ~640 lines: experiment output. Tables and the four plot kinds share the
+// number formatting, the quoting and the atomic writing below; split, they would share a header
+// of internals instead.
 #include "ecotraj/experiments/common/report.h"
 
 #include <fcntl.h>

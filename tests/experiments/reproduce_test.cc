@@ -6,6 +6,7 @@
 // means and shares are recomputed from per_task.csv and the dataset's energies, times are
 // positive; the PNGs are whole images; a second run reuses the dataset and the models; unknown
 // systems are refused.
+// (Over 500 lines: one reproduce run is checked table by table.)
 #include <gtest/gtest.h>
 
 #include <algorithm>

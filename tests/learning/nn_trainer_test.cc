@@ -3,6 +3,8 @@
 // decay), a known-answer synthetic fit, early stopping keeping the best test-loss iterate,
 // fine-tuning from given parameters and normalisers, determinism, the per-trajectory subsample
 // and training on it, and invalid arguments.
+// (Over 500 lines: every NnTrainOptions field and the subsample rule are tested here, beside the
+// training they shape.)
 #include "ecotraj/learning/nn_trainer.h"
 
 #include <gtest/gtest.h>

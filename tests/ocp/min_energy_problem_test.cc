@@ -1,6 +1,8 @@
 // The minimum-energy oracle: closed-form optima (pure inertia: the cubic; viscous friction: the
 // cosh/sinh Euler-Lagrange solution), optimality and resolution-independence on the shipped
 // robots with verification by simulation, warm starts, and refusal of bad input.
+// (Over 500 lines: the known-answer optima, the shipped-robot properties and the option checks
+// share the oracle fixtures.)
 #include "ecotraj/ocp/min_energy_problem.h"
 
 #include <gtest/gtest.h>

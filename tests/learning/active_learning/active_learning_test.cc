@@ -5,6 +5,7 @@
 // toward the oracle's, ensembles are fine-tuned from their weights (and, on the pendulum, their
 // spread drops at the added tasks), the added rows are the oracle's trajectory (and exactly what
 // the dataset generator writes), and bad input is refused by name.
+// (Over 500 lines: the SCARA models are trained once for all of its cases.)
 #include "ecotraj/learning/active_learning/active_learning.h"
 
 #include <gtest/gtest.h>
