@@ -100,6 +100,11 @@ DatasetSummary GenerateDataset(const DatasetConfig& config, const dynamics::Robo
   const DatasetIdentity identity = IdentityOf(config, robot, tasks);
   const PartialStore store(out_dir);
   const std::string meta_path = MetaFilePath(out_dir);
+  if (!fs::exists(meta_path) && !store.HasManifest() && fs::exists(SamplesFilePath(out_dir))) {
+    throw DatasetError("'" + out_dir +
+                       "' holds a samples.csv with no meta.json beside it: ecotraj cannot show it "
+                       "wrote it and does not overwrite it; move it away or choose another --out");
+  }
   if (fs::exists(meta_path) && !store.HasManifest()) {
     DatasetMeta meta;
     try {

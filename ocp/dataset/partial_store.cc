@@ -19,6 +19,22 @@ namespace fs = std::filesystem;
 constexpr const char* kPartialDir = ".partial";
 constexpr const char* kManifest = "manifest.json";
 
+// Whether `name` is a file the store writes: the manifest, traj_NNNNNN.csv / .json, or the
+// temporary file of an interrupted atomic write of one of them (".NAME.tmp.PID.K").
+bool IsStoreFile(const std::string& name) {
+  auto ours = [](const std::string& n) {
+    if (n == kManifest) return true;
+    const bool json = n.size() == 16 && n.compare(11, 5, ".json") == 0;
+    const bool csv = n.size() == 15 && n.compare(11, 4, ".csv") == 0;
+    if (!(json || csv) || n.compare(0, 5, "traj_") != 0) return false;
+    return std::all_of(n.begin() + 5, n.begin() + 11, [](char c) { return c >= '0' && c <= '9'; });
+  };
+  if (ours(name)) return true;
+  const size_t tmp = name.find(".tmp.");
+  return name.size() > 1 && name[0] == '.' && tmp != std::string::npos &&
+         ours(name.substr(1, tmp - 1));
+}
+
 }  // namespace
 
 PartialStore::PartialStore(std::string dataset_dir) : dataset_dir_(std::move(dataset_dir)) {}
@@ -42,7 +58,28 @@ void PartialStore::Create() const {
   }
 }
 
+void PartialStore::CheckOwnership() const {
+  const fs::path dir(directory());
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(dir, ec);
+  if (ec || !fs::exists(st)) return;
+  if (!fs::is_directory(st)) {
+    throw DatasetError("'" + dir.string() +
+                       "' exists and is not a directory made by ecotraj; remove it or choose "
+                       "another --out");
+  }
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (!IsStoreFile(name) || !entry.is_regular_file()) {
+      throw DatasetError("'" + dir.string() + "' holds '" + name +
+                         "', which ecotraj did not write; nothing is removed or overwritten "
+                         "there: move it away or choose another --out");
+    }
+  }
+}
+
 void PartialStore::Open(const DatasetIdentity& identity) const {
+  CheckOwnership();
   Create();
   const std::string manifest_path = (fs::path(directory()) / kManifest).string();
   if (!HasManifest()) {
@@ -138,8 +175,18 @@ void PartialStore::CopyFrom(const PartialStore& other, const std::string& name) 
 }
 
 void PartialStore::Remove() const {
+  // Only what the store wrote; the folder goes only when that leaves it empty.
   std::error_code ec;
-  fs::remove_all(directory(), ec);
+  const fs::path dir(directory());
+  if (!fs::is_directory(fs::symlink_status(dir, ec))) return;
+  std::vector<fs::path> ours;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    if (IsStoreFile(entry.path().filename().string()) && entry.is_regular_file()) {
+      ours.push_back(entry.path());
+    }
+  }
+  for (const fs::path& p : ours) fs::remove(p, ec);
+  fs::remove(dir, ec);  // fails, harmlessly, when something else is in it
 }
 
 }  // namespace ecotraj::ocp

@@ -28,9 +28,15 @@ class PartialStore {
   /// Creates DIR/.partial/ (and DIR). Throws DatasetError "cannot create output directory".
   void Create() const;
 
+  /// Throws DatasetError when DIR/.partial exists but is not a directory, or holds anything the
+  /// store does not write (a file of another name, a folder, a link): a user's files there are
+  /// never removed or overwritten.
+  void CheckOwnership() const;
+
   /// Creates the store with the manifest of `identity`, or checks that the existing manifest is
-  /// of `identity`. Throws DatasetError when the directory cannot be created, or the manifest is
-  /// corrupted or of another dataset (the store is then left as it was).
+  /// of `identity`. Throws DatasetError (CheckOwnership) when the directory holds foreign files,
+  /// cannot be created, or the manifest is corrupted or of another dataset (the store is then
+  /// left as it was).
   void Open(const DatasetIdentity& identity) const;
 
   bool HasManifest() const;
@@ -54,7 +60,7 @@ class PartialStore {
   /// Copies the file `name` of `other`'s store into this one (atomically).
   void CopyFrom(const PartialStore& other, const std::string& name) const;
 
-  /// Removes the store and everything in it.
+  /// Removes the files the store wrote, then the folder when that leaves it empty.
   void Remove() const;
 
  private:
