@@ -117,7 +117,8 @@ namespace ecotraj::dynamics {
 namespace {
 
 std::string OneJointUrdf(const std::string& child_link) {
-  return Urdf("<link name=\"base\"/>" + child_link + UrdfJoint("j1", "revolute", "base", "l1", kUrdfLimit));
+  return Urdf("<link name=\"base\"/>" + child_link +
+              UrdfJoint("j1", "revolute", "base", "l1", kUrdfLimit));
 }
 
 TEST(RobotLoader, RefusesAMalformedInertialInsteadOfDroppingIt) {
@@ -153,8 +154,8 @@ TEST(RobotLoader, RefusesChainsBeyondTheDocumentedSizes) {
     std::string body = "<link name=\"l0\"/>";
     for (int i = 1; i <= joints; ++i) {
       body += UrdfLink("l" + std::to_string(i)) + UrdfJoint("j" + std::to_string(i), "continuous",
-                                                    "l" + std::to_string(i - 1),
-                                                    "l" + std::to_string(i));
+                                                            "l" + std::to_string(i - 1),
+                                                            "l" + std::to_string(i));
     }
     return Urdf(body);
   };
