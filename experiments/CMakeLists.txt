@@ -10,7 +10,10 @@ target_include_directories(ecotraj_report PUBLIC $<BUILD_INTERFACE:${PROJECT_BIN
 target_link_libraries(ecotraj_report PRIVATE ecotraj::base ecotraj::warnings)
 
 # The paper-reproduction chain behind `ecotraj reproduce`.
-add_library(ecotraj_reproduce STATIC reproduce/reproduce.cc)
+add_library(ecotraj_reproduce STATIC
+  reproduce/reproduce.cc
+  reproduce/context.cc
+  reproduce/planning.cc)
 add_library(ecotraj::reproduce ALIAS ecotraj_reproduce)
 target_include_directories(ecotraj_reproduce PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
 target_link_libraries(ecotraj_reproduce
