@@ -13,7 +13,16 @@ target_link_libraries(ecotraj_report PRIVATE ecotraj::base ecotraj::warnings)
 add_library(ecotraj_reproduce STATIC
   reproduce/reproduce.cc
   reproduce/context.cc
-  reproduce/planning.cc)
+  reproduce/planning.cc
+  reproduce/dataset_stage.cc
+  reproduce/training_stage.cc
+  reproduce/savings_stage.cc
+  reproduce/ablation_stage.cc
+  reproduce/boundary_stage.cc
+  reproduce/timing_stage.cc
+  reproduce/refine_stage.cc
+  reproduce/active_learning_stage.cc
+  reproduce/examples_stage.cc)
 add_library(ecotraj::reproduce ALIAS ecotraj_reproduce)
 target_include_directories(ecotraj_reproduce PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
 target_link_libraries(ecotraj_reproduce

@@ -1,0 +1,49 @@
+// The stages of `ecotraj reproduce` (reproduce.h), one file each, run in this order by
+// Reproduce(). Each writes its tables to OUT/SYSTEM/results/ and prints them
+// (Context::PrintTable), its plots beside them; a stage that returns bool returns false when one
+// of its checks failed (the reason is in the log), which makes Reproduce return 3.
+#pragma once
+
+#include "ecotraj/experiments/reproduce/context.h"
+
+namespace ecotraj::experiments::reproduce {
+
+/// The grid and the two evaluation sets (ocp/dataset/generate.h: a finished set is reused);
+/// table "datasets". False when an oracle solve failed.
+bool DatasetStage(const Context& context);
+
+/// Splits the grid 80/20 by sample into context->train_set / test_set and fills
+/// context->models: a model file whose data hash (and member count) matches is reused, the
+/// others are trained and saved; table "training".
+void TrainingStage(Context* context);
+
+// The evaluation stages, after Context::ReadEvaluationTasks.
+
+/// Saving vs the cubic prior inside / outside (Table III); tables "savings", per_task.csv;
+/// savings.png, savings_violin.png. False when a plan failed.
+bool SavingsStage(const Context& context);
+
+/// Boundary violations of residual vs naive models on the grid and the evaluation sets; table
+/// "ablation".
+void AblationStage(const Context& context);
+
+/// Boundary error over options.bc_tasks seeded random tasks inside and far outside; table
+/// "boundary". False when a residual model's error exceeds 1e-12.
+bool BoundaryStage(const Context& context);
+
+/// Plan time per model at the dataset's sample rate vs the oracle and tf/10; table "timing",
+/// timing.png.
+void TimingStage(const Context& context);
+
+/// Share of the OCP's saving vs the refine budget (iterations); table "refine", refine.png.
+void RefineStage(const Context& context);
+
+/// Table IV: the options.al_k most uncertain outside tasks added; table "active_learning".
+/// Writes nothing when there are fewer outside tasks.
+void ActiveLearningStage(const Context& context);
+
+/// Prior, OCP, NN and GP trajectories of the first inside and outside task;
+/// example_{inside,outside}.png.
+void ExamplesStage(const Context& context);
+
+}  // namespace ecotraj::experiments::reproduce

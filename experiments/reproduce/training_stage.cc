@@ -1,0 +1,117 @@
+#include <Eigen/Core>
+#include <cmath>
+#include <exception>
+#include <filesystem>
+#include <iomanip>
+#include <ostream>
+#include <string>
+
+#include "ecotraj/experiments/reproduce/stages.h"
+#include "ecotraj/learning/gp_regressor.h"
+#include "ecotraj/learning/nn_ensemble.h"
+#include "ecotraj/learning/residual_dataset.h"
+
+namespace ecotraj::experiments::reproduce {
+namespace {
+
+// Train time and RMSEs (rad) of a model trained now.
+struct TrainingResult {
+  double time_s = 0, train_rmse = 0, test_rmse = 0;
+};
+
+// Whether PATH holds a model of this kind trained on `data` (for an ensemble: with the
+// configured member count); if so it is loaded into context->models.
+bool ReuseModel(Context* context, const std::string& path, bool is_nn, learning::TargetKind target,
+                const learning::ResidualDataset& data) {
+  if (!std::filesystem::exists(path)) return false;
+  try {
+    if (is_nn) {
+      learning::NnEnsemble e = learning::LoadEnsemble(path);
+      const bool reused = e.data_hash == data.hash &&
+                          static_cast<int>(e.members.size()) == context->settings.members;
+      if (reused) context->models.Ensemble(target) = e;
+      return reused;
+    }
+    learning::GpRegressor g = learning::LoadGp(path);
+    const bool reused = g.data_hash == data.hash;
+    if (reused) context->models.Gp(target) = g;
+    return reused;
+  } catch (const std::exception& e) {
+    context->log << "  " << path << " not reused: " << e.what() << "\n";
+    return false;
+  }
+}
+
+TrainingResult TrainAndSaveEnsemble(Context* context, learning::TargetKind target,
+                                    const std::string& path) {
+  const Settings& s = context->settings;
+  learning::NnTrainOptions options;
+  options.weight_decay = s.weight_decay;
+  options.max_iterations = s.max_iterations;
+  options.patience = s.patience;
+  options.max_samples_per_trajectory = s.samples_per_trajectory;
+  options.test_interval = s.test_interval;
+  learning::NnEnsemble& e = context->models.Ensemble(target);
+  const learning::EnsembleTrainReport r =
+      learning::TrainEnsemble(&e, target, s.hidden, s.members, context->train_set,
+                              context->test_set, options, context->options.threads);
+  learning::SaveEnsemble(e, path);
+  return {r.time_s, r.train_rmse, r.test_rmse};
+}
+
+TrainingResult TrainAndSaveGp(Context* context, learning::TargetKind target,
+                              const std::string& path) {
+  learning::GpTrainOptions options;
+  options.inducing = context->settings.inducing;
+  options.max_iterations = context->settings.gp_iterations;
+  learning::GpRegressor& g = context->models.Gp(target);
+  const learning::GpTrainReport r =
+      learning::TrainGp(&g, target, context->train_set, context->test_set, options);
+  learning::SaveGp(g, path);
+  return {r.time_s, r.train_rmse, r.test_rmse};
+}
+
+}  // namespace
+
+void TrainingStage(Context* context) {
+  const learning::ResidualDataset data = learning::LoadResidualDataset(context->DatasetDir("grid"));
+  const learning::Split split = learning::SplitBySample(data.size(), 0.2, 1);
+  context->train_set = data.Subset(split.train);
+  context->test_set = data.Subset(split.test);
+  Table table({"model",
+               "members_or_inducing",
+               {"train_time_s", "%.1f"},
+               {"train_rmse_rad", "%.3g"},
+               {"test_rmse_rad", "%.3g"},
+               {"test_rmse_share_%", "%.3g"},
+               "reused"},
+              context->system + ": regressors (80/20 split by sample)");
+  for (const std::string name : {"nn", "naive-nn", "gp", "naive-gp"}) {
+    const bool naive = name.rfind("naive", 0) == 0;
+    const learning::TargetKind target =
+        naive ? learning::TargetKind::kNaive : learning::TargetKind::kResidual;
+    const bool is_nn = name.find("nn") != std::string::npos;
+    const std::string path = context->ModelPath(name);
+    // The RMSE of predicting the target's mean, against which the test RMSE is shown.
+    const Eigen::MatrixXd& values = naive ? data.q : data.residual;
+    const double spread =
+        std::sqrt((values.rowwise() - values.colwise().mean()).squaredNorm() / values.size());
+    const bool reused = ReuseModel(context, path, is_nn, target, data);
+    TrainingResult result;
+    if (!reused) {
+      context->log << "  " << context->system << ": training " << name << "...\n" << std::flush;
+      result = is_nn ? TrainAndSaveEnsemble(context, target, path)
+                     : TrainAndSaveGp(context, target, path);
+      context->log << "  " << context->system << ": " << name << " trained in " << std::fixed
+                   << std::setprecision(1) << result.time_s << " s, test RMSE "
+                   << std::setprecision(6) << result.test_rmse << " rad\n";
+    }
+    const auto trained = [&](double v) { return reused ? Cell() : Cell(v); };
+    table.AddRow({name, is_nn ? context->settings.members : context->settings.inducing,
+                  trained(result.time_s), trained(result.train_rmse), trained(result.test_rmse),
+                  trained(100.0 * result.test_rmse / spread), reused ? "yes" : "no"});
+  }
+  context->PrintTable(table, "training");
+}
+
+}  // namespace ecotraj::experiments::reproduce
