@@ -59,26 +59,48 @@ void WriteStraight(const std::string& original, const fs::path& target,
   if (!ok) Fail(original, std::strerror(saved));
 }
 
-}  // namespace
-
-void CheckWritable(const std::string& path) {
-  if (path.empty()) Fail(path, "the path is empty");
-  const fs::path target = FollowLinks(path);
+// What a write to a path goes to: the final target of its links, and whether it exists.
+struct Target {
+  fs::path path;
   struct stat st {};
-  const bool exists = ::stat(target.c_str(), &st) == 0;
-  if (exists && S_ISDIR(st.st_mode)) Fail(path, "it is a directory");
-  if (exists && !S_ISREG(st.st_mode)) {
-    if (::access(target.c_str(), W_OK) != 0) Fail(path, std::strerror(errno));
-    return;
-  }
+  bool exists = false;
+  // A device, FIFO or socket: written straight to, never replaced.
+  bool special() const { return exists && !S_ISREG(st.st_mode); }
+};
+
+// The target of `path`; refuses an empty path and a directory.
+Target Resolve(const std::string& path) {
+  if (path.empty()) Fail(path, "the path is empty");
+  Target target;
+  target.path = FollowLinks(path);
+  target.exists = ::stat(target.path.c_str(), &target.st) == 0;
+  if (target.exists && S_ISDIR(target.st.st_mode)) Fail(path, "it is a directory");
+  return target;
+}
+
+// The directory of `target`, created with its parents when missing.
+fs::path CreateParentDirectory(const std::string& path, const fs::path& target) {
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (!fs::is_directory(dir)) {
     Fail(path, "cannot create directory '" + dir.string() + "'" + (ec ? ": " + ec.message() : ""));
   }
+  return dir;
+}
+
+}  // namespace
+
+void CheckWritable(const std::string& path) {
+  const Target target = Resolve(path);
+  if (target.special()) {
+    if (::access(target.path.c_str(), W_OK) != 0) Fail(path, std::strerror(errno));
+    return;
+  }
+  const fs::path dir = CreateParentDirectory(path, target.path);
   const std::string probe =
-      (dir / ("." + target.filename().string() + ".probe." + std::to_string(::getpid()))).string();
+      (dir / ("." + target.path.filename().string() + ".probe." + std::to_string(::getpid())))
+          .string();
   const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
   if (fd < 0) Fail(path, std::strerror(errno));
   ::close(fd);
@@ -86,34 +108,24 @@ void CheckWritable(const std::string& path) {
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& content) {
-  if (path.empty()) Fail(path, "the path is empty");
-  const fs::path target = FollowLinks(path);
-  struct stat st {};
-  const bool exists = ::stat(target.c_str(), &st) == 0;
-  if (exists && S_ISDIR(st.st_mode)) Fail(path, "it is a directory");
-  if (exists && !S_ISREG(st.st_mode)) {
-    WriteStraight(path, target, content);  // a device, FIFO or socket: never replaced
+  const Target target = Resolve(path);
+  if (target.special()) {
+    WriteStraight(path, target.path, content);
     return;
   }
-
-  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (!fs::is_directory(dir)) {
-    Fail(path, "cannot create directory '" + dir.string() + "'" + (ec ? ": " + ec.message() : ""));
-  }
+  const fs::path dir = CreateParentDirectory(path, target.path);
   static std::atomic<unsigned> counter{0};
-  const std::string tmp = (dir / ("." + target.filename().string() + ".tmp." +
+  const std::string tmp = (dir / ("." + target.path.filename().string() + ".tmp." +
                                   std::to_string(::getpid()) + "." + std::to_string(counter++)))
                               .string();
   // A new file gets 0666 less the umask, as open() gives; a replaced one keeps its permissions.
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
   if (fd < 0) Fail(path, std::strerror(errno));
-  bool ok = WriteAll(fd, content) && (!exists || ::fchmod(fd, st.st_mode & 07777) == 0) &&
-            ::fsync(fd) == 0;
+  bool ok = WriteAll(fd, content) &&
+            (!target.exists || ::fchmod(fd, target.st.st_mode & 07777) == 0) && ::fsync(fd) == 0;
   int saved = errno;
   if (::close(fd) != 0 && ok) ok = false, saved = errno;
-  if (ok && std::rename(tmp.c_str(), target.c_str()) != 0) ok = false, saved = errno;
+  if (ok && std::rename(tmp.c_str(), target.path.c_str()) != 0) ok = false, saved = errno;
   if (!ok) {
     ::unlink(tmp.c_str());
     Fail(path, std::strerror(saved));
