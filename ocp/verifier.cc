@@ -223,26 +223,29 @@ class Simulation {
   std::string error_;
 };
 
+// Runs `rhs` for CVODES; an exception becomes the simulation's failure, naming `what`.
+template <typename Rhs>
+int Guarded(Simulation* sim, const char* what, Rhs&& rhs) {
+  try {
+    return rhs();
+  } catch (const std::exception& e) {
+    return sim->Fail(std::string("exception in the ") + what + ": " + e.what());
+  } catch (...) {
+    return sim->Fail(std::string("unknown exception in the ") + what);
+  }
+}
+
 int StateRhsCallback(realtype t, N_Vector y, N_Vector ydot, void* user_data) {
   auto* sim = static_cast<Simulation*>(user_data);
-  try {
-    return sim->StateRhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
-  } catch (const std::exception& e) {
-    return sim->Fail(std::string("exception in the dynamics right-hand side: ") + e.what());
-  } catch (...) {
-    return sim->Fail("unknown exception in the dynamics right-hand side");
-  }
+  return Guarded(sim, "dynamics right-hand side",
+                 [&] { return sim->StateRhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot)); });
 }
 
 int QuadratureRhsCallback(realtype t, N_Vector y, N_Vector yq_dot, void* user_data) {
   auto* sim = static_cast<Simulation*>(user_data);
-  try {
+  return Guarded(sim, "energy right-hand side", [&] {
     return sim->QuadratureRhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(yq_dot));
-  } catch (const std::exception& e) {
-    return sim->Fail(std::string("exception in the energy right-hand side: ") + e.what());
-  } catch (...) {
-    return sim->Fail("unknown exception in the energy right-hand side");
-  }
+  });
 }
 
 // Keeps CVODES quiet (no printing to stderr) and remembers its last error message.
