@@ -181,8 +181,12 @@ namespace {
 
 using Json = model_file::Json;
 using model_file::FromMatrix;
+using model_file::FromNormalizer;
 using model_file::FromVector;
 using model_file::ToMatrix;
+using model_file::ToNormalizer;
+using model_file::ToNv;
+using model_file::ToTargetKind;
 using model_file::ToVector;
 
 }  // namespace
@@ -194,10 +198,8 @@ void SaveGp(const GpRegressor& gp, const std::string& path) {
   m["robot"] = gp.robot;
   m["nv"] = gp.nv();
   m["data_hash"] = gp.data_hash;
-  m["input_normalizer"] = {{"shift", FromVector(gp.input.shift)},
-                           {"scale", FromVector(gp.input.scale)}};
-  m["output_normalizer"] = {{"shift", FromVector(gp.output.shift)},
-                            {"scale", FromVector(gp.output.scale)}};
+  m["input_normalizer"] = FromNormalizer(gp.input);
+  m["output_normalizer"] = FromNormalizer(gp.output);
   Json joints = Json::array();
   for (const Svgp& j : gp.joints) {
     const SvgpState s = j.State();
@@ -217,21 +219,15 @@ void SaveGp(const GpRegressor& gp, const std::string& path) {
 
 GpRegressor LoadGp(const std::string& path) {
   const Json m = model_file::Read(path, "svgp");
-  const std::string where = "model file '" + path + "'";
-  try {
+  return model_file::NamingFile(model_file::Where(path), [&] {
     GpRegressor gp;
-    const std::string target = m.at("target");
-    if (target != "residual" && target != "naive") throw ModelFileError("unknown target");
-    gp.kind = target == "residual" ? TargetKind::kResidual : TargetKind::kNaive;
+    gp.kind = ToTargetKind(m.at("target"));
     gp.robot = m.at("robot");
     gp.data_hash = m.at("data_hash");
-    const int nv = m.at("nv");
+    const int nv = ToNv(m.at("nv"));
     const int d = 2 * nv + 2;
-    if (nv < 1) throw ModelFileError("nv must be >= 1");
-    gp.input.shift = ToVector(m.at("input_normalizer").at("shift"), d, "input shift");
-    gp.input.scale = ToVector(m.at("input_normalizer").at("scale"), d, "input scale");
-    gp.output.shift = ToVector(m.at("output_normalizer").at("shift"), nv, "output shift");
-    gp.output.scale = ToVector(m.at("output_normalizer").at("scale"), nv, "output scale");
+    gp.input = ToNormalizer(m.at("input_normalizer"), d, "input");
+    gp.output = ToNormalizer(m.at("output_normalizer"), nv, "output");
     const Json& joints = m.at("joints");
     if (!joints.is_array() || static_cast<int>(joints.size()) != nv) {
       throw ModelFileError("joints must have " + std::to_string(nv) + " entries");
@@ -256,11 +252,7 @@ GpRegressor LoadGp(const std::string& path) {
       gp.joints.push_back(svgp);
     }
     return gp;
-  } catch (const ModelFileError& e) {
-    throw ModelFileError(where + ": " + e.what());
-  } catch (const std::exception& e) {
-    throw ModelFileError(where + " is missing a field or has a wrong type: " + e.what());
-  }
+  });
 }
 
 }  // namespace ecotraj::learning

@@ -23,14 +23,14 @@ Json Read(const std::string& path, const std::string& kind) {
   if (!in) throw ModelFileError("cannot open model file '" + path + "'");
   std::ostringstream buffer;
   buffer << in.rdbuf();
-  const std::string where = "model file '" + path + "'";
+  const std::string where = Where(path);
   Json file;
   try {
     file = Json::parse(buffer.str());
   } catch (const Json::parse_error& e) {
     throw ModelFileError(where + " is not valid JSON (truncated?): " + e.what());
   }
-  try {
+  return NamingFile(where, [&] {
     if (file.value("format", "") != "ecotraj-model") {
       throw ModelFileError("\"format\" is not ecotraj-model");
     }
@@ -44,12 +44,10 @@ Json Read(const std::string& path, const std::string& kind) {
     if (!kind.empty() && m.at("kind") != kind) throw ModelFileError("kind is not " + kind);
     m.at("kind").get<std::string>();
     return m;
-  } catch (const ModelFileError& e) {
-    throw ModelFileError(where + ": " + e.what());
-  } catch (const std::exception& e) {
-    throw ModelFileError(where + " is missing a field or has a wrong type: " + e.what());
-  }
+  });
 }
+
+std::string Where(const std::string& path) { return "model file '" + path + "'"; }
 
 Json FromVector(const Eigen::VectorXd& x) {
   return std::vector<double>(x.data(), x.data() + x.size());
@@ -85,5 +83,28 @@ Eigen::MatrixXd ToMatrix(const Json& j, int rows, int cols, const std::string& w
 }
 
 std::string Kind(const std::string& path) { return Read(path, "").at("kind").get<std::string>(); }
+
+TargetKind ToTargetKind(const Json& j) {
+  const std::string target = j;
+  if (target != "residual" && target != "naive") throw ModelFileError("unknown target");
+  return target == "residual" ? TargetKind::kResidual : TargetKind::kNaive;
+}
+
+int ToNv(const Json& j) {
+  const int nv = j;
+  if (nv < 1) throw ModelFileError("nv must be >= 1");
+  return nv;
+}
+
+Json FromNormalizer(const Normalizer& n) {
+  return {{"shift", FromVector(n.shift)}, {"scale", FromVector(n.scale)}};
+}
+
+Normalizer ToNormalizer(const Json& j, int size, const std::string& what) {
+  Normalizer n;
+  n.shift = ToVector(j.at("shift"), size, what + " shift");
+  n.scale = ToVector(j.at("scale"), size, what + " scale");
+  return n;
+}
 
 }  // namespace ecotraj::learning::model_file

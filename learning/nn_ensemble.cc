@@ -14,7 +14,11 @@ namespace ecotraj::learning {
 namespace {
 
 using Json = model_file::Json;
+using model_file::FromNormalizer;
 using model_file::FromVector;
+using model_file::ToNormalizer;
+using model_file::ToNv;
+using model_file::ToTargetKind;
 using model_file::ToVector;
 
 Json Payload(const NnEnsemble& e) {
@@ -26,10 +30,8 @@ Json Payload(const NnEnsemble& e) {
   j["nv"] = first.nv();
   std::vector<int> hidden(first.mlp().sizes().begin() + 1, first.mlp().sizes().end() - 1);
   j["hidden"] = hidden;
-  j["input_normalizer"] = {{"shift", FromVector(first.input.shift)},
-                           {"scale", FromVector(first.input.scale)}};
-  j["output_normalizer"] = {{"shift", FromVector(first.output.shift)},
-                            {"scale", FromVector(first.output.scale)}};
+  j["input_normalizer"] = FromNormalizer(first.input);
+  j["output_normalizer"] = FromNormalizer(first.output);
   j["data_hash"] = e.data_hash;
   j["training"] = {{"optimizer", "ceres L-BFGS (GradientProblemSolver), full batch"},
                    {"weight_decay", e.training.weight_decay},
@@ -100,13 +102,9 @@ void SaveEnsemble(const NnEnsemble& ensemble, const std::string& path) {
 
 NnEnsemble LoadEnsemble(const std::string& path) {
   const Json m = model_file::Read(path, "nn-ensemble");
-  const std::string where = "model file '" + path + "'";
-  try {
-    const std::string target = m.at("target");
-    if (target != "residual" && target != "naive") throw ModelFileError("unknown target");
-    const TargetKind kind = target == "residual" ? TargetKind::kResidual : TargetKind::kNaive;
-    const int nv = m.at("nv");
-    if (nv < 1) throw ModelFileError("nv must be >= 1");
+  return model_file::NamingFile(model_file::Where(path), [&] {
+    const TargetKind kind = ToTargetKind(m.at("target"));
+    const int nv = ToNv(m.at("nv"));
     const std::vector<int> hidden = m.at("hidden").get<std::vector<int>>();
     for (int h : hidden) {
       if (h < 1) throw ModelFileError("hidden layer sizes must be >= 1");
@@ -127,10 +125,8 @@ NnEnsemble LoadEnsemble(const std::string& path) {
     }
     ResidualNetwork proto(kind, nv, hidden);
     const int d = 2 * nv + 2;
-    proto.input.shift = ToVector(m.at("input_normalizer").at("shift"), d, "input shift");
-    proto.input.scale = ToVector(m.at("input_normalizer").at("scale"), d, "input scale");
-    proto.output.shift = ToVector(m.at("output_normalizer").at("shift"), nv, "output shift");
-    proto.output.scale = ToVector(m.at("output_normalizer").at("scale"), nv, "output scale");
+    proto.input = ToNormalizer(m.at("input_normalizer"), d, "input");
+    proto.output = ToNormalizer(m.at("output_normalizer"), nv, "output");
     if ((proto.input.scale.array() <= 0).any() || (proto.output.scale.array() <= 0).any()) {
       throw ModelFileError("normaliser scales must be > 0");
     }
@@ -143,11 +139,7 @@ NnEnsemble LoadEnsemble(const std::string& path) {
       e.members.push_back(net);
     }
     return e;
-  } catch (const ModelFileError& e) {
-    throw ModelFileError(where + ": " + e.what());
-  } catch (const std::exception& e) {
-    throw ModelFileError(where + " is missing a field or has a wrong type: " + e.what());
-  }
+  });
 }
 
 }  // namespace ecotraj::learning
