@@ -12,8 +12,10 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cassert>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ecotraj/learning/residual_network.h"
@@ -33,33 +35,61 @@ class PredictorWorkspace {
  public:
   virtual ~PredictorWorkspace() = default;
   std::vector<Prediction> candidates;  ///< index = candidate (0 = the mean)
+
+  /// This workspace as the predictor's own workspace type W (what its MakeWorkspace made).
+  template <typename W>
+  W& As() noexcept {
+    assert(dynamic_cast<W*>(this) != nullptr);
+    return *static_cast<W*>(this);
+  }
 };
 
 class CandidatePredictor {
  public:
   virtual ~CandidatePredictor() = default;
 
-  virtual int nv() const = 0;
-  virtual TargetKind target() const = 0;
+  int nv() const { return nv_; }
+  TargetKind target() const { return target_; }
   /// Candidate 0 is the mean; the others are members or samples.
-  virtual int num_candidates() const = 0;
+  int num_candidates() const { return num_candidates_; }
   /// "mean", "member 3", "sample 7".
-  virtual std::string CandidateName(int candidate) const = 0;
+  std::string CandidateName(int candidate) const {
+    return candidate == 0 ? "mean" : others_ + " " + std::to_string(candidate);
+  }
 
   /// Buffers for batches of up to `capacity` points (allocates; everything below does not).
   virtual std::unique_ptr<PredictorWorkspace> MakeWorkspace(int capacity) const = 0;
   /// The per-task constants (the task part of the inputs); q0, qf have nv() entries.
   virtual void SetTask(const ocp::Task& task, PredictorWorkspace* ws) const noexcept = 0;
   /// Every candidate at xi[0..count) (count <= capacity), after SetTask.
-  virtual void EvaluateAll(const double* xi, int count, PredictorWorkspace* ws) const noexcept = 0;
+  void EvaluateAll(const double* xi, int count, PredictorWorkspace* ws) const noexcept {
+    Evaluate(kEveryCandidate, xi, count, ws);
+  }
   /// Candidate c at xi[0..count) into ws->candidates[c]; other candidates' predictions may be
   /// overwritten too.
-  virtual void EvaluateOne(int c, const double* xi, int count,
-                           PredictorWorkspace* ws) const noexcept = 0;
+  void EvaluateOne(int c, const double* xi, int count, PredictorWorkspace* ws) const noexcept {
+    Evaluate(c, xi, count, ws);
+  }
   /// The regressor's standard deviation (n x count, rad) at the points xi[0..count) of the last
   /// EvaluateAll (same xi and count): across members, or the exact GP posterior one.
   virtual void StdDev(const double* xi, int count, PredictorWorkspace* ws,
                       Eigen::Ref<Eigen::MatrixXd> std_dev) const noexcept = 0;
+
+ protected:
+  /// `num_candidates` candidates of `nv` joints: the mean, then `others` 1, 2, ... ("member").
+  CandidatePredictor(int nv, TargetKind target, int num_candidates, std::string others)
+      : nv_(nv), target_(target), num_candidates_(num_candidates), others_(std::move(others)) {}
+
+  static constexpr int kEveryCandidate = -1;
+  /// Candidate `only` (every candidate for kEveryCandidate) at xi[0..count), after SetTask.
+  virtual void Evaluate(int only, const double* xi, int count,
+                        PredictorWorkspace* ws) const noexcept = 0;
+
+ private:
+  int nv_;
+  TargetKind target_;
+  int num_candidates_;
+  std::string others_;
 };
 
 }  // namespace ecotraj::learning

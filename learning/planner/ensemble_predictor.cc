@@ -1,7 +1,5 @@
 #include "ecotraj/learning/planner/ensemble_predictor.h"
 
-#include <cassert>
-
 #include "ecotraj/dynamics/base/error.h"
 
 namespace ecotraj::learning {
@@ -12,32 +10,25 @@ struct EnsembleWorkspace final : PredictorWorkspace {
   Mlp::ForwardModeWorkspace layers;      // shared by the members (evaluated one after another)
 };
 
-EnsembleWorkspace& Cast(PredictorWorkspace* ws) {
-  assert(dynamic_cast<EnsembleWorkspace*>(ws) != nullptr);
-  return *static_cast<EnsembleWorkspace*>(ws);
-}
-
 }  // namespace
 
 EnsemblePredictor::EnsemblePredictor(const NnEnsemble& ensemble)
-    : members_(ensemble.members),
-      kind_(members_.empty() ? TargetKind::kResidual : members_.front().kind()),
-      n_(ensemble.nv()) {
+    : CandidatePredictor(
+          ensemble.nv(),
+          ensemble.members.empty() ? TargetKind::kResidual : ensemble.members.front().kind(),
+          static_cast<int>(ensemble.members.size()) + 1, "member"),
+      members_(ensemble.members) {
   if (members_.empty()) throw InvalidArgument("the ensemble has no members");
   for (const ResidualNetwork& m : members_) {
-    if (m.mlp().sizes() != members_.front().mlp().sizes() || m.kind() != kind_) {
+    if (m.mlp().sizes() != members_.front().mlp().sizes() || m.kind() != target()) {
       throw InvalidArgument("the ensemble's members differ in their layer sizes or kind");
     }
   }
 }
 
-std::string EnsemblePredictor::CandidateName(int candidate) const {
-  return candidate == 0 ? "mean" : "member " + std::to_string(candidate);
-}
-
 std::unique_ptr<PredictorWorkspace> EnsemblePredictor::MakeWorkspace(int capacity) const {
   auto ws = std::make_unique<EnsembleWorkspace>();
-  ws->candidates.assign(num_candidates(), Prediction(n_, capacity));
+  ws->candidates.assign(num_candidates(), Prediction(nv(), capacity));
   const Mlp& mlp = members_.front().mlp();
   ws->x.assign(members_.size(), Eigen::VectorXd::Zero(mlp.inputs()));
   ws->base.assign(members_.size(), Eigen::VectorXd::Zero(mlp.sizes()[1]));
@@ -46,7 +37,7 @@ std::unique_ptr<PredictorWorkspace> EnsemblePredictor::MakeWorkspace(int capacit
 }
 
 void EnsemblePredictor::SetTask(const ocp::Task& task, PredictorWorkspace* ws) const noexcept {
-  EnsembleWorkspace& w = Cast(ws);
+  EnsembleWorkspace& w = ws->As<EnsembleWorkspace>();
   for (size_t k = 0; k < members_.size(); ++k) {
     members_[k].TaskBase(task.q0, task.qf, task.tf, w.x[k], w.base[k]);
   }
@@ -54,13 +45,18 @@ void EnsemblePredictor::SetTask(const ocp::Task& task, PredictorWorkspace* ws) c
 
 void EnsemblePredictor::EvaluateMember(int k, const double* xi, int count,
                                        PredictorWorkspace* ws) const noexcept {
-  EnsembleWorkspace& w = Cast(ws);
+  EnsembleWorkspace& w = ws->As<EnsembleWorkspace>();
   Prediction& p = w.candidates[k + 1];
   members_[k].PredictAlongXi(w.base[k], xi, count, &w.layers, p.y, p.dy, p.ddy);
 }
 
-void EnsemblePredictor::EvaluateAll(const double* xi, int count,
-                                    PredictorWorkspace* ws) const noexcept {
+void EnsemblePredictor::Evaluate(int only, const double* xi, int count,
+                                 PredictorWorkspace* ws) const noexcept {
+  if (only > 0) {
+    EvaluateMember(only - 1, xi, count, ws);
+    return;
+  }
+  // Every candidate: the members, then their mean.
   const int m = static_cast<int>(members_.size());
   for (int k = 0; k < m; ++k) EvaluateMember(k, xi, count, ws);
   std::vector<Prediction>& c = ws->candidates;
@@ -72,15 +68,6 @@ void EnsemblePredictor::EvaluateAll(const double* xi, int count,
     c[0].y.leftCols(count) += inv * c[k].y.leftCols(count);
     c[0].dy.leftCols(count) += inv * c[k].dy.leftCols(count);
     c[0].ddy.leftCols(count) += inv * c[k].ddy.leftCols(count);
-  }
-}
-
-void EnsemblePredictor::EvaluateOne(int c, const double* xi, int count,
-                                    PredictorWorkspace* ws) const noexcept {
-  if (c == 0) {
-    EvaluateAll(xi, count, ws);
-  } else {
-    EvaluateMember(c - 1, xi, count, ws);
   }
 }
 

@@ -18,25 +18,17 @@ class EnsemblePredictor final : public CandidatePredictor {
   /// of different sizes or kinds.
   explicit EnsemblePredictor(const NnEnsemble& ensemble);
 
-  int nv() const override { return n_; }
-  TargetKind target() const override { return kind_; }
-  int num_candidates() const override { return static_cast<int>(members_.size()) + 1; }
-  std::string CandidateName(int candidate) const override;
-
   std::unique_ptr<PredictorWorkspace> MakeWorkspace(int capacity) const override;
   void SetTask(const ocp::Task& task, PredictorWorkspace* ws) const noexcept override;
-  void EvaluateAll(const double* xi, int count, PredictorWorkspace* ws) const noexcept override;
-  void EvaluateOne(int c, const double* xi, int count,
-                   PredictorWorkspace* ws) const noexcept override;
   void StdDev(const double* xi, int count, PredictorWorkspace* ws,
               Eigen::Ref<Eigen::MatrixXd> std_dev) const noexcept override;
 
  private:
+  void Evaluate(int only, const double* xi, int count,
+                PredictorWorkspace* ws) const noexcept override;
   void EvaluateMember(int k, const double* xi, int count, PredictorWorkspace* ws) const noexcept;
 
   std::vector<ResidualNetwork> members_;
-  TargetKind kind_;
-  int n_;
 };
 
 }  // namespace ecotraj::learning

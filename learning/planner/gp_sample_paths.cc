@@ -2,7 +2,6 @@
 
 #include <Eigen/Cholesky>
 #include <algorithm>
-#include <cassert>
 #include <cmath>
 #include <random>
 
@@ -23,11 +22,6 @@ struct GpWorkspace final : PredictorWorkspace {
   Eigen::MatrixXd kp;                // capacity x max M
 };
 
-GpWorkspace& Cast(PredictorWorkspace* ws) {
-  assert(dynamic_cast<GpWorkspace*>(ws) != nullptr);
-  return *static_cast<GpWorkspace*>(ws);
-}
-
 // Input i (1..d-1) of a task: q0, qf, tf.
 double TaskInput(const ocp::Task& task, int n, int i) {
   return i <= n ? task.q0(i - 1) : i <= 2 * n ? task.qf(i - 1 - n) : task.tf;
@@ -36,7 +30,10 @@ double TaskInput(const ocp::Task& task, int n, int i) {
 }  // namespace
 
 GpSamplePaths::GpSamplePaths(const GpRegressor& gp, int samples, int prior_features, unsigned seed)
-    : kind_(gp.kind), samples_(samples), features_(prior_features), output_(gp.output) {
+    : CandidatePredictor(gp.nv(), gp.kind, samples + 1, "sample"),
+      samples_(samples),
+      features_(prior_features),
+      output_(gp.output) {
   if (gp.joints.empty()) throw InvalidArgument("the GP has no joints");
   if (samples < 0 || prior_features < 0) {
     throw InvalidArgument("GP samples and prior features must be >= 0");
@@ -101,10 +98,6 @@ GpSamplePaths::GpSamplePaths(const GpRegressor& gp, int samples, int prior_featu
   }
 }
 
-std::string GpSamplePaths::CandidateName(int candidate) const {
-  return candidate == 0 ? "mean" : "sample " + std::to_string(candidate);
-}
-
 std::unique_ptr<PredictorWorkspace> GpSamplePaths::MakeWorkspace(int capacity) const {
   auto ws = std::make_unique<GpWorkspace>();
   const int n = nv();
@@ -129,7 +122,7 @@ std::unique_ptr<PredictorWorkspace> GpSamplePaths::MakeWorkspace(int capacity) c
 }
 
 void GpSamplePaths::SetTask(const ocp::Task& task, PredictorWorkspace* ws) const noexcept {
-  GpWorkspace& gw = Cast(ws);
+  GpWorkspace& gw = ws->As<GpWorkspace>();
   const int n = nv();
   for (size_t i = 0; i < joints_.size(); ++i) {
     const Joint& j = joints_[i];
@@ -145,19 +138,9 @@ void GpSamplePaths::SetTask(const ocp::Task& task, PredictorWorkspace* ws) const
   }
 }
 
-void GpSamplePaths::EvaluateAll(const double* xi, int count,
-                                PredictorWorkspace* ws) const noexcept {
-  Evaluate(-1, xi, count, ws);
-}
-
-void GpSamplePaths::EvaluateOne(int c, const double* xi, int count,
-                                PredictorWorkspace* ws) const noexcept {
-  Evaluate(c, xi, count, ws);
-}
-
 void GpSamplePaths::Evaluate(int only, const double* xi, int count,
                              PredictorWorkspace* ws) const noexcept {
-  GpWorkspace& gw = Cast(ws);
+  GpWorkspace& gw = ws->As<GpWorkspace>();
   for (int i = 0; i < nv(); ++i) {
     const Joint& j = joints_[i];
     GpWorkspace::Joint& w = gw.joints[i];
@@ -226,7 +209,7 @@ void GpSamplePaths::Evaluate(int only, const double* xi, int count,
 
 void GpSamplePaths::StdDev(const double* xi, int count, PredictorWorkspace* ws,
                            Eigen::Ref<Eigen::MatrixXd> std_dev) const noexcept {
-  GpWorkspace& gw = Cast(ws);
+  GpWorkspace& gw = ws->As<GpWorkspace>();
   for (int i = 0; i < nv(); ++i) {
     const Joint& j = joints_[i];
     const GpWorkspace::Joint& w = gw.joints[i];

@@ -36,16 +36,8 @@ class GpSamplePaths final : public CandidatePredictor {
   /// Throws InvalidArgument for a GP without joints or negative counts.
   GpSamplePaths(const GpRegressor& gp, int samples, int prior_features, unsigned seed);
 
-  int nv() const override { return static_cast<int>(joints_.size()); }
-  TargetKind target() const override { return kind_; }
-  int num_candidates() const override { return samples_ + 1; }
-  std::string CandidateName(int candidate) const override;
-
   std::unique_ptr<PredictorWorkspace> MakeWorkspace(int capacity) const override;
   void SetTask(const ocp::Task& task, PredictorWorkspace* ws) const noexcept override;
-  void EvaluateAll(const double* xi, int count, PredictorWorkspace* ws) const noexcept override;
-  void EvaluateOne(int c, const double* xi, int count,
-                   PredictorWorkspace* ws) const noexcept override;
   void StdDev(const double* xi, int count, PredictorWorkspace* ws,
               Eigen::Ref<Eigen::MatrixXd> std_dev) const noexcept override;
 
@@ -63,10 +55,9 @@ class GpSamplePaths final : public CandidatePredictor {
     double amplitude = 0.0;  // sf sqrt(2 / F)
   };
 
-  // Candidate `only` (every candidate for -1) at xi[0..count).
-  void Evaluate(int only, const double* xi, int count, PredictorWorkspace* ws) const noexcept;
+  void Evaluate(int only, const double* xi, int count,
+                PredictorWorkspace* ws) const noexcept override;
 
-  TargetKind kind_;
   int samples_, features_;
   Normalizer output_;
   std::vector<Joint> joints_;
