@@ -87,24 +87,15 @@ Model BuildModel(const UrdfChain& chain) {
 }
 
 void ApplyActuatorJson(const std::string& json_text, const std::string& source, Model* model) {
-  Json doc;
-  try {
-    doc = Json::parse(json_text);
-  } catch (const Json::parse_error& e) {
-    throw RobotDescriptionError("actuator file '" + source + "' is not valid JSON: " + e.what());
-  }
   const std::string where = "actuator file '" + source + "'";
+  Json doc = ParseJson<RobotDescriptionError, Json>(json_text, where);
   if (const std::string dup = FindDuplicateJsonKey(json_text); !dup.empty()) {
     throw RobotDescriptionError(where + ": " + dup);
   }
   if (!doc.is_object()) throw RobotDescriptionError(where + ": top level must be an object");
   static const std::set<std::string> kTopKeys = {"format", "version", "gravity_m_s2",
                                                  "joints", "comment", "sources"};
-  for (auto it = doc.begin(); it != doc.end(); ++it) {
-    if (!kTopKeys.count(it.key())) {
-      throw RobotDescriptionError(where + ": unknown key '" + it.key() + "'");
-    }
-  }
+  CheckKeys<RobotDescriptionError>(doc, kTopKeys, where);
   if (!doc.contains("format") || doc["format"] != "ecotraj-actuators") {
     throw RobotDescriptionError(where + ": \"format\" must be \"ecotraj-actuators\"");
   }
@@ -149,11 +140,7 @@ void ApplyActuatorJson(const std::string& json_text, const std::string& source, 
     const Json& j = joints[name];
     const std::string jw = where + ", joint '" + name + "'";
     if (!j.is_object()) throw RobotDescriptionError(jw + ": must be an object");
-    for (auto it = j.begin(); it != j.end(); ++it) {
-      if (!kJointKeys.count(it.key())) {
-        throw RobotDescriptionError(jw + ": unknown key '" + it.key() + "'");
-      }
-    }
+    CheckKeys<RobotDescriptionError>(j, kJointKeys, jw);
     Actuator act;
     const bool has_motor =
         j.contains("armature_resistance_ohm") || j.contains("torque_constant_nm_per_a");

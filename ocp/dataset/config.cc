@@ -7,6 +7,7 @@
 #include <set>
 
 #include "ecotraj/dynamics/base/install_paths.h"
+#include "ecotraj/dynamics/base/json_keys.h"
 #include "ecotraj/dynamics/ur_kinematics.h"
 #include "ecotraj/ocp/dataset/read_text.h"
 
@@ -73,14 +74,8 @@ GridAxis ParseAxis(const Json& j, const std::string& where) {
   return axis;
 }
 
-void CheckKeys(const Json& j, const std::set<std::string>& allowed, const std::string& where) {
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    if (!allowed.count(it.key())) throw DatasetError(where + ": unknown key '" + it.key() + "'");
-  }
-}
-
 EvaluationSetConfig ParseEvaluation(const Json& j, const std::string& where, bool outside) {
-  CheckKeys(j, {"count", "seed", "margin", "tf_margin_s"}, where);
+  CheckKeys<DatasetError>(j, {"count", "seed", "margin", "tf_margin_s"}, where);
   EvaluationSetConfig set;
   set.outside = outside;
   if (!j.contains("count") || !j["count"].is_number_integer() || j["count"].get<int>() < 0) {
@@ -145,19 +140,15 @@ bool EvaluationSetConfig::IsValid(std::string* error) const {
 }
 
 DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string& source) {
-  Json j;
-  try {
-    j = Json::parse(json_text);
-  } catch (const Json::parse_error& e) {
-    throw DatasetError("dataset config '" + source + "' is not valid JSON: " + e.what());
-  }
   const std::string where = "dataset config '" + source + "'";
+  Json j = ParseJson<DatasetError, Json>(json_text, where);
   if (!j.is_object()) throw DatasetError(where + ": top level must be an object");
-  CheckKeys(j,
-            {"format", "version", "comment", "system", "robot", "sample_rate_hz", "tf_s", "space",
-             "start", "goal", "ik_branch", "ur_geometry", "orientation_rpy", "requirements",
-             "oracle", "max_terminal_position_error", "evaluation"},
-            where);
+  CheckKeys<DatasetError>(
+      j,
+      {"format", "version", "comment", "system", "robot", "sample_rate_hz", "tf_s", "space",
+       "start", "goal", "ik_branch", "ur_geometry", "orientation_rpy", "requirements", "oracle",
+       "max_terminal_position_error", "evaluation"},
+      where);
   if (j.value("format", "") != kFormat) {
     throw DatasetError(where + ": \"format\" must be \"" + kFormat + "\"");
   }
@@ -226,7 +217,7 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
                          " has no known \"type\" (abs_goal_greater, min_abs_delta, "
                          "not_equal, increase, min_l1_delta)");
     }
-    CheckKeys(r, {"type", "index", "value"}, rw);
+    CheckKeys<DatasetError>(r, {"type", "index", "value"}, rw);
     Requirement req;
     req.type = r["type"];
     req.index = r.value("index", 0);
@@ -238,8 +229,9 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
   }
   if (j.contains("oracle")) {
     const Json& o = j["oracle"];
-    CheckKeys(o, {"degree", "segments", "knot_grading", "max_iterations", "function_tolerance"},
-              where + ".oracle");
+    CheckKeys<DatasetError>(
+        o, {"degree", "segments", "knot_grading", "max_iterations", "function_tolerance"},
+        where + ".oracle");
     c.oracle.degree = o.value("degree", c.oracle.degree);
     c.oracle.segments = o.value("segments", c.oracle.segments);
     c.oracle.knot_grading = o.value("knot_grading", c.oracle.knot_grading);
@@ -254,7 +246,7 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
   }
   if (j.contains("evaluation")) {
     const Json& e = j["evaluation"];
-    CheckKeys(e, {"inside", "outside"}, where + ".evaluation");
+    CheckKeys<DatasetError>(e, {"inside", "outside"}, where + ".evaluation");
     if (e.contains("inside"))
       c.inside = ParseEvaluation(e["inside"], where + ".evaluation.inside", false);
     if (e.contains("outside")) {
