@@ -19,6 +19,21 @@ void AppendField(double x, std::string* out) {
   *out += FormatExact(x);
 }
 
+// One line per row: the trajectory id, then the row's entries of `columns` in order (one of a
+// vector, n of a matrix), each ending in '\n'.
+std::string RowsText(const SampleRows& rows,
+                     std::initializer_list<Eigen::Ref<const Eigen::MatrixXd>> columns) {
+  std::string text;
+  for (int k = 0; k < rows.size(); ++k) {
+    text += std::to_string(rows.traj[k]);
+    for (const Eigen::Ref<const Eigen::MatrixXd>& c : columns) {
+      for (Eigen::Index i = 0; i < c.cols(); ++i) AppendField(c(k, i), &text);
+    }
+    text += '\n';
+  }
+  return text;
+}
+
 }  // namespace
 
 void SampleRows::Resize(int rows, int n) {
@@ -45,18 +60,8 @@ std::string SampleHeader(int nv) {
 }
 
 std::string FormatSampleRows(const SampleRows& rows) {
-  std::string text;
-  for (int k = 0; k < rows.size(); ++k) {
-    text += std::to_string(rows.traj[k]);
-    AppendField(rows.xi(k), &text);
-    AppendField(rows.t(k), &text);
-    AppendField(rows.tf(k), &text);
-    for (const Eigen::MatrixXd* m : {&rows.q0, &rows.qf, &rows.q, &rows.prior, &rows.residual}) {
-      for (int i = 0; i < rows.nv; ++i) AppendField((*m)(k, i), &text);
-    }
-    text += '\n';
-  }
-  return text;
+  return RowsText(rows,
+                  {rows.xi, rows.t, rows.tf, rows.q0, rows.qf, rows.q, rows.prior, rows.residual});
 }
 
 SampleRows ParseSampleRows(const std::string& text, int nv, const std::string& source,
@@ -125,18 +130,7 @@ SamplesFile ReadSamplesFile(const std::string& path, int nv) {
 }
 
 std::string HashText(const SampleRows& rows) {
-  std::string text;
-  for (int k = 0; k < rows.size(); ++k) {
-    text += std::to_string(rows.traj[k]);
-    AppendField(rows.xi(k), &text);
-    for (int i = 0; i < rows.nv; ++i) AppendField(rows.q0(k, i), &text);
-    for (int i = 0; i < rows.nv; ++i) AppendField(rows.qf(k, i), &text);
-    AppendField(rows.tf(k), &text);
-    for (int i = 0; i < rows.nv; ++i) AppendField(rows.q(k, i), &text);
-    for (int i = 0; i < rows.nv; ++i) AppendField(rows.residual(k, i), &text);
-    text += '\n';
-  }
-  return text;
+  return RowsText(rows, {rows.xi, rows.q0, rows.qf, rows.tf, rows.q, rows.residual});
 }
 
 }  // namespace ecotraj::ocp
