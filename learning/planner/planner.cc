@@ -15,17 +15,19 @@
 namespace ecotraj::learning {
 namespace {
 
-// Throws for options the planner cannot use (before anything is built from them).
-void CheckOptions(const PlannerOptions& options) {
+// Throws, before anything is built from them, for options the planner cannot use, a regressor
+// without parts (`empty`: the ensemble's members, the GP's joints) and one trained for another
+// robot.
+template <typename Regressor>
+void CheckInputs(const dynamics::Model& model, const Regressor& regressor, bool empty,
+                 const char* no_parts, const PlannerOptions& options) {
   std::string why;
   if (!options.IsValid(&why)) throw InvalidArgument("invalid planner options: " + why);
-}
-
-void CheckRobot(const dynamics::Model& model, const std::string& robot, int nv) {
-  if (robot != model.name || nv != model.nv()) {
+  if (empty) throw InvalidArgument(no_parts);
+  if (regressor.robot != model.name || regressor.nv() != model.nv()) {
     std::ostringstream os;
-    os << "the model was trained for the " << robot << " (" << nv << " joints), not the "
-       << model.name << " (" << model.nv() << " joints)";
+    os << "the model was trained for the " << regressor.robot << " (" << regressor.nv()
+       << " joints), not the " << model.name << " (" << model.nv() << " joints)";
     throw InvalidArgument(os.str());
   }
 }
@@ -33,18 +35,14 @@ void CheckRobot(const dynamics::Model& model, const std::string& robot, int nv) 
 std::shared_ptr<const CandidatePredictor> EnsembleCandidates(const dynamics::Model& model,
                                                              const NnEnsemble& ensemble,
                                                              const PlannerOptions& options) {
-  CheckOptions(options);
-  if (ensemble.members.empty()) throw InvalidArgument("the ensemble has no members");
-  CheckRobot(model, ensemble.robot, ensemble.nv());
+  CheckInputs(model, ensemble, ensemble.members.empty(), "the ensemble has no members", options);
   return std::make_shared<EnsemblePredictor>(ensemble);
 }
 
 std::shared_ptr<const CandidatePredictor> GpCandidates(const dynamics::Model& model,
                                                        const GpRegressor& gp,
                                                        const PlannerOptions& options) {
-  CheckOptions(options);
-  if (gp.joints.empty()) throw InvalidArgument("the GP has no joints");
-  CheckRobot(model, gp.robot, gp.nv());
+  CheckInputs(model, gp, gp.joints.empty(), "the GP has no joints", options);
   return std::make_shared<GpSamplePaths>(gp, options.samples, options.prior_features, options.seed);
 }
 
