@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <initializer_list>
 
 namespace ecotraj::dynamics {
 
@@ -85,6 +86,23 @@ std::string Lower(const std::string& s) {
   return out;
 }
 
+// One word of a branch name: *flag = true for a word in `yes`, false for one in `no`; false
+// (and *flag unchanged) for any other word.
+bool ReadBranchWord(const std::string& word, std::initializer_list<const char*> yes,
+                    std::initializer_list<const char*> no, bool* flag) {
+  const auto in = [&](std::initializer_list<const char*> words) {
+    return std::any_of(words.begin(), words.end(), [&](const char* w) { return word == w; });
+  };
+  if (in(yes)) {
+    *flag = true;
+  } else if (in(no)) {
+    *flag = false;
+  } else {
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 UrGeometry UrGeometry::Ur5e() {
@@ -119,25 +137,9 @@ std::optional<UrIkBranch> UrIkBranch::Parse(const std::string& name) {
   if (n != 2 || words[2].empty()) return std::nullopt;
 
   UrIkBranch b;
-  if (words[0] == "left" || words[0] == "lefty") {
-    b.shoulder_left = true;
-  } else if (words[0] == "right" || words[0] == "righty") {
-    b.shoulder_left = false;
-  } else {
-    return std::nullopt;
-  }
-  if (words[1] == "up" || words[1] == "above") {
-    b.elbow_up = true;
-  } else if (words[1] == "down" || words[1] == "below") {
-    b.elbow_up = false;
-  } else {
-    return std::nullopt;
-  }
-  if (words[2] == "flip") {
-    b.wrist_flip = true;
-  } else if (words[2] == "noflip") {
-    b.wrist_flip = false;
-  } else {
+  if (!ReadBranchWord(words[0], {"left", "lefty"}, {"right", "righty"}, &b.shoulder_left) ||
+      !ReadBranchWord(words[1], {"up", "above"}, {"down", "below"}, &b.elbow_up) ||
+      !ReadBranchWord(words[2], {"flip"}, {"noflip"}, &b.wrist_flip)) {
     return std::nullopt;
   }
   return b;
