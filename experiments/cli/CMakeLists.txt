@@ -1,6 +1,7 @@
 # The `ecotraj` command line. Commands live in a library so the tests can run them in-process.
 add_library(ecotraj_cli STATIC
   cli.cc
+  commands.cc
   dataset_command.cc
   dynamics_command.cc
   parse.cc

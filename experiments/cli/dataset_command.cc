@@ -61,12 +61,11 @@ class Progress {
 
 class DatasetCommand : public Command {
  public:
-  explicit DatasetCommand(CLI::App& root) {
-    app_ = root.add_subcommand("dataset",
-                               "Generate the residual dataset of a grid config and its "
-                               "evaluation sets (oracle + SUNDIALS verification)");
-    app_->add_option("--robot", robot_, "shipped robot name or path to a URDF")->required();
-    app_->add_option("--actuators", actuators_, "actuator file (default: beside the URDF)");
+  explicit DatasetCommand(CLI::App& root)
+      : Command(root, "dataset",
+                "Generate the residual dataset of a grid config and its evaluation sets (oracle "
+                "+ SUNDIALS verification)") {
+    robot_.Add(app_);
     app_->add_option("--config", config_,
                      "dataset config (default: experiments/datasets/ROBOT.json)");
     app_->add_option("--out", out_, "output directory")->required();
@@ -76,10 +75,9 @@ class DatasetCommand : public Command {
     app_->add_option("--sets", sets_, "comma-separated: grid, inside, outside")
         ->capture_default_str();
   }
-  CLI::App* app() const override { return app_; }
 
   int Run(std::ostream& out, std::ostream& err) const override {
-    const dynamics::Robot robot = dynamics::LoadRobot(robot_, actuators_);
+    const dynamics::Robot robot = robot_.Load();
     const std::string config_path =
         config_.empty() ? ocp::DatasetConfigDirectory() + "/" + robot.name + ".json" : config_;
     const ocp::DatasetConfig config = ocp::ReadDatasetConfig(config_path);
@@ -136,8 +134,8 @@ class DatasetCommand : public Command {
   }
 
  private:
-  CLI::App* app_ = nullptr;
-  std::string robot_, actuators_, config_, out_, shard_, merge_;
+  RobotOptions robot_;
+  std::string config_, out_, shard_, merge_;
   std::string sets_ = "grid,inside,outside";
   int threads_ = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 };

@@ -18,22 +18,20 @@ std::vector<double> ToStd(const Eigen::VectorXd& x) { return {x.data(), x.data()
 
 class DynamicsCommand : public Command {
  public:
-  explicit DynamicsCommand(CLI::App& root) {
-    app_ = root.add_subcommand("dynamics",
-                               "Inverse dynamics, mass matrix and electrical power at "
-                               "one state (radians, seconds, N m, W)");
-    app_->add_option("--robot", robot_, "shipped robot name or path to a URDF")->required();
-    app_->add_option("--actuators", actuators_, "actuator file (default: beside the URDF)");
+  explicit DynamicsCommand(CLI::App& root)
+      : Command(root, "dynamics",
+                "Inverse dynamics, mass matrix and electrical power at one state (radians, "
+                "seconds, N m, W)") {
+    robot_.Add(app_);
     app_->add_option("--q", q_, "joint positions, comma-separated (rad)")->required();
     app_->add_option("--v", v_, "joint velocities (rad/s), default 0");
     app_->add_option("--a", a_, "joint accelerations (rad/s^2), default 0");
     app_->add_flag("--json", json_, "print JSON");
   }
-  CLI::App* app() const override { return app_; }
 
   int Run(std::ostream& out, std::ostream&) const override {
     using namespace ecotraj::dynamics;
-    const Robot robot = LoadRobot(robot_, actuators_);
+    const Robot robot = robot_.Load();
     const Model& model = robot.model;
     const int n = model.nv();
     const Eigen::VectorXd q = ParseVector(q_, "--q");
@@ -87,8 +85,8 @@ class DynamicsCommand : public Command {
   }
 
  private:
-  CLI::App* app_ = nullptr;
-  std::string robot_, actuators_, q_, v_, a_;
+  RobotOptions robot_;
+  std::string q_, v_, a_;
   bool json_ = false;
 };
 

@@ -47,14 +47,11 @@ learning::RefineOptions ParseBudget(const std::string& text) {
 
 class PlanCommand : public Command {
  public:
-  explicit PlanCommand(CLI::App& root) {
-    app_ = root.add_subcommand("plan", "Near-minimum-energy trajectory from a learned model");
+  explicit PlanCommand(CLI::App& root)
+      : Command(root, "plan", "Near-minimum-energy trajectory from a learned model") {
     app_->add_option("--model", model_, "model file (ecotraj train)")->required();
-    app_->add_option("--robot", robot_, "robot name or URDF (default: the model's robot)");
-    app_->add_option("--actuators", actuators_, "actuator file (default: beside the URDF)");
-    app_->add_option("--q0", q0_, "start configuration, comma-separated (rad)")->required();
-    app_->add_option("--qf", qf_, "goal configuration (rad)")->required();
-    app_->add_option("--tf", tf_, "duration (s)")->required();
+    robot_.AddOptional(app_, "robot name or URDF (default: the model's robot)");
+    task_.Add(app_);
     app_->add_option("--rate", rate_hz_, "output sample rate (Hz)")->capture_default_str();
     app_->add_option("--samples", options_.samples, "GP posterior samples")->capture_default_str();
     app_->add_option("--seed", options_.seed, "seed of the GP samples")->capture_default_str();
@@ -77,17 +74,15 @@ class PlanCommand : public Command {
     app_->add_option("--out", out_csv_, "write the trajectory as CSV (columns of ecotraj solve)");
     app_->add_flag("--json", json_, "print JSON");
   }
-  CLI::App* app() const override { return app_; }
 
   int Run(std::ostream& out, std::ostream& err) const override {
     const learning::AnyModel model = learning::LoadAnyModel(model_);
-    const dynamics::Robot robot =
-        dynamics::LoadRobot(robot_.empty() ? model.robot() : robot_, actuators_);
+    const dynamics::Robot robot = robot_.Load(model.robot());
     if (!(rate_hz_ > 0.0) || !std::isfinite(rate_hz_)) throw InputError("--rate must be > 0");
-    const ocp::Task task{ParseVector(q0_, "--q0"), ParseVector(qf_, "--qf"), tf_};
+    const ocp::Task task = task_.Parse();
     learning::PlannerOptions options = options_;
     options.output_rate_hz = rate_hz_;
-    options.max_duration_s = std::isfinite(tf_) && tf_ > 0.0 ? std::max(tf_, 1.0) : 1.0;
+    options.max_duration_s = std::isfinite(task.tf) && task.tf > 0.0 ? std::max(task.tf, 1.0) : 1.0;
     const learning::Planner planner = learning::MakePlanner(robot.model, model, options);
     learning::PlannerWorkspace ws(planner);
     const learning::PlanStatus status = planner.Plan(task, &ws);
@@ -168,9 +163,9 @@ class PlanCommand : public Command {
   }
 
  private:
-  CLI::App* app_ = nullptr;
-  std::string model_, robot_, actuators_, q0_, qf_, refine_, out_csv_;
-  double tf_ = 0.0;
+  RobotOptions robot_;
+  TaskOptions task_;
+  std::string model_, refine_, out_csv_;
   double rate_hz_ = 100.0;
   learning::PlannerOptions options_;
   bool json_ = false;

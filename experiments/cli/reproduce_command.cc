@@ -15,9 +15,9 @@ namespace {
 
 class ReproduceCommand : public Command {
  public:
-  explicit ReproduceCommand(CLI::App& root) {
-    app_ = root.add_subcommand(
-        "reproduce", "Reproduce the paper's tables and figures: pendulum | scara | ur5e | all");
+  explicit ReproduceCommand(CLI::App& root)
+      : Command(root, "reproduce",
+                "Reproduce the paper's tables and figures: pendulum | scara | ur5e | all") {
     app_->add_option("system", system_, "pendulum, scara, ur5e or all")->required();
     app_->add_option("--out", options_.out, "output folder")->required();
     app_->add_option("--configs", options_.config_dir,
@@ -30,7 +30,6 @@ class ReproduceCommand : public Command {
         ->capture_default_str();
     app_->add_flag("--quick", options_.quick, "small models and sets (a fast check)");
   }
-  CLI::App* app() const override { return app_; }
 
   int Run(std::ostream& out, std::ostream& err) const override {
     experiments::ReproduceOptions options = options_;
@@ -61,7 +60,6 @@ class ReproduceCommand : public Command {
   }
 
  private:
-  CLI::App* app_ = nullptr;
   std::string system_;
   experiments::ReproduceOptions options_;
 };

@@ -19,15 +19,11 @@ namespace {
 
 class SolveCommand : public Command {
  public:
-  explicit SolveCommand(CLI::App& root) {
-    app_ = root.add_subcommand("solve",
-                               "Minimum-energy trajectory for one task (the oracle), "
-                               "verified by simulation");
-    app_->add_option("--robot", robot_, "shipped robot name or path to a URDF")->required();
-    app_->add_option("--actuators", actuators_, "actuator file (default: beside the URDF)");
-    app_->add_option("--q0", q0_, "start configuration, comma-separated (rad)")->required();
-    app_->add_option("--qf", qf_, "goal configuration (rad)")->required();
-    app_->add_option("--tf", tf_, "duration (s)")->required();
+  explicit SolveCommand(CLI::App& root)
+      : Command(root, "solve",
+                "Minimum-energy trajectory for one task (the oracle), verified by simulation") {
+    robot_.Add(app_);
+    task_.Add(app_);
     app_->add_option("--segments", options_.segments, "B-spline segments (resolution)")
         ->capture_default_str();
     app_->add_option("--degree", options_.degree, "B-spline degree")->capture_default_str();
@@ -40,11 +36,10 @@ class SolveCommand : public Command {
     app_->add_option("--out", out_csv_, "write the trajectory as CSV");
     app_->add_flag("--json", json_, "print JSON");
   }
-  CLI::App* app() const override { return app_; }
 
   int Run(std::ostream& out, std::ostream& err) const override {
-    const dynamics::Robot robot = dynamics::LoadRobot(robot_, actuators_);
-    ocp::Task task{ParseVector(q0_, "--q0"), ParseVector(qf_, "--qf"), tf_};
+    const dynamics::Robot robot = robot_.Load();
+    const ocp::Task task = task_.Parse();
     std::string why;
     if (!ocp::CheckTask(robot.model, task, &why)) throw InputError(why);
     if (!options_.IsValid(&why)) throw InputError(why);
@@ -118,9 +113,9 @@ class SolveCommand : public Command {
   }
 
  private:
-  CLI::App* app_ = nullptr;
-  std::string robot_, actuators_, q0_, qf_, out_csv_;
-  double tf_ = 0.0;
+  RobotOptions robot_;
+  TaskOptions task_;
+  std::string out_csv_;
   double rate_hz_ = 100.0;
   ocp::OracleOptions options_;
   bool json_ = false;

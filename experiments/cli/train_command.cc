@@ -36,8 +36,8 @@ void RefuseNonFinite(double train_rmse, double test_rmse) {
 
 class TrainCommand : public Command {
  public:
-  explicit TrainCommand(CLI::App& root) {
-    app_ = root.add_subcommand("train", "Train a residual regressor on a dataset");
+  explicit TrainCommand(CLI::App& root)
+      : Command(root, "train", "Train a residual regressor on a dataset") {
     app_->add_option("--robot", robot_, "robot name the dataset was made for")->required();
     app_->add_option("--data", data_, "dataset directory (samples.csv + meta.json)")->required();
     app_->add_option("--model", model_, "nn | naive-nn | gp | naive-gp")->required();
@@ -72,7 +72,6 @@ class TrainCommand : public Command {
     app_->add_option("--curves", curves_,
                      "write the loss curves as CSV (member,iteration,train_loss,test_loss)");
   }
-  CLI::App* app() const override { return app_; }
 
   int Run(std::ostream& out, std::ostream&) const override {
     if (model_ != "nn" && model_ != "naive-nn" && model_ != "gp" && model_ != "naive-gp") {
@@ -221,7 +220,6 @@ class TrainCommand : public Command {
   }
 
  private:
-  CLI::App* app_ = nullptr;
   std::string robot_, data_, model_, out_, hidden_, curves_, split_ = "sample";
   int members_ = 0, max_iterations_ = 0, patience_ = 0, samples_per_trajectory_ = 0,
       test_interval_ = 0;
