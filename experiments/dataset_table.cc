@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/experiments/common/arguments.h"
 #include "ecotraj/ocp/dataset/config.h"
 #include "ecotraj/ocp/dataset/generate.h"
 #include "ecotraj/ocp/dataset/grid.h"
@@ -40,20 +41,13 @@ int main(int argc, char** argv) {
   std::string out = "out/datasets";
   std::vector<std::string> systems = {"pendulum", "scara", "ur5e"};
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--out" && i + 1 < argc) {
-      out = argv[++i];
-    } else if (arg == "--systems" && i + 1 < argc) {
-      systems.clear();
-      std::stringstream ss(argv[++i]);
-      for (std::string s; std::getline(ss, s, ',');) systems.push_back(s);
-    } else if (arg == "--threads" && i + 1 < argc) {
-      threads = std::atoi(argv[++i]);
-    } else {
-      std::cerr << "usage: dataset_table [--out DIR] [--systems a,b] [--threads K]\n";
-      return 2;
-    }
+  if (!experiments::ParseOptions(
+          argc, argv,
+          {{"--out", [&](const std::string& v) { out = v; }},
+           {"--systems", [&](const std::string& v) { systems = experiments::SplitCommas(v); }},
+           {"--threads", [&](const std::string& v) { threads = std::atoi(v.c_str()); }}})) {
+    std::cerr << "usage: dataset_table [--out DIR] [--systems a,b] [--threads K]\n";
+    return 2;
   }
   if (threads < 1) {
     std::cerr << "error: --threads must be >= 1\n";

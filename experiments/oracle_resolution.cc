@@ -8,9 +8,9 @@
 #include <cmath>
 #include <iomanip>
 #include <iostream>
-#include <sstream>
 #include <vector>
 
+#include "ecotraj/experiments/common/arguments.h"
 #include "ecotraj/experiments/common/task_sampler.h"
 #include "ecotraj/ocp/min_energy_problem.h"
 
@@ -19,18 +19,12 @@ using namespace ecotraj;
 int main(int argc, char** argv) {
   int tasks_per_robot = 8;
   std::vector<std::string> robots = {"pendulum", "scara", "ur5e"};
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--tasks" && i + 1 < argc) {
-      tasks_per_robot = std::atoi(argv[++i]);
-    } else if (arg == "--robots" && i + 1 < argc) {
-      robots.clear();
-      std::stringstream ss(argv[++i]);
-      for (std::string r; std::getline(ss, r, ',');) robots.push_back(r);
-    } else {
-      std::cerr << "usage: oracle_resolution [--tasks N] [--robots a,b,c]\n";
-      return 2;
-    }
+  if (!experiments::ParseOptions(
+          argc, argv,
+          {{"--tasks", [&](const std::string& v) { tasks_per_robot = std::atoi(v.c_str()); }},
+           {"--robots", [&](const std::string& v) { robots = experiments::SplitCommas(v); }}})) {
+    std::cerr << "usage: oracle_resolution [--tasks N] [--robots a,b,c]\n";
+    return 2;
   }
   if (tasks_per_robot < 1) {
     std::cerr << "error: --tasks must be >= 1\n";

@@ -8,12 +8,12 @@
 #include <filesystem>
 #include <iomanip>
 #include <ostream>
-#include <sstream>
 #include <thread>
 
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/experiments/cli/commands.h"
 #include "ecotraj/experiments/cli/parse.h"
+#include "ecotraj/experiments/common/arguments.h"
 #include "ecotraj/ocp/dataset/config.h"
 #include "ecotraj/ocp/dataset/evaluation_set.h"
 #include "ecotraj/ocp/dataset/generate.h"
@@ -94,8 +94,7 @@ class DatasetCommand : public Command {
       options.shard_count = n;
     }
     std::vector<std::string> sets;
-    std::stringstream ss(sets_);
-    for (std::string s; std::getline(ss, s, ',');) {
+    for (const std::string& s : experiments::SplitCommas(sets_)) {
       if (s != "grid" && s != "inside" && s != "outside") {
         throw InputError("--sets: unknown set '" + s + "' (grid, inside, outside)");
       }
@@ -114,8 +113,7 @@ class DatasetCommand : public Command {
       }
       if (!merge_.empty()) {
         std::vector<std::string> shards;
-        std::stringstream ms(merge_);
-        for (std::string d; std::getline(ms, d, ',');) {
+        for (const std::string& d : experiments::SplitCommas(merge_)) {
           shards.push_back(set == "grid" ? d : (std::filesystem::path(d) / set).string());
         }
         ocp::MergeShards(shards, dir);
