@@ -93,61 +93,70 @@ void Loop(benchmark::State& state, const char* name, Call&& call) {
   }
 }
 
-void BM_Rnea(benchmark::State& state, const char* name) {
-  const Setup s(name);
+/// Times `call(setup, data, k)` (one of our dynamics functions on state k, returning a result to
+/// keep alive) on the states of robot `name`; with `friction` false every actuator is the
+/// default one (no friction: rigid-body torques only).
+template <typename Call>
+void LoopOurs(benchmark::State& state, const char* name, Call call, bool friction = true) {
+  Setup s(name);
+  if (!friction) {
+    for (Actuator& act : s.robot.model.actuators) act = Actuator{};
+  }
   Data data(s.robot.model);
-  const auto call = [&](int k) -> auto& {
-    return Rnea(s.robot.model, data, s.q[k], s.v[k], s.a[k]);
-  };
-  Loop(state, name, call);
+  Loop(
+      state, name, [&](int k) -> auto& { return call(s, data, k); });
 }
+
+constexpr auto kRnea = [](const Setup& s, Data& data, int k) -> auto& {
+  return Rnea(s.robot.model, data, s.q[k], s.v[k], s.a[k]);
+};
+
+void BM_Rnea(benchmark::State& state, const char* name) { LoopOurs(state, name, kRnea); }
 
 // The same computation as KDL's RNE: rigid-body torques only (friction switched off).
 void BM_RneaRigidBody(benchmark::State& state, const char* name) {
-  Setup s(name);
-  for (Actuator& act : s.robot.model.actuators) act = Actuator{};
-  Data data(s.robot.model);
-  const auto call = [&](int k) -> auto& {
-    return Rnea(s.robot.model, data, s.q[k], s.v[k], s.a[k]);
-  };
-  Loop(state, name, call);
+  LoopOurs(state, name, kRnea, /*friction=*/false);
 }
 
 void BM_RneaDerivatives(benchmark::State& state, const char* name) {
-  const Setup s(name);
-  Data data(s.robot.model);
-  const auto call = [&](int k) -> auto& {
-    ComputeRneaDerivatives(s.robot.model, data, s.q[k], s.v[k], s.a[k]);
-    return data.dtau_dq;
-  };
-  Loop(state, name, call);
+  LoopOurs(
+      state, name, [](const Setup& s, Data& data, int k) -> auto& {
+        ComputeRneaDerivatives(s.robot.model, data, s.q[k], s.v[k], s.a[k]);
+        return data.dtau_dq;
+      });
 }
 
 void BM_ForwardDynamics(benchmark::State& state, const char* name) {
-  const Setup s(name);
-  Data data(s.robot.model);
-  const auto call = [&](int k) -> auto& {
-    return ForwardDynamics(s.robot.model, data, s.q[k], s.v[k], s.u[k]);
-  };
-  Loop(state, name, call);
+  LoopOurs(
+      state, name, [](const Setup& s, Data& data, int k) -> auto& {
+        return ForwardDynamics(s.robot.model, data, s.q[k], s.v[k], s.u[k]);
+      });
 }
 
 void BM_MassMatrix(benchmark::State& state, const char* name) {
+  LoopOurs(
+      state, name, [](const Setup& s, Data& data, int k) -> auto& {
+        return ComputeMassMatrix(s.robot.model, data, s.q[k]);
+      });
+}
+
+/// Times Solver::CartToJnt(q, v, x, no external wrenches, out) on the states of robot `name`:
+/// KDL's RNE with x = a, its forward dynamics with x = u.
+template <typename Solver>
+void LoopKdlCartToJnt(benchmark::State& state, const char* name,
+                      const std::vector<KDL::JntArray> Setup::*x) {
   const Setup s(name);
-  Data data(s.robot.model);
-  const auto call = [&](int k) -> auto& { return ComputeMassMatrix(s.robot.model, data, s.q[k]); };
+  Solver solver(*s.robot.kdl_chain, s.Gravity());
+  const KDL::Wrenches no_wrenches = s.NoWrenches();
+  KDL::JntArray out(s.nv());
+  const auto call = [&](int k) {
+    return solver.CartToJnt(s.kq[k], s.kv[k], (s.*x)[k], no_wrenches, out);
+  };
   Loop(state, name, call);
 }
 
 void BM_KdlRne(benchmark::State& state, const char* name) {
-  const Setup s(name);
-  KDL::ChainIdSolver_RNE solver(*s.robot.kdl_chain, s.Gravity());
-  const KDL::Wrenches no_wrenches = s.NoWrenches();
-  KDL::JntArray tau(s.nv());
-  const auto call = [&](int k) {
-    return solver.CartToJnt(s.kq[k], s.kv[k], s.ka[k], no_wrenches, tau);
-  };
-  Loop(state, name, call);
+  LoopKdlCartToJnt<KDL::ChainIdSolver_RNE>(state, name, &Setup::ka);
 }
 
 void BM_KdlDynParamMass(benchmark::State& state, const char* name) {
@@ -160,14 +169,7 @@ void BM_KdlDynParamMass(benchmark::State& state, const char* name) {
 
 #ifdef ECOTRAJ_HAVE_KDL_FD
 void BM_KdlForwardDynamics(benchmark::State& state, const char* name) {
-  const Setup s(name);
-  KDL::ChainFdSolver_RNE solver(*s.robot.kdl_chain, s.Gravity());
-  const KDL::Wrenches no_wrenches = s.NoWrenches();
-  KDL::JntArray ddq(s.nv());
-  const auto call = [&](int k) {
-    return solver.CartToJnt(s.kq[k], s.kv[k], s.ku[k], no_wrenches, ddq);
-  };
-  Loop(state, name, call);
+  LoopKdlCartToJnt<KDL::ChainFdSolver_RNE>(state, name, &Setup::ku);
 }
 #endif
 
