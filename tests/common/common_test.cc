@@ -1,6 +1,7 @@
 // The shared test helpers read what the programs write: CSV and Markdown tables from
 // experiments/common/report.h back cell for cell, PNG files, scratch folders, seeded tasks, and
-// the gnuplot rule of the plot tests (fail in CI, skip elsewhere).
+// the gnuplot rule of the plot tests (fail in CI, skip elsewhere), and the check of thrown
+// errors.
 #include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 
@@ -9,9 +10,11 @@
 #include <filesystem>
 #include <limits>
 #include <random>
+#include <stdexcept>
 #include <string>
 
 #include "ecotraj/experiments/common/report.h"
+#include "tests/common/errors.h"
 #include "tests/common/files.h"
 #include "tests/common/gnuplot.h"
 #include "tests/common/json.h"
@@ -135,6 +138,26 @@ TEST(TestJson, ParsesAndNamesMissingKeys) {
   EXPECT_EQ(ToVector(j["a"]), Eigen::Vector2d(1.0, 2.5));
   EXPECT_THROW(ToVector(j["b"]), nlohmann::json::exception);
   EXPECT_NONFATAL_FAILURE(ParseJson("{\"a\": "), "not JSON");
+}
+
+void ThrowNothing() {
+  ExpectErrorMentioning<std::out_of_range>([] {}, {}, "std::out_of_range");
+}
+void ThrowAnother() {
+  ExpectErrorMentioning<std::out_of_range>([] { throw std::runtime_error("x"); }, {},
+                                           "std::out_of_range");
+}
+void ThrowWithoutTheFragment() {
+  ExpectErrorMentioning<std::out_of_range>([] { throw std::out_of_range("index 7"); }, {"8"},
+                                           "std::out_of_range");
+}
+
+TEST(TestErrors, TheTypeAndEveryFragmentAreChecked) {
+  ExpectErrorMentioning<std::out_of_range>([] { throw std::out_of_range("index 7 of 3"); },
+                                           {"7", "of 3"}, "std::out_of_range");
+  EXPECT_NONFATAL_FAILURE(ThrowNothing(), "no std::out_of_range");
+  EXPECT_NONFATAL_FAILURE(ThrowAnother(), "not a std::out_of_range: x");
+  EXPECT_NONFATAL_FAILURE(ThrowWithoutTheFragment(), "'index 7' does not mention '8'");
 }
 
 TEST(TestTasks, SeededTasksAreReproducibleAndInRange) {

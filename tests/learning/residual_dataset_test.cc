@@ -24,6 +24,7 @@
 #include "ecotraj/ocp/dataset/grid.h"
 #include "ecotraj/ocp/dataset/samples_file.h"
 #include "tests/common/dataset_configs.h"
+#include "tests/common/errors.h"
 #include "tests/common/files.h"
 #include "tests/common/tables.h"
 
@@ -260,18 +261,8 @@ std::unique_ptr<TempDir> CopyOf(const std::string& system) {
 }
 
 void ExpectLearningDataError(const std::string& dir, const std::vector<std::string>& fragments) {
-  try {
-    LoadResidualDataset(dir);
-    ADD_FAILURE() << "no LearningDataError for " << dir;
-  } catch (const LearningDataError& e) {
-    const std::string message = e.what();
-    for (const std::string& f : fragments) {
-      EXPECT_NE(message.find(f), std::string::npos)
-          << "message '" << message << "' does not mention '" << f << "'";
-    }
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "not a LearningDataError: " << e.what();
-  }
+  test::ExpectErrorMentioning<LearningDataError>([&] { LoadResidualDataset(dir); }, fragments,
+                                                 "LearningDataError for " + dir);
 }
 
 // Replaces field `column` (0-based) of line `line` (1-based, 1 = header) of `text`.

@@ -21,6 +21,7 @@
 #include "ecotraj/ocp/energy.h"
 #include "ecotraj/ocp/residual_spline.h"
 #include "ecotraj/ocp/verifier.h"
+#include "tests/common/errors.h"
 #include "tests/common/robots.h"
 
 namespace ecotraj::ocp {
@@ -369,16 +370,7 @@ TEST(MinEnergyOracle, WarmStartFromTheSolutionConvergesImmediately) {
 
 template <typename F>
 void ExpectInvalidArgument(F&& call, const std::string& needle) {
-  try {
-    call();
-    ADD_FAILURE() << "no exception; expected ecotraj::InvalidArgument mentioning '" << needle
-                  << "'";
-  } catch (const ecotraj::InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)
-        << "'" << e.what() << "' lacks '" << needle << "'";
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "wrong exception type: " << e.what();
-  }
+  test::ExpectErrorMentioning<ecotraj::InvalidArgument>(call, {needle}, "ecotraj::InvalidArgument");
 }
 
 TEST(MinEnergyOracle, RefusesBadTasks) {

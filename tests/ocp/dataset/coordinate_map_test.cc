@@ -17,7 +17,7 @@ using namespace dataset_test;
 
 TEST(CoordinateMap, JointCoordinatesAreTheJoints) {
   const dynamics::Robot& robot = RobotNamed("scara");
-  const DatasetConfig config = ParseDatasetConfig(kScaraConfig, "scara-map.json");
+  const DatasetConfig config = ParseDatasetConfig(kScaraDatasetConfig, "scara-map.json");
   const CoordinateMap map(config, robot);
   const Eigen::VectorXd x = (Eigen::VectorXd(2) << 0.3, -0.7).finished();
   Eigen::VectorXd q;

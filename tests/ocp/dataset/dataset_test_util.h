@@ -1,21 +1,17 @@
-// Helpers shared by the dataset module's tests (tests/ocp/dataset/): temporary directories, file
-// bytes, the shipped robots, small configs of the three systems, our own enumeration of their
-// grids, a pendulum reference dataset and the partial store's file names.
+// Helpers shared by the dataset module's tests (tests/ocp/dataset/), on top of tests/common/
+// (temporary directories and file bytes, the pendulum and SCARA configs, error checks): the
+// shipped robots, a small UR5e config, our own enumeration of the grids, a pendulum reference
+// dataset and the partial store's file names.
 #pragma once
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <map>
-#include <random>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -23,6 +19,9 @@
 #include "ecotraj/ocp/dataset/config.h"
 #include "ecotraj/ocp/dataset/generate.h"
 #include "ecotraj/ocp/dataset/grid.h"
+#include "tests/common/dataset_configs.h"
+#include "tests/common/errors.h"
+#include "tests/common/files.h"
 
 namespace ecotraj::ocp::dataset_test {
 
@@ -30,45 +29,9 @@ namespace fs = std::filesystem;
 
 constexpr double kPi = M_PI;
 
-// A fresh directory under the system temp directory, removed with everything in it.
-class TempDir {
- public:
-  explicit TempDir(const std::string& tag) {
-    static std::atomic<int> counter{0};
-    std::random_device rd;
-    path_ = fs::temp_directory_path() /
-            ("ecotraj_dataset_test_" + tag + "_" + std::to_string(::getpid()) + "_" +
-             std::to_string(counter++) + "_" + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-
-  std::string str() const { return path_.string(); }
-  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
-
-// The bytes of a file (an empty string, with a test failure, when it cannot be read).
-inline std::string ReadBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  EXPECT_TRUE(in.good()) << "cannot open " << path;
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
-// Overwrites a file with `bytes`.
-inline void WriteBytes(const std::string& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out << bytes;
-}
+using test::ReadBytes;
+using test::TempDir;
+using test::WriteBytes;
 
 // A shipped robot, loaded once per process.
 inline const dynamics::Robot& RobotNamed(const std::string& name) {
@@ -78,47 +41,8 @@ inline const dynamics::Robot& RobotNamed(const std::string& name) {
   return it->second;
 }
 
-// Pendulum: q0, qf on a samples x samples grid of [-pi/4, pi/4], tf in [1.0, 1.33] (2 samples),
-// 20 Hz (tf * rate = 20 and 26.6: one integer and one fractional number of steps), the paper's
-// requirements |qf| > |q0| and |qf - q0| > pi/16.
-inline std::string PendulumConfigText(int samples = 4, const std::string& tf_hi = "1.33") {
-  return R"({
-  "format": "ecotraj-dataset-config",
-  "version": 1,
-  "system": "pendulum",
-  "robot": "pendulum",
-  "sample_rate_hz": 20,
-  "tf_s": {"range": [1.0, )" +
-         tf_hi + R"(], "samples": 2},
-  "space": "joint",
-  "start": [{"range": ["-pi/4", "pi/4"], "samples": )" +
-         std::to_string(samples) + R"(}],
-  "goal": [{"range": ["-pi/4", "pi/4"], "samples": )" +
-         std::to_string(samples) + R"(}],
-  "requirements": [
-    {"type": "abs_goal_greater", "index": 0},
-    {"type": "min_abs_delta", "index": 0, "value": "pi/16"}
-  ],
-  "evaluation": {
-    "inside": {"count": 20, "seed": 101},
-    "outside": {"count": 20, "seed": 102, "margin": "pi/4", "tf_margin_s": 0.25}
-  }
-})";
-}
-
-// SCARA: q0 = (0, {0, 3pi/4}), qf in {0, pi} x {0, 3pi/4}, qf2 != q02, tf = 2.5 s, 20 Hz.
-inline const char* const kScaraConfig = R"({
-  "format": "ecotraj-dataset-config",
-  "version": 1,
-  "system": "scara",
-  "robot": "scara",
-  "sample_rate_hz": 20,
-  "tf_s": {"range": [2.5, 2.5], "samples": 1},
-  "space": "joint",
-  "start": [{"range": [0, 0], "samples": 1}, {"range": [0, "3*pi/4"], "samples": 2}],
-  "goal": [{"range": [0, "pi"], "samples": 2}, {"range": [0, "3*pi/4"], "samples": 2}],
-  "requirements": [{"type": "not_equal", "index": 1}]
-})";
+using test::kScaraDatasetConfig;
+using test::PendulumConfigText;
 
 // UR5e: a 2 x 2 x 2 Cartesian box (base_link), tool pointing down, branch righty-below-noflip.
 inline std::string Ur5eConfigText(
@@ -205,7 +129,7 @@ inline std::vector<ExpectedTask> EnumerateGrid(
   return out;
 }
 
-// The tasks of PendulumConfigText(samples, tf_hi) and of kScaraConfig, in grid order.
+// The tasks of PendulumConfigText(samples, tf_hi) and of kScaraDatasetConfig, in grid order.
 inline std::vector<ExpectedTask> ExpectedPendulumTasks(int samples, double tf_hi) {
   const std::vector<double> axis = Linspace(-kPi / 4, kPi / 4, samples);
   return EnumerateGrid({1.0, tf_hi}, {axis}, {axis}, [](const auto& s, const auto& g) {
@@ -288,18 +212,7 @@ inline std::string PartialPath(const std::string& dir, int index, const std::str
 // Runs f, which must throw a DatasetError whose message contains every fragment.
 template <typename F>
 void ExpectDatasetError(F&& f, const std::vector<std::string>& fragments) {
-  try {
-    f();
-    ADD_FAILURE() << "no DatasetError";
-  } catch (const DatasetError& e) {
-    const std::string message = e.what();
-    for (const std::string& fragment : fragments) {
-      EXPECT_NE(message.find(fragment), std::string::npos)
-          << "message '" << message << "' does not mention '" << fragment << "'";
-    }
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "not a DatasetError: " << e.what();
-  }
+  test::ExpectErrorMentioning<DatasetError>(f, fragments, "DatasetError");
 }
 
 // `text` with the first `from` replaced by `to` (which must be there).

@@ -20,6 +20,7 @@
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/ocp/dataset/config.h"
 #include "ecotraj/ocp/dataset/grid.h"
+#include "tests/common/tables.h"
 #include "tests/ocp/dataset/dataset_test_util.h"
 
 namespace ecotraj::ocp {
@@ -28,44 +29,11 @@ namespace {
 using namespace dataset_test;
 using Json = nlohmann::ordered_json;
 
-// A simple CSV reader: header names and rows of fields parsed as doubles.
-struct Csv {
-  std::vector<std::string> header;
-  std::vector<std::vector<double>> rows;
-};
-
-std::vector<std::string> SplitComma(const std::string& line) {
-  std::vector<std::string> fields;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, ',')) fields.push_back(field);
-  if (!line.empty() && line.back() == ',') fields.push_back("");
-  return fields;
-}
-
-Csv ReadCsv(const std::string& bytes) {
-  Csv csv;
+// samples.csv as numbers: the header, and rows as long as it whose every field is a number.
+test::NumericTable ReadCsv(const std::string& bytes) {
   EXPECT_FALSE(bytes.empty());
-  EXPECT_EQ(bytes.back(), '\n') << "samples.csv does not end with a newline";
-  std::istringstream in(bytes);
-  std::string line;
-  std::getline(in, line);
-  csv.header = SplitComma(line);
-  int line_number = 1;
-  while (std::getline(in, line)) {
-    ++line_number;
-    const std::vector<std::string> fields = SplitComma(line);
-    EXPECT_EQ(fields.size(), csv.header.size()) << "line " << line_number << ": " << line;
-    std::vector<double> row;
-    for (const std::string& f : fields) {
-      char* end = nullptr;
-      const double x = std::strtod(f.c_str(), &end);
-      EXPECT_TRUE(!f.empty() && *end == '\0') << "line " << line_number << ": field '" << f << "'";
-      row.push_back(x);
-    }
-    csv.rows.push_back(row);
-  }
-  return csv;
+  if (!bytes.empty()) EXPECT_EQ(bytes.back(), '\n') << "samples.csv does not end with a newline";
+  return test::ToNumbers(test::ParseCsv(bytes));
 }
 
 std::string ExpectedHeader(int n) {
@@ -105,7 +73,7 @@ void CheckDataset(const std::string& dir, const DatasetSummary& summary, int n, 
 
   const std::string bytes = ReadBytes((fs::path(dir) / "samples.csv").string());
   ASSERT_EQ(bytes.substr(0, bytes.find('\n')), ExpectedHeader(n));
-  const Csv csv = ReadCsv(bytes);
+  const test::NumericTable csv = ReadCsv(bytes);
   ASSERT_EQ(static_cast<int>(csv.header.size()), 4 + 5 * n);
   ASSERT_EQ(static_cast<int>(csv.rows.size()), expected_samples);
 
@@ -173,7 +141,7 @@ TEST(GenerateDataset, PendulumSmallGridEndToEnd) {
 }
 
 TEST(GenerateDataset, ScaraSmallGridEndToEnd) {
-  const DatasetConfig config = ParseDatasetConfig(kScaraConfig, "scara-test.json");
+  const DatasetConfig config = ParseDatasetConfig(kScaraDatasetConfig, "scara-test.json");
   const dynamics::Robot& robot = RobotNamed("scara");
   const std::vector<ExpectedTask> expected = ExpectedScaraTasks();
   ASSERT_EQ(expected.size(), 4u);
@@ -193,7 +161,7 @@ TEST(GenerateDataset, SameBytesWithOneAndTwoThreads) {
   EXPECT_EQ(s.computed, 8);
   ExpectSameFiles(ReadFiles(dir.str()), PendulumReference());  // the reference: 1 thread
 
-  const DatasetConfig scara = ParseDatasetConfig(kScaraConfig, "scara-test.json");
+  const DatasetConfig scara = ParseDatasetConfig(kScaraDatasetConfig, "scara-test.json");
   TempDir one("scara1"), two("scara2");
   Generate(scara, RobotNamed("scara"), one.str(), 1);
   Generate(scara, RobotNamed("scara"), two.str(), 2);

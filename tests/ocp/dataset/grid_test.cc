@@ -45,7 +45,7 @@ TEST(Grid, JointGridsInEnumerationOrder) {
   ExpectTasks(p, ExpectedPendulumTasks(4, 1.33));
 
   const GridExpansion s =
-      ExpandGrid(ParseDatasetConfig(kScaraConfig, "scara-test.json"), RobotNamed("scara"));
+      ExpandGrid(ParseDatasetConfig(kScaraDatasetConfig, "scara-test.json"), RobotNamed("scara"));
   EXPECT_EQ(s.pairs_considered, 2 * 4);
   EXPECT_EQ(s.pairs_filtered, 4);
   ExpectTasks(s, ExpectedScaraTasks());
@@ -156,7 +156,9 @@ TEST(Grid, BadInputIsRefusedWithAMessage) {
       {"empty.json", "no task", "18 pairs", "18 removed"});
   // A 2-axis joint grid for the 1-joint pendulum.
   ExpectDatasetError(
-      [&] { ExpandGrid(ParseDatasetConfig(kScaraConfig, "scara-on-pendulum.json"), pendulum); },
+      [&] {
+        ExpandGrid(ParseDatasetConfig(kScaraDatasetConfig, "scara-on-pendulum.json"), pendulum);
+      },
       {"scara-on-pendulum.json", "2 axes", "1 joints"});
 }
 
