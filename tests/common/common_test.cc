@@ -1,7 +1,7 @@
 // The shared test helpers read what the programs write: CSV and Markdown tables from
 // experiments/common/report.h back cell for cell, PNG files, scratch folders, seeded tasks, and
-// the gnuplot rule of the plot tests (fail in CI, skip elsewhere), and the check of thrown
-// errors.
+// the gnuplot rule of the plot tests (fail in CI, skip elsewhere), and the checks of thrown errors
+// and of option structs.
 #include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 
@@ -18,6 +18,7 @@
 #include "tests/common/files.h"
 #include "tests/common/gnuplot.h"
 #include "tests/common/json.h"
+#include "tests/common/options.h"
 #include "tests/common/png.h"
 #include "tests/common/scoped_env.h"
 #include "tests/common/tables.h"
@@ -158,6 +159,33 @@ TEST(TestErrors, TheTypeAndEveryFragmentAreChecked) {
   EXPECT_NONFATAL_FAILURE(ThrowNothing(), "no std::out_of_range");
   EXPECT_NONFATAL_FAILURE(ThrowAnother(), "not a std::out_of_range: x");
   EXPECT_NONFATAL_FAILURE(ThrowWithoutTheFragment(), "'index 7' does not mention '8'");
+}
+
+// Options refusing count < 1 with an error naming the field.
+struct CountOptions {
+  int count = 1;
+  bool IsValid(std::string* error) const {
+    if (count >= 1) return true;
+    if (error) *error = "count must be >= 1";
+    return false;
+  }
+};
+
+void RefuseNamingAnotherField() {
+  ExpectEachRefused<CountOptions>({{"size", [](auto* o) { o->count = 0; }}});
+}
+
+TEST(TestOptions, EachSpoiledFieldMustBeRefusedByName) {
+  int also = 0;
+  ExpectEachRefused<CountOptions>(
+      {{"count", [](auto* o) { o->count = 0; }}, {"count", [](auto* o) { o->count = -5; }}},
+      [&](const CountOptions& o, const std::string& field) {
+        EXPECT_LT(o.count, 1);
+        EXPECT_EQ(field, "count");
+        ++also;
+      });
+  EXPECT_EQ(also, 2);
+  EXPECT_NONFATAL_FAILURE(RefuseNamingAnotherField(), "count must be >= 1");
 }
 
 TEST(TestTasks, SeededTasksAreReproducibleAndInRange) {

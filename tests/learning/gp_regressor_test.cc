@@ -13,6 +13,7 @@
 #include "ecotraj/dynamics/base/error.h"
 #include "ecotraj/learning/nn_ensemble.h"
 #include "tests/common/files.h"
+#include "tests/common/options.h"
 #include "tests/learning/synthetic_residuals.h"
 
 namespace ecotraj::learning {
@@ -190,11 +191,7 @@ namespace {
 TEST(GpTrainOptions, IsValidNamesTheBadField) {
   std::string error;
   EXPECT_TRUE(GpTrainOptions{}.IsValid(&error)) << error;
-  struct Case {
-    const char* field;
-    void (*spoil)(GpTrainOptions*);
-  };
-  const Case cases[] = {
+  test::ExpectEachRefused<GpTrainOptions>({
       {"inducing", [](GpTrainOptions* o) { o->inducing = 0; }},
       {"max_iterations", [](GpTrainOptions* o) { o->max_iterations = -1; }},
       {"hyperparameter_rows", [](GpTrainOptions* o) { o->hyperparameter_rows = -1; }},
@@ -205,15 +202,7 @@ TEST(GpTrainOptions, IsValidNamesTheBadField) {
          o->initial_noise_variances = {0.1, 0.0};
        }},
       {"noise variance", [](GpTrainOptions* o) { o->initial_noise_variances = {std::nan("")}; }},
-  };
-  for (const Case& c : cases) {
-    GpTrainOptions o;
-    c.spoil(&o);
-    error.clear();
-    EXPECT_FALSE(o.IsValid(&error)) << c.field;
-    EXPECT_NE(error.find(c.field), std::string::npos) << error;
-    EXPECT_FALSE(o.IsValid(nullptr));
-  }
+  });
 }
 
 }  // namespace

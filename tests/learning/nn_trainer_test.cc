@@ -18,6 +18,7 @@
 
 #include "ecotraj/dynamics/base/error.h"
 #include "ecotraj/ocp/prior.h"
+#include "tests/common/options.h"
 
 namespace ecotraj::learning {
 namespace {
@@ -598,11 +599,7 @@ TEST(NnTrainOptions, IsValidNamesTheBadField) {
   std::string error;
   EXPECT_TRUE(NnTrainOptions{}.IsValid(&error)) << error;
   EXPECT_TRUE(NnTrainOptions{}.IsValid(nullptr));
-  struct Case {
-    const char* field;
-    void (*spoil)(NnTrainOptions*);
-  };
-  const Case cases[] = {
+  test::ExpectEachRefused<NnTrainOptions>({
       {"weight_decay", [](NnTrainOptions* o) { o->weight_decay = -1; }},
       {"weight_decay", [](NnTrainOptions* o) { o->weight_decay = std::nan(""); }},
       {"weight_decay", [](NnTrainOptions* o) { o->weight_decay = HUGE_VAL; }},
@@ -611,15 +608,7 @@ TEST(NnTrainOptions, IsValidNamesTheBadField) {
       {"test_interval", [](NnTrainOptions* o) { o->test_interval = -3; }},
       {"lbfgs_rank", [](NnTrainOptions* o) { o->lbfgs_rank = 0; }},
       {"max_samples_per_trajectory", [](NnTrainOptions* o) { o->max_samples_per_trajectory = -2; }},
-  };
-  for (const Case& c : cases) {
-    NnTrainOptions o;
-    c.spoil(&o);
-    error.clear();
-    EXPECT_FALSE(o.IsValid(&error)) << c.field;
-    EXPECT_NE(error.find(c.field), std::string::npos) << error;
-    EXPECT_FALSE(o.IsValid(nullptr));
-  }
+  });
 }
 
 }  // namespace

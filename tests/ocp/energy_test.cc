@@ -7,31 +7,21 @@
 #include <cmath>
 #include <string>
 
+#include "tests/common/options.h"
+
 namespace ecotraj::ocp {
 namespace {
 
 TEST(EnergyOptions, IsValidNamesTheBadField) {
   std::string error;
   EXPECT_TRUE(EnergyOptions{}.IsValid(&error)) << error;
-  struct Case {
-    const char* field;
-    void (*spoil)(EnergyOptions*);
-  };
-  const Case cases[] = {
+  test::ExpectEachRefused<EnergyOptions>({
       {"initial_intervals", [](EnergyOptions* o) { o->initial_intervals = 0; }},
       {"max_intervals", [](EnergyOptions* o) { o->max_intervals = o->initial_intervals - 1; }},
       {"relative_tolerance", [](EnergyOptions* o) { o->relative_tolerance = 0; }},
       {"relative_tolerance", [](EnergyOptions* o) { o->relative_tolerance = std::nan(""); }},
       {"relative_tolerance", [](EnergyOptions* o) { o->relative_tolerance = HUGE_VAL; }},
-  };
-  for (const Case& c : cases) {
-    EnergyOptions o;
-    c.spoil(&o);
-    error.clear();
-    EXPECT_FALSE(o.IsValid(&error)) << c.field;
-    EXPECT_NE(error.find(c.field), std::string::npos) << error;
-    EXPECT_FALSE(o.IsValid(nullptr));
-  }
+  });
 }
 
 }  // namespace

@@ -22,6 +22,7 @@
 #include "ecotraj/ocp/residual_spline.h"
 #include "ecotraj/ocp/verifier.h"
 #include "tests/common/errors.h"
+#include "tests/common/options.h"
 #include "tests/common/robots.h"
 
 namespace ecotraj::ocp {
@@ -443,45 +444,40 @@ TEST(MinEnergyOracle, RefusesInvalidOptions) {
   std::string error;
   EXPECT_TRUE(OracleOptions{}.IsValid(&error)) << error;
   EXPECT_TRUE(OracleOptions{}.IsValid(nullptr));
+  test::ExpectEachRefused<OracleOptions>(
+      {
+          {"degree", [](auto* o) { o->degree = 0; }},
+          {"degree", [](auto* o) { o->degree = 8; }},
+          {"segments", [](auto* o) { o->segments = 0; }},
+          {"segments", [](auto* o) { o->segments = -3; }},
+          {"degree", [](auto* o) { o->degree = 1; }},  // v jumps at every knot
+          {"segments", [](auto* o) { o->segments = OracleOptions::kMaxSegments + 1; }},
+          {"segments + degree", [](auto* o) { o->degree = 2, o->segments = 2; }},
+          {"quadrature_points", [](auto* o) { o->quadrature_points = 17; }},
+          {"quadrature_points", [](auto* o) { o->quadrature_points = -1; }},
+          {"tolerance", [](auto* o) { o->function_tolerance = -1e-12; }},
+          {"tolerance", [](auto* o) { o->gradient_tolerance = -1.0; }},
+          {"tolerance", [](auto* o) { o->parameter_tolerance = -1e-10; }},
+          {"tolerance", [](auto* o) { o->parameter_tolerance = std::nan(""); }},
+          {"max_iterations", [](auto* o) { o->max_iterations = -1; }},
+          {"max_solver_time_s", [](auto* o) { o->max_solver_time_s = 0.0; }},
+          {"num_threads", [](auto* o) { o->num_threads = 0; }},
+          {"energy", [](auto* o) { o->energy.initial_intervals = 0; }},
+      },
+      [&](const OracleOptions& options, const std::string& field) {
+        ExpectInvalidArgument(
+            [&] {
+              const MinEnergyOracle oracle(robot, options);
+              (void)oracle;
+            },
+            field);
+      });
+  // Boundary values that are valid.
   const auto with = [](auto set) {
     OracleOptions o;
     set(o);
     return o;
   };
-  const std::pair<OracleOptions, const char*> bad[] = {
-      {with([](auto& o) { o.degree = 0; }), "degree"},
-      {with([](auto& o) { o.degree = 8; }), "degree"},
-      {with([](auto& o) { o.segments = 0; }), "segments"},
-      {with([](auto& o) { o.segments = -3; }), "segments"},
-      {with([](auto& o) { o.degree = 1; }), "degree"},  // v jumps at every knot
-      {with([](auto& o) { o.segments = OracleOptions::kMaxSegments + 1; }), "segments"},
-      {with([](auto& o) { o.degree = 2, o.segments = 2; }), "segments + degree"},
-      {with([](auto& o) { o.quadrature_points = 17; }), "quadrature_points"},
-      {with([](auto& o) { o.quadrature_points = -1; }), "quadrature_points"},
-      {with([](auto& o) { o.function_tolerance = -1e-12; }), "tolerance"},
-      {with([](auto& o) { o.gradient_tolerance = -1.0; }), "tolerance"},
-      {with([](auto& o) { o.parameter_tolerance = -1e-10; }), "tolerance"},
-      {with([](auto& o) { o.parameter_tolerance = std::nan(""); }), "tolerance"},
-      {with([](auto& o) { o.max_iterations = -1; }), "max_iterations"},
-      {with([](auto& o) { o.max_solver_time_s = 0.0; }), "max_solver_time_s"},
-      {with([](auto& o) { o.num_threads = 0; }), "num_threads"},
-      {with([](auto& o) { o.energy.initial_intervals = 0; }), "energy"},
-  };
-  for (const auto& [options, field] : bad) {
-    SCOPED_TRACE(field);
-    error.clear();
-    EXPECT_FALSE(options.IsValid(&error));
-    EXPECT_FALSE(error.empty());
-    EXPECT_NE(error.find(field), std::string::npos) << error;
-    EXPECT_FALSE(options.IsValid(nullptr));
-    ExpectInvalidArgument(
-        [&] {
-          const MinEnergyOracle oracle(robot, options);
-          (void)oracle;
-        },
-        field);
-  }
-  // Boundary values that are valid.
   for (const OracleOptions& ok : {with([](auto& o) { o.degree = 2, o.segments = 3; }),
                                   with([](auto& o) { o.segments = OracleOptions::kMaxSegments; }),
                                   with([](auto& o) { o.degree = 7, o.segments = 1; }),

@@ -17,6 +17,7 @@
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/ocp/min_energy_problem.h"
 #include "ecotraj/ocp/prior.h"
+#include "tests/common/options.h"
 #include "tests/common/robots.h"
 
 namespace ecotraj::ocp {
@@ -304,30 +305,22 @@ TEST(VerifyBySimulation, RefusesBadInput) {
   std::string error;
   EXPECT_TRUE(VerificationOptions{}.IsValid(&error));
   const double nan = std::nan("");
-  const auto with = [](auto set) {
-    VerificationOptions o;
-    set(o);
-    return o;
-  };
-  const std::pair<VerificationOptions, const char*> bad[] = {
-      {with([](auto& o) { o.relative_tolerance = 0.0; }), "relative_tolerance"},
-      {with([&](auto& o) { o.relative_tolerance = nan; }), "relative_tolerance"},
-      {with([](auto& o) { o.absolute_tolerance = -1e-12; }), "absolute_tolerance"},
-      {with([](auto& o) { o.absolute_tolerance = INFINITY; }), "absolute_tolerance"},
-      {with([](auto& o) { o.deviation_samples = 0; }), "deviation_samples"},
-      {with([](auto& o) { o.max_steps = 0; }), "max_steps"},
-      {with([](auto& o) { o.window_s = 0.0; }), "window_s"},
-      {with([&](auto& o) { o.window_s = nan; }), "window_s"},
-      {with([](auto& o) { o.position_tolerance_rad = -1.0; }), "tolerances"},
-      {with([&](auto& o) { o.energy_tolerance = nan; }), "tolerances"},
-  };
-  for (const auto& [options, field] : bad) {
-    SCOPED_TRACE(field);
-    EXPECT_FALSE(options.IsValid(&error));
-    EXPECT_NE(error.find(field), std::string::npos) << error;
-    EXPECT_FALSE(options.IsValid(nullptr));
-    ExpectInvalidArgument(robot, plan, options, field);
-  }
+  test::ExpectEachRefused<VerificationOptions>(
+      {
+          {"relative_tolerance", [](auto* o) { o->relative_tolerance = 0.0; }},
+          {"relative_tolerance", [&](auto* o) { o->relative_tolerance = nan; }},
+          {"absolute_tolerance", [](auto* o) { o->absolute_tolerance = -1e-12; }},
+          {"absolute_tolerance", [](auto* o) { o->absolute_tolerance = INFINITY; }},
+          {"deviation_samples", [](auto* o) { o->deviation_samples = 0; }},
+          {"max_steps", [](auto* o) { o->max_steps = 0; }},
+          {"window_s", [](auto* o) { o->window_s = 0.0; }},
+          {"window_s", [&](auto* o) { o->window_s = nan; }},
+          {"tolerances", [](auto* o) { o->position_tolerance_rad = -1.0; }},
+          {"tolerances", [&](auto* o) { o->energy_tolerance = nan; }},
+      },
+      [&](const VerificationOptions& options, const std::string& field) {
+        ExpectInvalidArgument(robot, plan, options, field);
+      });
   const CubicTrajectory zero_time(Vec({0.0, 0.3}), Vec({1.0, 1.2}), 0.0);
   ExpectInvalidArgument(robot, zero_time, {}, "tf");
 }
