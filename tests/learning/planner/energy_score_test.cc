@@ -5,10 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <random>
 
 #include "ecotraj/ocp/energy.h"
 #include "ecotraj/ocp/residual_spline.h"
+#include "tests/common/tasks.h"
 #include "tests/learning/planner/planner_fixture.h"
 
 namespace ecotraj::learning {
@@ -63,11 +63,9 @@ TEST(EnergyScoreGravityTest, ScoresIncludeThePotentialEnergyExactly) {
     PlannerOptions o;
     o.score_intervals = 64;
     TestPlanner p(Planner(ur5e.model, e, o));  // throws if the model were refused
-    std::mt19937 rng(31);
-    std::uniform_real_distribution<double> u(-2.0, 2.0), t(1.0, 3.0);
+    test::TaskSampler tasks(n, -2.0, 2.0, 1.0, 3.0, 31);
     for (int k = 0; k < 10; ++k) {
-      ocp::Task task{Eigen::VectorXd(n), Eigen::VectorXd(n), t(rng)};
-      for (int i = 0; i < n; ++i) task.q0(i) = u(rng), task.qf(i) = u(rng);
+      const ocp::Task task = tasks.Next();
       ASSERT_EQ(p.Plan(task), PlanStatus::kOk);
       const ocp::EnergyReport prior =
           ocp::EvaluateEnergy(ur5e.model, ocp::ResidualSplineTrajectory(task, 5, 1));

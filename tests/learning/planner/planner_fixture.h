@@ -5,13 +5,13 @@
 
 #include <gtest/gtest.h>
 
-#include <random>
 #include <utility>
 #include <vector>
 
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/learning/planner/candidate_trajectory.h"
 #include "ecotraj/learning/planner/planner.h"
+#include "tests/common/tasks.h"
 #include "tests/learning/synthetic_residuals.h"
 
 namespace ecotraj::learning::testing {
@@ -58,18 +58,10 @@ class PlannerFixture : public ::testing::Test {
     delete gp_;
   }
 
-  // Seeded tasks; `spread` widens the range beyond the training box [-1, 1] (SCARA joint 2 is
-  // limited to [-3, 3]).
+  // Seeded tasks, tf in [0.5, 3] s; `spread` widens the range beyond the training box [-1, 1]
+  // (SCARA joint 2 is limited to [-3, 3]).
   static std::vector<ocp::Task> Tasks(int count, double spread, unsigned seed) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> u(-spread, spread), t(0.5, 3.0);
-    std::vector<ocp::Task> tasks;
-    for (int k = 0; k < count; ++k) {
-      ocp::Task task{Eigen::VectorXd(2), Eigen::VectorXd(2), t(rng)};
-      for (int i = 0; i < 2; ++i) task.q0(i) = u(rng), task.qf(i) = u(rng);
-      tasks.push_back(task);
-    }
-    return tasks;
+    return test::RandomTasks(2, count, spread, 0.5, 3.0, seed);
   }
 
   inline static dynamics::Robot* robot_ = nullptr;

@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <random>
 
+#include "tests/common/tasks.h"
 #include "tests/learning/planner/planner_fixture.h"
 
 namespace ecotraj::learning {
@@ -33,11 +33,9 @@ TEST(PolishGradientTest, GradientMatchesCentralDifferences) {
     o.polish_candidates = span;
     TestPlanner p(Planner(ur5e.model, e, o));  // throws if the model were refused
     EXPECT_EQ(p.planner.polish_directions().size(), n + (span ? 3 : 0) + 2 * n);
-    std::mt19937 rng(37);
-    std::uniform_real_distribution<double> u(-2.0, 2.0), t(1.0, 3.0);
+    test::TaskSampler tasks(n, -2.0, 2.0, 1.0, 3.0, 37);
     for (int k = 0; k < 20; ++k) {
-      ocp::Task task{Eigen::VectorXd(n), Eigen::VectorXd(n), t(rng)};
-      for (int i = 0; i < n; ++i) task.q0(i) = u(rng), task.qf(i) = u(rng);
+      const ocp::Task task = tasks.Next();
       ASSERT_EQ(p.Plan(task), PlanStatus::kOk);
       const Eigen::VectorXd g = PolishGradient(p.planner, &p.ws);
       ASSERT_EQ(g.size(), p.planner.polish_directions().size());
