@@ -182,15 +182,22 @@ ResidualDataset SyntheticDataset(int trajectories, int per, unsigned seed) {
 
 double Rms(const Eigen::MatrixXd& m) { return std::sqrt(m.squaredNorm() / m.size()); }
 
-TEST(NnTrainer, FitsASyntheticResidual) {
-  const ResidualDataset train = SyntheticDataset(40, 21, 5);
-  const ResidualDataset test = SyntheticDataset(10, 33, 6);
-  ResidualNetwork net(TargetKind::kResidual, 1, {20, 20});
+// The training options of the known-answer fit (FitsASyntheticResidual): light weight decay,
+// 1500 iterations, no early stopping, seed 3.
+NnTrainOptions SyntheticFitOptions() {
   NnTrainOptions options;
   options.weight_decay = 1e-4;
   options.max_iterations = 1500;
   options.patience = 0;
   options.seed = 3;
+  return options;
+}
+
+TEST(NnTrainer, FitsASyntheticResidual) {
+  const ResidualDataset train = SyntheticDataset(40, 21, 5);
+  const ResidualDataset test = SyntheticDataset(10, 33, 6);
+  ResidualNetwork net(TargetKind::kResidual, 1, {20, 20});
+  const NnTrainOptions options = SyntheticFitOptions();
   const NnTrainReport report = TrainNetwork(&net, train, test, options);
   const double residual_rms = Rms(test.residual);
   ASSERT_GT(residual_rms, 1e-3);
@@ -495,11 +502,7 @@ TEST(NnTrainer, TrainingOnATrajectorySubsampleFitsTheSyntheticResidual) {
   const ResidualDataset train = SyntheticDataset(40, 21, 5);
   const ResidualDataset test = SyntheticDataset(10, 33, 6);
   ResidualNetwork net(TargetKind::kResidual, 1, {20, 20});
-  NnTrainOptions options;
-  options.weight_decay = 1e-4;
-  options.max_iterations = 1500;
-  options.patience = 0;
-  options.seed = 3;
+  NnTrainOptions options = SyntheticFitOptions();
   options.max_samples_per_trajectory = 11;
   const NnTrainReport report = TrainNetwork(&net, train, test, options);
   EXPECT_EQ(report.train_samples, 40 * 11);
