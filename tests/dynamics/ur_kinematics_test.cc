@@ -49,6 +49,24 @@ std::string ToString(const Vector6d& q) {
   return os.str();
 }
 
+// Solves `target` on every branch, none of which may refuse it as invalid input, and calls
+// check(branch, sol) for each solution found, which must be wrapped into (-pi, pi]; adds the
+// number of solutions to *solutions.
+template <typename Check>
+void ForEachIkSolution(const UrGeometry& g, const Eigen::Isometry3d& target, int* solutions,
+                       Check&& check) {
+  for (const UrIkBranch& branch : UrIkBranch::All()) {
+    SCOPED_TRACE("branch=" + branch.Name());
+    Vector6d sol;
+    const UrIkStatus status = UrInverseKinematics(g, target, branch, &sol);
+    ASSERT_NE(status, UrIkStatus::kInvalidInput);
+    if (status != UrIkStatus::kOk) continue;
+    ++*solutions;
+    EXPECT_TRUE(IsWrapped(sol)) << ToString(sol);
+    check(branch, sol);
+  }
+}
+
 TEST(UrKinematicsTest, RandomPosesRoundTrip) {
   constexpr unsigned kSeed = 20240611u;
   constexpr int kSamples = 5000;
@@ -76,14 +94,7 @@ TEST(UrKinematicsTest, RandomPosesRoundTrip) {
     own.wrist_flip = q[4] < 0.0;
 
     int matches = 0;
-    for (const UrIkBranch& branch : UrIkBranch::All()) {
-      SCOPED_TRACE("branch=" + branch.Name());
-      Vector6d sol;
-      const UrIkStatus status = UrInverseKinematics(g, target, branch, &sol);
-      ASSERT_NE(status, UrIkStatus::kInvalidInput);
-      if (status != UrIkStatus::kOk) continue;
-      ++total_solutions;
-      EXPECT_TRUE(IsWrapped(sol)) << ToString(sol);
+    const auto check = [&](const UrIkBranch& branch, const Vector6d& sol) {
       if (std::abs(std::sin(sol[2])) > 1e-9) {
         EXPECT_EQ(sol[2] > 0.0, branch.elbow_up);
       }
@@ -105,7 +116,8 @@ TEST(UrKinematicsTest, RandomPosesRoundTrip) {
         max_self_error = std::max(max_self_error, self);
         EXPECT_EQ(branch.Name(), own.Name());
       }
-    }
+    };
+    ForEachIkSolution(g, target, &total_solutions, check);
     EXPECT_EQ(matches, 1) << "own branch " << own.Name();
   }
 
@@ -293,14 +305,7 @@ TEST(UrKinematicsTest, NearSingularPoses) {
       SCOPED_TRACE("sample=" + std::to_string(n) + " q=" + ToString(q));
       const Eigen::Isometry3d target = UrForwardKinematics(g, q);
       int ok = 0;
-      for (const UrIkBranch& branch : UrIkBranch::All()) {
-        SCOPED_TRACE("branch=" + branch.Name());
-        Vector6d sol;
-        const UrIkStatus status = UrInverseKinematics(g, target, branch, &sol);
-        ASSERT_NE(status, UrIkStatus::kInvalidInput);
-        if (status != UrIkStatus::kOk) continue;
-        ++ok;
-        EXPECT_TRUE(IsWrapped(sol)) << ToString(sol);
+      ForEachIkSolution(g, target, &ok, [&](const UrIkBranch&, const Vector6d& sol) {
         const Eigen::Isometry3d fk = UrForwardKinematics(g, sol);
         max_error = std::max({max_error, TranslationError(fk, target), RotationError(fk, target)});
         EXPECT_LT(TranslationError(fk, target), 1e-10) << ToString(sol);
@@ -308,7 +313,7 @@ TEST(UrKinematicsTest, NearSingularPoses) {
         if (std::abs(std::sin(sol[4])) < 1e-13) {
           EXPECT_EQ(sol[5], 0.0);
         }
-      }
+      });
       if (std::abs(std::sin(q[4])) > 1e-12 && std::abs(std::sin(q[2])) > 1e-2) {
         EXPECT_GE(ok, 1);
       }
