@@ -17,11 +17,7 @@ constexpr unsigned kSeed = 7001;
 constexpr int kMaxDof = 6;
 using Jet = ceres::Jet<double, 3 * kMaxDof>;
 
-class DerivativesTest : public ::testing::TestWithParam<std::string> {
- protected:
-  void SetUp() override { robot_ = LoadRobot(GetParam()); }
-  Robot robot_;
-};
+class DerivativesTest : public testing::ShippedRobotTest {};
 
 TEST_P(DerivativesTest, MatchCentralFiniteDifferences) {
   const Model& model = robot_.model;

@@ -31,11 +31,7 @@ KDL::JntArray ToKdl(const Eigen::VectorXd& x) {
   return out;
 }
 
-class RobotTest : public ::testing::TestWithParam<std::string> {
- protected:
-  void SetUp() override { robot_ = LoadRobot(GetParam()); }
-  Robot robot_;
-};
+class RobotTest : public testing::ShippedRobotTest {};
 
 TEST_P(RobotTest, RneaMatchesKdlRne) {
   const Model& model = robot_.model;

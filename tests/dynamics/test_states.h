@@ -1,12 +1,16 @@
-// Seeded random robot states shared by the dynamics tests.
+// Seeded random robot states and the shipped-robot fixture shared by the dynamics tests.
 #pragma once
+
+#include <gtest/gtest.h>
 
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "ecotraj/dynamics/model.h"
+#include "ecotraj/dynamics/robot_loader.h"
 
 namespace ecotraj::dynamics::testing {
 
@@ -40,5 +44,12 @@ class StateSampler {
 inline double RelativeError(const Eigen::MatrixXd& ours, const Eigen::MatrixXd& reference) {
   return (ours - reference).cwiseAbs().maxCoeff() / std::max(1.0, reference.cwiseAbs().maxCoeff());
 }
+
+/// A test over shipped robots: the parameter is the robot's name, loaded into robot_ by SetUp.
+class ShippedRobotTest : public ::testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override { robot_ = LoadRobot(GetParam()); }
+  Robot robot_;
+};
 
 }  // namespace ecotraj::dynamics::testing
