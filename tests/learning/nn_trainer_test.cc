@@ -84,6 +84,29 @@ double ExpectedLoss(const ResidualNetwork& net, const ResidualDataset& data, dou
   return e.squaredNorm() / e.size() + 0.5 * lambda * sq / net.mlp().weight_indices().size();
 }
 
+// The gradient g of NetworkLoss at p against central differences (step 1e-5), each entry to
+// 1e-6 of the larger of its own size and 1 % of the largest entry.
+void ExpectGradientMatchesCentralDifferences(const ResidualNetwork& net,
+                                             const ResidualDataset& data, double lambda,
+                                             const Eigen::VectorXd& p, const Eigen::VectorXd& g) {
+  const double h = 1e-5;
+  Eigen::VectorXd q = p, fd(p.size());
+  for (int j = 0; j < p.size(); ++j) {
+    q(j) = p(j) + h;
+    const double plus = NetworkLoss(net, data, lambda, q, nullptr);
+    q(j) = p(j) - h;
+    const double minus = NetworkLoss(net, data, lambda, q, nullptr);
+    q(j) = p(j);
+    fd(j) = (plus - minus) / (2 * h);
+  }
+  const double scale = fd.cwiseAbs().maxCoeff();
+  ASSERT_GT(scale, 1e-3);
+  ASSERT_EQ(g.size(), p.size());
+  for (int j = 0; j < p.size(); ++j) {
+    EXPECT_NEAR(g(j), fd(j), 1e-6 * std::max(std::abs(fd(j)), 1e-2 * scale)) << "parameter " << j;
+  }
+}
+
 TEST(NnTrainer, NetworkLossValueAndGradient) {
   for (TargetKind kind : {TargetKind::kResidual, TargetKind::kNaive}) {
     for (double lambda : {0.0, 0.3}) {
@@ -97,22 +120,7 @@ TEST(NnTrainer, NetworkLossValueAndGradient) {
       EXPECT_EQ(NetworkLoss(net, data, lambda, p, nullptr), loss);
       ASSERT_EQ(g.size(), p.size());
 
-      const double h = 1e-5;
-      Eigen::VectorXd q = p, fd(p.size());
-      for (int j = 0; j < p.size(); ++j) {
-        q(j) = p(j) + h;
-        const double plus = NetworkLoss(net, data, lambda, q, nullptr);
-        q(j) = p(j) - h;
-        const double minus = NetworkLoss(net, data, lambda, q, nullptr);
-        q(j) = p(j);
-        fd(j) = (plus - minus) / (2 * h);
-      }
-      const double scale = fd.cwiseAbs().maxCoeff();
-      ASSERT_GT(scale, 1e-3);
-      for (int j = 0; j < p.size(); ++j) {
-        EXPECT_NEAR(g(j), fd(j), 1e-6 * std::max(std::abs(fd(j)), 1e-2 * scale))
-            << "parameter " << j;
-      }
+      ExpectGradientMatchesCentralDifferences(net, data, lambda, p, g);
       // A gradient vector of the wrong size on input is resized, not trusted.
       Eigen::VectorXd g2 = Eigen::VectorXd::Constant(3, 7.0);
       NetworkLoss(net, data, lambda, p, &g2);
@@ -134,23 +142,7 @@ TEST(NnTrainer, NetworkLossOverSeveralBlocks) {
   Eigen::VectorXd g;
   const double loss = NetworkLoss(net, data, lambda, p, &g);
   EXPECT_NEAR(loss, ExpectedLoss(net, data, lambda), 1e-12 * loss);
-  const double h = 1e-5;
-  Eigen::VectorXd q = p;
-  double scale = 0.0;
-  std::vector<double> fd(p.size());
-  for (int j = 0; j < p.size(); ++j) {
-    q(j) = p(j) + h;
-    const double plus = NetworkLoss(net, data, lambda, q, nullptr);
-    q(j) = p(j) - h;
-    const double minus = NetworkLoss(net, data, lambda, q, nullptr);
-    q(j) = p(j);
-    fd[j] = (plus - minus) / (2 * h);
-    scale = std::max(scale, std::abs(fd[j]));
-  }
-  ASSERT_GT(scale, 1e-3);
-  for (int j = 0; j < p.size(); ++j) {
-    EXPECT_NEAR(g(j), fd[j], 1e-6 * std::max(std::abs(fd[j]), 1e-2 * scale)) << "parameter " << j;
-  }
+  ExpectGradientMatchesCentralDifferences(net, data, lambda, p, g);
 }
 
 // The synthetic problem: nv = 1, residual = s(xi) * 0.3 sin(2 pi xi) (qf - q0).
