@@ -178,22 +178,16 @@ TEST_F(CliPlan, RefineReachesTheOracle) {
 
 TEST_F(CliPlan, BadInputIsRefusedWithAMessage) {
   const std::string nn = (*dir_ / "nn.json").string();
-  struct Case {
-    std::vector<std::string> args;
-    std::string message;
-  };
-  const std::vector<Case> cases = {
-      {{"--q0", "nan", "--qf", "0.6", "--tf", "1"}, "--q0"},
-      {{"--q0", "0.1", "--qf", "0.6", "--tf", "0"}, "tf = 0"},
-      {{"--q0", "0.1,0.2", "--qf", "0.6", "--tf", "1"}, "q0 has 2 entries"},
-      {{"--q0", "0.1", "--qf", "0.6", "--tf", "1", "--robot", "scara"}, "trained for the pendulum"},
-      {{"--q0", "0.1", "--qf", "0.6", "--tf", "1", "--refine", "fast"}, "--refine 'fast'"},
-  };
-  for (const Case& c : cases) {
-    std::vector<std::string> args = {"plan", "--model", nn};
-    args.insert(args.end(), c.args.begin(), c.args.end());
-    EXPECT_TRUE(testing::Refused(RunCli(args), 1, c.message));
-  }
+  testing::ExpectEachRefused(
+      {"plan", "--model", nn},
+      {
+          {{"--q0", "nan", "--qf", "0.6", "--tf", "1"}, "--q0"},
+          {{"--q0", "0.1", "--qf", "0.6", "--tf", "0"}, "tf = 0"},
+          {{"--q0", "0.1,0.2", "--qf", "0.6", "--tf", "1"}, "q0 has 2 entries"},
+          {{"--q0", "0.1", "--qf", "0.6", "--tf", "1", "--robot", "scara"},
+           "trained for the pendulum"},
+          {{"--q0", "0.1", "--qf", "0.6", "--tf", "1", "--refine", "fast"}, "--refine 'fast'"},
+      });
   // A truncated model file.
   const std::string text = test::ReadBytes(nn);
   const std::string cut = (*dir_ / "cut.json").string();

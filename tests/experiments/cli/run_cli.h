@@ -1,5 +1,5 @@
-// Runs the `ecotraj` command line in-process and captures its exit status and output; checks a
-// refusal.
+// Runs the `ecotraj` command line in-process and captures its exit status and output; checks
+// refusals.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -36,6 +36,22 @@ inline ::testing::AssertionResult Refused(const CliResult& r, int code,
   }
   if (!r.out.empty()) return ::testing::AssertionFailure() << "stdout: " << r.out;
   return ::testing::AssertionSuccess();
+}
+
+/// Arguments added to a command line, and what its refusal must say on stderr.
+struct RefusedCase {
+  std::vector<std::string> args;
+  std::string message;
+};
+
+/// `command` followed by each case's arguments is refused with exit status 1 and its message.
+inline void ExpectEachRefused(const std::vector<std::string>& command,
+                              const std::vector<RefusedCase>& cases) {
+  for (const RefusedCase& c : cases) {
+    std::vector<std::string> args = command;
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    EXPECT_TRUE(Refused(RunCli(args), 1, c.message));
+  }
 }
 
 }  // namespace ecotraj::cli::testing

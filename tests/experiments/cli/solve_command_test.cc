@@ -166,28 +166,21 @@ TEST(SolveCommand, StoppingEarlyIsExitStatus3WithTheResult) {
 
 TEST(SolveCommand, RefusesBadInput) {
   const test::TempDir dir("cli_solve");
-  struct Case {
-    std::vector<std::string> args;
-    std::string message;
-  };
-  const std::vector<Case> cases = {
-      {{"--q0", "0", "--qf", "1,2", "--tf", "1"}, "q0 has 1 entry, the scara has 2 joints"},
-      {{"--q0", "0,nan", "--qf", "1,2", "--tf", "1"}, "--q0 entry 2 ('nan') is not finite"},
-      {{"--q0", "0,0", "--qf", "1,2", "--tf", "-1"}, "tf = -1 must be a finite duration > 0 s"},
-      {{"--q0", "0,0", "--qf", "1,9", "--tf", "1"}, "qf[1] = 9 is above the upper limit 3"},
-      {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--rate", "0"},
-       "--rate must be a finite rate > 0"},
-      {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--segments", "0"},
-       "segments = 0 must be in [1, 1000]"},
-      {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--knot-grading", "1"},
-       "knot_grading must be in [0, 1)"},
-      {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--degree", "9"}, "degree must be in"},
-  };
-  for (const Case& c : cases) {
-    std::vector<std::string> args = {"solve", "--robot", "scara", "--out", dir / "no.csv"};
-    args.insert(args.end(), c.args.begin(), c.args.end());
-    EXPECT_TRUE(testing::Refused(RunCli(args), 1, c.message));
-  }
+  testing::ExpectEachRefused(
+      {"solve", "--robot", "scara", "--out", dir / "no.csv"},
+      {
+          {{"--q0", "0", "--qf", "1,2", "--tf", "1"}, "q0 has 1 entry, the scara has 2 joints"},
+          {{"--q0", "0,nan", "--qf", "1,2", "--tf", "1"}, "--q0 entry 2 ('nan') is not finite"},
+          {{"--q0", "0,0", "--qf", "1,2", "--tf", "-1"}, "tf = -1 must be a finite duration > 0 s"},
+          {{"--q0", "0,0", "--qf", "1,9", "--tf", "1"}, "qf[1] = 9 is above the upper limit 3"},
+          {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--rate", "0"},
+           "--rate must be a finite rate > 0"},
+          {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--segments", "0"},
+           "segments = 0 must be in [1, 1000]"},
+          {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--knot-grading", "1"},
+           "knot_grading must be in [0, 1)"},
+          {{"--q0", "0,0", "--qf", "1,2", "--tf", "1", "--degree", "9"}, "degree must be in"},
+      });
   EXPECT_FALSE(std::filesystem::exists(dir / "no.csv"));
   EXPECT_TRUE(testing::Refused(RunCli({"solve", "--robot", "scara", "--q0", "0,0", "--tf", "1"}), 2,
                                "--qf is required"));
