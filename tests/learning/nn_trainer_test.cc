@@ -20,6 +20,7 @@
 
 #include "ecotraj/dynamics/base/error.h"
 #include "ecotraj/ocp/prior.h"
+#include "tests/common/options.h"
 
 namespace ecotraj::learning {
 namespace {
@@ -85,6 +86,29 @@ double ExpectedLoss(const ResidualNetwork& net, const ResidualDataset& data, dou
   return e.squaredNorm() / e.size() + 0.5 * lambda * sq / net.mlp().weight_indices().size();
 }
 
+// The gradient g of NetworkLoss at p against central differences (step 1e-5), each entry to
+// 1e-6 of the larger of its own size and 1 % of the largest entry.
+void ExpectGradientMatchesCentralDifferences(const ResidualNetwork& net,
+                                             const ResidualDataset& data, double lambda,
+                                             const Eigen::VectorXd& p, const Eigen::VectorXd& g) {
+  const double h = 1e-5;
+  Eigen::VectorXd q = p, fd(p.size());
+  for (int j = 0; j < p.size(); ++j) {
+    q(j) = p(j) + h;
+    const double plus = NetworkLoss(net, data, lambda, q, nullptr);
+    q(j) = p(j) - h;
+    const double minus = NetworkLoss(net, data, lambda, q, nullptr);
+    q(j) = p(j);
+    fd(j) = (plus - minus) / (2 * h);
+  }
+  const double scale = fd.cwiseAbs().maxCoeff();
+  ASSERT_GT(scale, 1e-3);
+  ASSERT_EQ(g.size(), p.size());
+  for (int j = 0; j < p.size(); ++j) {
+    EXPECT_NEAR(g(j), fd(j), 1e-6 * std::max(std::abs(fd(j)), 1e-2 * scale)) << "parameter " << j;
+  }
+}
+
 TEST(NnTrainer, NetworkLossValueAndGradient) {
   for (TargetKind kind : {TargetKind::kResidual, TargetKind::kNaive}) {
     for (double lambda : {0.0, 0.3}) {
@@ -98,22 +122,7 @@ TEST(NnTrainer, NetworkLossValueAndGradient) {
       EXPECT_EQ(NetworkLoss(net, data, lambda, p, nullptr), loss);
       ASSERT_EQ(g.size(), p.size());
 
-      const double h = 1e-5;
-      Eigen::VectorXd q = p, fd(p.size());
-      for (int j = 0; j < p.size(); ++j) {
-        q(j) = p(j) + h;
-        const double plus = NetworkLoss(net, data, lambda, q, nullptr);
-        q(j) = p(j) - h;
-        const double minus = NetworkLoss(net, data, lambda, q, nullptr);
-        q(j) = p(j);
-        fd(j) = (plus - minus) / (2 * h);
-      }
-      const double scale = fd.cwiseAbs().maxCoeff();
-      ASSERT_GT(scale, 1e-3);
-      for (int j = 0; j < p.size(); ++j) {
-        EXPECT_NEAR(g(j), fd(j), 1e-6 * std::max(std::abs(fd(j)), 1e-2 * scale))
-            << "parameter " << j;
-      }
+      ExpectGradientMatchesCentralDifferences(net, data, lambda, p, g);
       // A gradient vector of the wrong size on input is resized, not trusted.
       Eigen::VectorXd g2 = Eigen::VectorXd::Constant(3, 7.0);
       NetworkLoss(net, data, lambda, p, &g2);
@@ -135,23 +144,7 @@ TEST(NnTrainer, NetworkLossOverSeveralBlocks) {
   Eigen::VectorXd g;
   const double loss = NetworkLoss(net, data, lambda, p, &g);
   EXPECT_NEAR(loss, ExpectedLoss(net, data, lambda), 1e-12 * loss);
-  const double h = 1e-5;
-  Eigen::VectorXd q = p;
-  double scale = 0.0;
-  std::vector<double> fd(p.size());
-  for (int j = 0; j < p.size(); ++j) {
-    q(j) = p(j) + h;
-    const double plus = NetworkLoss(net, data, lambda, q, nullptr);
-    q(j) = p(j) - h;
-    const double minus = NetworkLoss(net, data, lambda, q, nullptr);
-    q(j) = p(j);
-    fd[j] = (plus - minus) / (2 * h);
-    scale = std::max(scale, std::abs(fd[j]));
-  }
-  ASSERT_GT(scale, 1e-3);
-  for (int j = 0; j < p.size(); ++j) {
-    EXPECT_NEAR(g(j), fd[j], 1e-6 * std::max(std::abs(fd[j]), 1e-2 * scale)) << "parameter " << j;
-  }
+  ExpectGradientMatchesCentralDifferences(net, data, lambda, p, g);
 }
 
 // The synthetic problem: nv = 1, residual = s(xi) * 0.3 sin(2 pi xi) (qf - q0).
@@ -183,15 +176,22 @@ ResidualDataset SyntheticDataset(int trajectories, int per, unsigned seed) {
 
 double Rms(const Eigen::MatrixXd& m) { return std::sqrt(m.squaredNorm() / m.size()); }
 
-TEST(NnTrainer, FitsASyntheticResidual) {
-  const ResidualDataset train = SyntheticDataset(40, 21, 5);
-  const ResidualDataset test = SyntheticDataset(10, 33, 6);
-  ResidualNetwork net(TargetKind::kResidual, 1, {20, 20});
+// The training options of the known-answer fit (FitsASyntheticResidual): light weight decay,
+// 1500 iterations, no early stopping, seed 3.
+NnTrainOptions SyntheticFitOptions() {
   NnTrainOptions options;
   options.weight_decay = 1e-4;
   options.max_iterations = 1500;
   options.patience = 0;
   options.seed = 3;
+  return options;
+}
+
+TEST(NnTrainer, FitsASyntheticResidual) {
+  const ResidualDataset train = SyntheticDataset(40, 21, 5);
+  const ResidualDataset test = SyntheticDataset(10, 33, 6);
+  ResidualNetwork net(TargetKind::kResidual, 1, {20, 20});
+  const NnTrainOptions options = SyntheticFitOptions();
   const NnTrainReport report = TrainNetwork(&net, train, test, options);
   const double residual_rms = Rms(test.residual);
   ASSERT_GT(residual_rms, 1e-3);
@@ -496,11 +496,7 @@ TEST(NnTrainer, TrainingOnATrajectorySubsampleFitsTheSyntheticResidual) {
   const ResidualDataset train = SyntheticDataset(40, 21, 5);
   const ResidualDataset test = SyntheticDataset(10, 33, 6);
   ResidualNetwork net(TargetKind::kResidual, 1, {20, 20});
-  NnTrainOptions options;
-  options.weight_decay = 1e-4;
-  options.max_iterations = 1500;
-  options.patience = 0;
-  options.seed = 3;
+  NnTrainOptions options = SyntheticFitOptions();
   options.max_samples_per_trajectory = 11;
   const NnTrainReport report = TrainNetwork(&net, train, test, options);
   EXPECT_EQ(report.train_samples, 40 * 11);
@@ -600,11 +596,7 @@ TEST(NnTrainOptions, IsValidNamesTheBadField) {
   std::string error;
   EXPECT_TRUE(NnTrainOptions{}.IsValid(&error)) << error;
   EXPECT_TRUE(NnTrainOptions{}.IsValid(nullptr));
-  struct Case {
-    const char* field;
-    void (*spoil)(NnTrainOptions*);
-  };
-  const Case cases[] = {
+  test::ExpectEachRefused<NnTrainOptions>({
       {"weight_decay", [](NnTrainOptions* o) { o->weight_decay = -1; }},
       {"weight_decay", [](NnTrainOptions* o) { o->weight_decay = std::nan(""); }},
       {"weight_decay", [](NnTrainOptions* o) { o->weight_decay = HUGE_VAL; }},
@@ -613,15 +605,7 @@ TEST(NnTrainOptions, IsValidNamesTheBadField) {
       {"test_interval", [](NnTrainOptions* o) { o->test_interval = -3; }},
       {"lbfgs_rank", [](NnTrainOptions* o) { o->lbfgs_rank = 0; }},
       {"max_samples_per_trajectory", [](NnTrainOptions* o) { o->max_samples_per_trajectory = -2; }},
-  };
-  for (const Case& c : cases) {
-    NnTrainOptions o;
-    c.spoil(&o);
-    error.clear();
-    EXPECT_FALSE(o.IsValid(&error)) << c.field;
-    EXPECT_NE(error.find(c.field), std::string::npos) << error;
-    EXPECT_FALSE(o.IsValid(nullptr));
-  }
+  });
 }
 
 }  // namespace
