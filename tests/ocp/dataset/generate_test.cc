@@ -32,7 +32,9 @@ using Json = nlohmann::ordered_json;
 // samples.csv as numbers: the header, and rows as long as it whose every field is a number.
 test::NumericTable ReadCsv(const std::string& bytes) {
   EXPECT_FALSE(bytes.empty());
-  if (!bytes.empty()) EXPECT_EQ(bytes.back(), '\n') << "samples.csv does not end with a newline";
+  if (!bytes.empty()) {
+    EXPECT_EQ(bytes.back(), '\n') << "samples.csv does not end with a newline";
+  }
   return test::ToNumbers(test::ParseCsv(bytes));
 }
 
