@@ -6,7 +6,9 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <mutex>
+#include <set>
 #include <sstream>
 
 namespace ecotraj::dynamics {
@@ -96,10 +98,23 @@ UrdfChain ParseUrdfChain(const std::string& xml, const std::string& source) {
   if (!capture.errors.empty()) {
     throw RobotDescriptionError("URDF '" + source + "' is not valid URDF: " + capture.errors);
   }
+  // urdfdom accepts links and joints that do not form a tree: a link that is the child of two
+  // joints (it keeps one as the parent; a loop back into the chain is one) and a loop away from
+  // the root (its links are then not connected to it). Refused here, naming the link.
+  std::map<std::string, std::string> parent_joint;  // child link -> the first joint naming it
+  for (const auto& [name, joint] : model->joints_) {
+    const auto [it, inserted] = parent_joint.emplace(joint->child_link_name, name);
+    if (!inserted) {
+      throw RobotDescriptionError("URDF '" + source + "' is not a tree: link '" +
+                                  joint->child_link_name + "' is the child of two joints ('" +
+                                  it->second + "', '" + name + "')");
+    }
+  }
   UrdfChain chain;
   chain.robot_name = model->getName();
   urdf::LinkConstSharedPtr link = model->getRoot();
   if (!link) throw RobotDescriptionError("URDF '" + source + "' has no root link");
+  std::set<std::string> visited = {link->name};
   chain.root_link = link->name;
   chain.root_inertia = ToBodyInertia(link->inertial);
   while (!link->child_joints.empty()) {
@@ -167,8 +182,16 @@ UrdfChain ParseUrdfChain(const std::string& xml, const std::string& source) {
       throw RobotDescriptionError("URDF '" + source + "': joint '" + joint->name +
                                   "' names a missing child link");
     }
+    visited.insert(link->name);
     e.child_inertia = ToBodyInertia(link->inertial);
     chain.elements.push_back(e);
+  }
+  for (const auto& [name, unused] : model->links_) {
+    if (!visited.count(name)) {
+      throw RobotDescriptionError("URDF '" + source + "' is not a tree: link '" + name +
+                                  "' is not connected to the root link '" + chain.root_link +
+                                  "' (its joints form a loop)");
+    }
   }
   return chain;
 }

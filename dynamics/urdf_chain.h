@@ -2,8 +2,10 @@
 //
 // Accepted: a serial chain, i.e. every link has at most one child joint, of `revolute`,
 // `continuous` (no position limits) and `fixed` joints. Refused, with a message naming the
-// offending link or joint: a file that is missing or not valid URDF, a branched tree, and
-// prismatic, floating or planar joints. Fixed joints are kept here; Model building merges them.
+// offending link or joint: a file that is missing or not valid URDF, a branched tree, links and
+// joints that are not a tree (a link that is the child of two joints, a joint loop, a link not
+// connected to the root), and prismatic, floating or planar joints. Fixed joints are kept here;
+// Model building merges them.
 #pragma once
 
 #include <Eigen/Core>

@@ -86,6 +86,26 @@ TEST(RobotLoader, RefusesBadUrdf) {
               "no revolute or continuous joint");
 }
 
+// urdfdom accepts links and joints that are not a tree; the loader names the link.
+TEST(RobotLoader, RefusesLinksThatAreNotATree) {
+  const std::string links = UrdfLink("base") + UrdfLink("a") + UrdfLink("b");
+  const auto joint = [](const char* name, const char* parent, const char* child) {
+    return UrdfJoint(name, "revolute", parent, child, kUrdfLimit);
+  };
+  // Link b is the child of j2 and j3.
+  ExpectError(
+      Urdf(links + joint("j1", "base", "a") + joint("j2", "a", "b") + joint("j3", "base", "b")),
+      kOneJointActuators, "not a tree: link 'b' is the child of two joints ('j2', 'j3')");
+  // A loop away from the root: a and b are each other's child (urdfdom then took base alone).
+  ExpectError(Urdf(links + joint("j1", "a", "b") + joint("j2", "b", "a")), kOneJointActuators,
+              "not a tree: link 'a' is not connected to the root link 'base'");
+  // A loop back into the chain: base -> a -> b -> c -> b.
+  ExpectError(Urdf(UrdfLink("base") + UrdfLink("a") + UrdfLink("b") + UrdfLink("c") +
+                   joint("j1", "base", "a") + joint("j2", "a", "b") + joint("j3", "b", "c") +
+                   joint("j4", "c", "b")),
+              kOneJointActuators, "link 'b' is the child of two joints ('j2', 'j4')");
+}
+
 TEST(RobotLoader, RefusesBadActuatorFiles) {
   const std::string urdf = Urdf(
       UrdfLink("base") + UrdfJoint("j1", "revolute", "base", "l1", kUrdfLimit) + UrdfLink("l1"));
