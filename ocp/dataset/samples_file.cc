@@ -76,7 +76,9 @@ SampleRows ParseSampleRows(const std::string& text, int nv, const std::string& s
   for (size_t begin = 0; begin < text.size(); ++line_number) {
     size_t end = text.find('\n', begin);
     if (end == std::string::npos) end = text.size();
-    const std::string line = text.substr(begin, end - begin);
+    // A line ending in "\r\n" (a file saved on Windows) reads as one ending in '\n'.
+    const size_t stop = end > begin && text[end - 1] == '\r' ? end - 1 : end;
+    const std::string line = text.substr(begin, stop - begin);
     begin = end + 1;
     if (line.empty()) continue;
     const char* p = line.c_str();
@@ -114,7 +116,17 @@ void WriteSamplesFile(const std::string& path, int nv, const std::string& rows_t
 }
 
 SamplesFile ReadSamplesFile(const std::string& path, int nv) {
-  const std::string text = ReadText(path, "samples file");
+  std::string text = ReadText(path, "samples file");
+  // CRLF line endings read as LF, so a file converted by an editor or a Windows checkout is the
+  // same data (and has the same data hash); a lone '\r' stays and is a malformed row.
+  if (text.find("\r\n") != std::string::npos) {
+    std::string lf;
+    lf.reserve(text.size());
+    for (size_t k = 0; k < text.size(); ++k) {
+      if (!(text[k] == '\r' && k + 1 < text.size() && text[k + 1] == '\n')) lf += text[k];
+    }
+    text.swap(lf);
+  }
   const size_t header_end = std::min(text.find('\n'), text.size());
   const std::string expected = SampleHeader(nv);
   if (text.compare(0, header_end, expected) != 0 || header_end != expected.size()) {

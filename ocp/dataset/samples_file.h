@@ -5,6 +5,8 @@
 //   rows    one per sample: the trajectory id (an integer), xi = t / tf, t (s), tf (s), the
 //           task's q0 and qf, the optimum q, the cubic prior and residual = q - prior (rad);
 //           every real field as %.17g (it reads back to the same double); each row ends in '\n'.
+// Reading also accepts CRLF line endings ("\r\n", e.g. after a Windows checkout) as if they were
+// '\n'; the writer always writes '\n'.
 // A trajectory's rows are consecutive, in increasing t (sampling.h). The writer stores
 // q = prior + residual as computed in double, so the identity holds exactly in the file.
 //
@@ -42,7 +44,8 @@ std::string SampleHeader(int nv);
 /// The rows as CSV text (no header), each ending in '\n'.
 std::string FormatSampleRows(const SampleRows& rows);
 
-/// Parses CSV rows without a header (empty lines are skipped) for n joints. Throws DatasetError
+/// Parses CSV rows without a header (empty lines are skipped, a '\r' before a '\n' is ignored)
+/// for n joints. Throws DatasetError
 /// "'<source>' line L: column C is not a finite number or the row has the wrong length", where
 /// the first line of `text` is line `first_line`.
 SampleRows ParseSampleRows(const std::string& text, int nv, const std::string& source,
@@ -52,7 +55,8 @@ SampleRows ParseSampleRows(const std::string& text, int nv, const std::string& s
 /// (FormatSampleRows output, possibly of several trajectories concatenated).
 void WriteSamplesFile(const std::string& path, int nv, const std::string& rows_text);
 
-/// A samples.csv read back, with its data hash (HashBytes of the file's bytes).
+/// A samples.csv read back, with its data hash (HashBytes of the file's bytes, CRLF line endings
+/// read as LF).
 struct SamplesFile {
   SampleRows rows;
   std::string hash;

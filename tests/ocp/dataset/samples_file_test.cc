@@ -127,6 +127,31 @@ TEST(SamplesFile, WrittenAndReadWithItsHash) {
                      {"cannot open", dir / "none.csv"});
 }
 
+// A samples.csv with CRLF line endings (a Windows checkout) is the same data, with the same
+// hash; what is written stays LF, and a '\r' elsewhere is a malformed row.
+TEST(SamplesFile, CrlfLineEndingsReadAsLf) {
+  TempDir dir("samples_crlf");
+  const std::string path = SamplesFilePath(dir.str());
+  const SampleRows rows = Awkward();
+  const std::string lf = SampleHeader(2) + "\n" + FormatSampleRows(rows);
+  std::string crlf;
+  for (char c : lf) crlf += c == '\n' ? std::string("\r\n") : std::string(1, c);
+  WriteBytes(path, crlf);
+  const SamplesFile file = ReadSamplesFile(path, 2);
+  ExpectSameBits(file.rows, rows);
+  EXPECT_EQ(file.hash, HashBytes(lf));
+  ExpectSameBits(ParseSampleRows(crlf.substr(crlf.find('\n') + 1), 2, "crlf.csv"), rows);
+
+  WriteSamplesFile(path, 2, FormatSampleRows(file.rows));
+  EXPECT_EQ(ReadBytes(path).find('\r'), std::string::npos);
+  EXPECT_EQ(ReadBytes(path), lf);
+
+  std::string stray = lf;
+  stray.insert(stray.find(',', stray.find('\n')), "\r");
+  WriteBytes(path, stray);
+  ExpectDatasetError([&] { ReadSamplesFile(path, 2); }, {path, "line 2"});
+}
+
 TEST(SamplesFile, HashTextLayout) {
   SampleRows rows;
   rows.Resize(1, 2);
