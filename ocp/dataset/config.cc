@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "ecotraj/dynamics/base/format.h"
 #include "ecotraj/dynamics/base/install_paths.h"
 #include "ecotraj/dynamics/base/json_keys.h"
 #include "ecotraj/dynamics/ur_kinematics.h"
@@ -18,6 +20,19 @@ namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
 
 constexpr const char* kFormat = "ecotraj-dataset-config";
+
+// An integer JSON number in [lo, hi], checked before any conversion.
+long long ParseInteger(const Json& j, long long lo, long long hi, const std::string& where) {
+  const bool integral =
+      j.is_number_integer() || (j.is_number_float() && std::isfinite(j.get<double>()) &&
+                                j.get<double>() == std::floor(j.get<double>()));
+  const double x = integral ? j.get<double>() : 0.0;
+  if (!integral || !(x >= static_cast<double>(lo) && x <= static_cast<double>(hi))) {
+    throw DatasetError(where + " = " + j.dump() + " must be an integer in [" + std::to_string(lo) +
+                       ", " + std::to_string(hi) + "]");
+  }
+  return j.is_number_float() ? static_cast<long long>(x) : j.get<long long>();
+}
 
 // A number, or a string "[-][k*]pi[/d]" such as "pi/4", "-3*pi/4".
 double ParseNumber(const Json& j, const std::string& where) {
@@ -63,10 +78,14 @@ GridAxis ParseAxis(const Json& j, const std::string& where) {
   GridAxis axis;
   axis.lo = ParseNumber(j["range"][0], where + ".range[0]");
   axis.hi = ParseNumber(j["range"][1], where + ".range[1]");
-  if (!j.contains("samples") || !j["samples"].is_number_integer() || j["samples"].get<int>() < 1) {
+  if (!j.contains("samples") || !j["samples"].is_number_integer()) {
     throw DatasetError(where + ".samples must be an integer >= 1");
   }
-  axis.samples = j["samples"].get<int>();
+  axis.samples = static_cast<int>(ParseInteger(j["samples"], 1, kMaxGridTasks, where + ".samples"));
+  if (axis.lo > axis.hi) {
+    throw DatasetError(where + ".range [" + FormatExact(axis.lo) + ", " + FormatExact(axis.hi) +
+                       "] is inverted (lo > hi)");
+  }
   if (axis.samples > 1 && axis.lo == axis.hi) {
     throw DatasetError(where + " has " + std::to_string(axis.samples) +
                        " samples of an empty range");
@@ -78,11 +97,13 @@ EvaluationSetConfig ParseEvaluation(const Json& j, const std::string& where, boo
   CheckKeys<DatasetError>(j, {"count", "seed", "margin", "tf_margin_s"}, where);
   EvaluationSetConfig set;
   set.outside = outside;
-  if (!j.contains("count") || !j["count"].is_number_integer() || j["count"].get<int>() < 0) {
+  if (!j.contains("count") || !j["count"].is_number_integer()) {
     throw DatasetError(where + ".count must be an integer >= 0");
   }
-  set.count = j["count"].get<int>();
-  set.seed = j.value("seed", 0u);
+  set.count = static_cast<int>(ParseInteger(j["count"], 0, kMaxGridTasks, where + ".count"));
+  if (j.contains("seed")) {
+    set.seed = static_cast<unsigned>(ParseInteger(j["seed"], 0, 4294967295LL, where + ".seed"));
+  }
   if (j.contains("margin")) set.margin = ParseNumber(j["margin"], where + ".margin");
   if (j.contains("tf_margin_s"))
     set.tf_margin = ParseNumber(j["tf_margin_s"], where + ".tf_margin_s");
@@ -142,6 +163,9 @@ bool EvaluationSetConfig::IsValid(std::string* error) const {
 DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string& source) {
   const std::string where = "dataset config '" + source + "'";
   Json j = ParseJson<DatasetError, Json>(json_text, where);
+  if (const std::string dup = FindDuplicateJsonKey(json_text); !dup.empty()) {
+    throw DatasetError(where + ": " + dup);
+  }
   if (!j.is_object()) throw DatasetError(where + ": top level must be an object");
   CheckKeys<DatasetError>(
       j,
@@ -169,6 +193,11 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
   if (!j.contains("tf_s")) throw DatasetError(where + ": \"tf_s\" is missing");
   c.tf = ParseAxis(j["tf_s"], where + ".tf_s");
   if (!(c.tf.lo > 0.0) || !(c.tf.hi > 0.0)) throw DatasetError(where + ": tf_s must be > 0");
+  if (c.tf.hi * c.sample_rate_hz + 1.0 > kMaxTrajectorySamples) {
+    throw DatasetError(where + ": sample_rate_hz = " + FormatExact(c.sample_rate_hz) +
+                       " Hz over tf = " + FormatExact(c.tf.hi) + " s gives more than " +
+                       std::to_string(kMaxTrajectorySamples) + " samples per trajectory");
+  }
   const std::string space = j.value("space", "joint");
   if (space != "joint" && space != "cartesian") {
     throw DatasetError(where + ": \"space\" must be \"joint\" or \"cartesian\"");
@@ -182,6 +211,16 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
     for (size_t a = 0; a < j[key].size(); ++a) {
       axes.push_back(ParseAxis(j[key][a], where + "." + key + "[" + std::to_string(a) + "]"));
     }
+  }
+  // The grid's size before it is expanded (ExpandGrid builds every start and goal point).
+  double pairs = c.tf.samples;
+  for (const std::vector<GridAxis>* axes : {&c.start, &c.goal}) {
+    for (const GridAxis& a : *axes) pairs *= a.samples;
+  }
+  if (pairs > kMaxGridTasks) {
+    throw DatasetError(where + ": the grid has " + FormatExact(pairs) +
+                       " (tf, start, goal) combinations, more than the " +
+                       std::to_string(kMaxGridTasks) + " accepted");
   }
   if (c.start.size() != c.goal.size()) {
     throw DatasetError(where + ": start has " + std::to_string(c.start.size()) +
@@ -220,9 +259,9 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
     CheckKeys<DatasetError>(r, {"type", "index", "value"}, rw);
     Requirement req;
     req.type = r["type"];
-    req.index = r.value("index", 0);
-    if (req.index < 0 || req.index >= static_cast<int>(c.start.size())) {
-      throw DatasetError(rw + ": index out of range");
+    if (r.contains("index")) {
+      req.index = static_cast<int>(
+          ParseInteger(r["index"], 0, static_cast<long long>(c.start.size()) - 1, rw + ".index"));
     }
     if (r.contains("value")) req.value = ParseNumber(r["value"], rw + ".value");
     c.requirements.push_back(req);
@@ -232,17 +271,35 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
     CheckKeys<DatasetError>(
         o, {"degree", "segments", "knot_grading", "max_iterations", "function_tolerance"},
         where + ".oracle");
-    c.oracle.degree = o.value("degree", c.oracle.degree);
-    c.oracle.segments = o.value("segments", c.oracle.segments);
-    c.oracle.knot_grading = o.value("knot_grading", c.oracle.knot_grading);
-    c.oracle.max_iterations = o.value("max_iterations", c.oracle.max_iterations);
-    c.oracle.function_tolerance = o.value("function_tolerance", c.oracle.function_tolerance);
+    // Integers within int here; their domains are OracleOptions::IsValid's, below.
+    const auto integer = [&](const char* key, int* value) {
+      if (o.contains(key)) {
+        *value = static_cast<int>(ParseInteger(o[key], std::numeric_limits<int>::min(),
+                                               std::numeric_limits<int>::max(),
+                                               where + ".oracle." + key));
+      }
+    };
+    integer("degree", &c.oracle.degree);
+    integer("segments", &c.oracle.segments);
+    integer("max_iterations", &c.oracle.max_iterations);
+    if (o.contains("knot_grading")) {
+      c.oracle.knot_grading = ParseNumber(o["knot_grading"], where + ".oracle.knot_grading");
+    }
+    if (o.contains("function_tolerance")) {
+      c.oracle.function_tolerance =
+          ParseNumber(o["function_tolerance"], where + ".oracle.function_tolerance");
+    }
   }
   std::string why;
   if (!c.oracle.IsValid(&why)) throw DatasetError(where + ": " + why);
   if (j.contains("max_terminal_position_error")) {
     c.max_terminal_position_error =
         ParseNumber(j["max_terminal_position_error"], where + ".max_terminal_position_error");
+    // 0 would fail every task (no replay ends exactly), a negative bound too.
+    if (!(c.max_terminal_position_error > 0.0)) {
+      throw DatasetError(where + ": max_terminal_position_error = " +
+                         FormatExact(c.max_terminal_position_error) + " must be > 0 (rad)");
+    }
   }
   if (j.contains("evaluation")) {
     const Json& e = j["evaluation"];

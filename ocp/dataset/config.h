@@ -2,7 +2,9 @@
 // from a JSON file ("format": "ecotraj-dataset-config", "version": 1; every key is documented in
 // experiments/datasets/README.md). Numbers may be written as expressions of pi ("-3*pi/4").
 //
-// A config is validated when it is read: an unknown key, a missing or malformed value, or an
+// A config is validated when it is read: an unknown or duplicate key, a missing or malformed
+// value, a value outside its domain (an inverted range lo > hi, max_terminal_position_error <= 0,
+// a non-integer or negative count, seed or index, sizes beyond the bounds below), or an
 // inconsistent grid throws DatasetError naming the file and the key. Grid coordinates are joint
 // angles (rad, one axis per joint) or, for a UR arm, tool positions x, y, z (m) in the root frame
 // with one fixed orientation (coordinate_map.h).
@@ -16,6 +18,12 @@
 #include "ecotraj/ocp/min_energy_problem.h"
 
 namespace ecotraj::ocp {
+
+/// Sizes a config may ask for, refused when it is read (before a grid is expanded): the grid's
+/// (tf, start, goal) combinations (also the bound of every axis's samples and of an evaluation
+/// set's count), and the samples of one trajectory (tf_s's upper end x sample_rate_hz + 1).
+constexpr int kMaxGridTasks = 1000000;
+constexpr int kMaxTrajectorySamples = 1000000;
 
 /// `samples` evenly spaced values from `lo` to `hi` inclusive (lo alone when samples == 1).
 struct GridAxis {

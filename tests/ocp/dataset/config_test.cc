@@ -74,6 +74,75 @@ TEST(DatasetConfig, BadInputIsRefusedWithAMessage) {
       {"pi.json", "start[0].range[0]", "expression like"});
 }
 
+// Every numeric value outside its domain, and a duplicate key, is refused naming the key.
+TEST(DatasetConfig, ValuesOutsideTheirDomainAreRefusedByName) {
+  const std::string good = PendulumConfigText(3);
+  const std::string error = R"("requirements": [)";
+  const std::string tf = R"("tf_s": {"range": [1.0, 1.33], "samples": 2})";
+  const std::string start = R"("start": [{"range": ["-pi/4", "pi/4"], "samples": 3}])";
+  const std::string count = R"("inside": {"count": 20, "seed": 101})";
+  const std::string index = R"({"type": "abs_goal_greater", "index": 0})";
+  const struct {
+    std::string from, to;
+    std::vector<std::string> fragments;
+  } cases[] = {
+      {error,
+       R"("max_terminal_position_error": -1, )" + error,
+       {"max_terminal_position_error = -1", "must be > 0"}},
+      {error,
+       R"("max_terminal_position_error": 0, )" + error,
+       {"max_terminal_position_error = 0", "must be > 0"}},
+      {error,
+       R"("max_terminal_position_error": "nan", )" + error,
+       {"max_terminal_position_error", "must be a number"}},
+      {tf,
+       R"("tf_s": {"range": [2.0, 1.0], "samples": 2})",
+       {"tf_s.range [2, 1] is inverted (lo > hi)"}},
+      {start,
+       R"("start": [{"range": ["pi/4", "-pi/4"], "samples": 3}])",
+       {"start[0].range", "is inverted"}},
+      {start,
+       R"("start": [{"range": ["-pi/4", "pi/4"], "samples": 1e12}])",
+       {"start[0].samples", "must be an integer"}},
+      {start,
+       R"("start": [{"range": ["-pi/4", "pi/4"], "samples": 5000000000}])",
+       {"start[0].samples = 5000000000", "must be an integer in [1, 1000000]"}},
+      {start,
+       R"("start": [{"range": ["-pi/4", "pi/4"], "samples": 1000000}])",
+       {"the grid has", "combinations, more than the 1000000 accepted"}},
+      {R"("sample_rate_hz": 20)",
+       R"("sample_rate_hz": 1e7)",
+       {"sample_rate_hz = ", "more than 1000000 samples per trajectory"}},
+      {count,
+       R"("inside": {"count": -1, "seed": 101})",
+       {"evaluation.inside.count = -1", "must be an integer in [0, 1000000]"}},
+      {count,
+       R"("inside": {"count": 20, "seed": -5})",
+       {"evaluation.inside.seed = -5", "must be an integer in [0, 4294967295]"}},
+      {count, R"("inside": {"count": 20, "seed": 1.5})", {"evaluation.inside.seed = 1.5"}},
+      {index, R"({"type": "abs_goal_greater", "index": 1})", {".index = 1", "in [0, 0]"}},
+      {index, R"({"type": "abs_goal_greater", "index": 0.5})", {".index = 0.5"}},
+      {error,
+       R"("oracle": {"degree": "five"}, )" + error,
+       {"oracle.degree = \"five\"", "must be an integer"}},
+      {error, R"("oracle": {"knot_grading": 2}, )" + error, {"knot_grading must be in [0, 1)"}},
+      // Duplicate keys: the parser would keep one value silently.
+      {error,
+       R"("sample_rate_hz": 50, )" + error,
+       {"key 'sample_rate_hz' appears twice in the top-level object"}},
+      {count,
+       R"("inside": {"count": 20, "seed": 101, "count": 3})",
+       {"key 'count' appears twice in /evaluation/inside"}},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.to);
+    std::vector<std::string> fragments = c.fragments;
+    fragments.push_back("domain.json");
+    ExpectDatasetError([&] { ParseDatasetConfig(Replace(good, c.from, c.to), "domain.json"); },
+                       fragments);
+  }
+}
+
 TEST(DatasetConfig, ReadsExpressionsOfPiAndDefaults) {
   const DatasetConfig c = ParseDatasetConfig(PendulumConfigText(), "pendulum-test.json");
   EXPECT_EQ(c.system, "pendulum");
