@@ -103,6 +103,7 @@ GpTrainReport TrainGp(GpRegressor* gp, TargetKind kind, const ResidualDataset& t
     gp->output = Normalizer::Fit(target, kind == TargetKind::kResidual);
   }
   gp->robot = train.robot;
+  gp->robot_files = train.robot_files;
   gp->data_hash = train.hash;
   Eigen::MatrixXd z;
   if (!options.warm_start) {
@@ -123,6 +124,7 @@ GpTrainReport TrainGp(GpRegressor* gp, TargetKind kind, const ResidualDataset& t
   std::vector<Svgp> previous = std::move(gp->joints);
   gp->joints.assign(n, Svgp());
   for (int i = 0; i < n; ++i) {
+    if (options.progress && i > 0) options.progress(i, n);
     const Eigen::VectorXd y = (target.col(i).array() - gp->output.shift(i)) / gp->output.scale(i);
     if (options.warm_start) {
       GpHyperparameters h = previous[i].hyperparameters();
@@ -157,6 +159,7 @@ GpTrainReport TrainGp(GpRegressor* gp, TargetKind kind, const ResidualDataset& t
     best.time_s = time_s;
     report.joints.push_back(best);
   }
+  if (options.progress) options.progress(n, n);
   auto rmse = [&](const ResidualDataset& data) {
     if (data.size() == 0) return 0.0;
     const Eigen::MatrixXd& t = kind == TargetKind::kResidual ? data.residual : data.q;
@@ -196,6 +199,7 @@ void SaveGp(const GpRegressor& gp, const std::string& path) {
   m["kind"] = "svgp";
   m["target"] = TargetKindName(gp.kind);
   m["robot"] = gp.robot;
+  if (gp.robot_files.known()) m["robot_files"] = model_file::FromRobotFiles(gp.robot_files);
   m["nv"] = gp.nv();
   m["data_hash"] = gp.data_hash;
   m["input_normalizer"] = FromNormalizer(gp.input);
@@ -223,6 +227,7 @@ GpRegressor LoadGp(const std::string& path) {
     GpRegressor gp;
     gp.kind = ToTargetKind(m.at("target"));
     gp.robot = m.at("robot");
+    gp.robot_files = model_file::ToRobotFiles(m);
     gp.data_hash = m.at("data_hash");
     const int nv = ToNv(m.at("nv"));
     const int d = 2 * nv + 2;
@@ -240,8 +245,14 @@ GpRegressor LoadGp(const std::string& path) {
       s.hyperparameters.log_noise_variance = j.at("log_noise_variance");
       s.hyperparameters.boundary_scaling = j.at("boundary_scaling");
       s.bound = j.at("bound");
-      const int mi = static_cast<int>(j.at("inducing").size());
-      if (mi < 1) throw ModelFileError("no inducing point");
+      const Json& inducing = j.at("inducing");
+      if (!inducing.is_array() || inducing.empty()) throw ModelFileError("no inducing point");
+      if (inducing.size() > static_cast<size_t>(kMaxInducing)) {
+        throw ModelFileError("joint " + std::to_string(i + 1) + " has " +
+                             std::to_string(inducing.size()) + " inducing points, at most " +
+                             std::to_string(kMaxInducing) + " are accepted");
+      }
+      const int mi = static_cast<int>(inducing.size());
       s.inducing = ToMatrix(j.at("inducing"), mi, d, "inducing");
       s.alpha = ToVector(j.at("alpha"), mi, "alpha");
       s.kmm = ToMatrix(j.at("kmm"), mi, mi, "kmm");

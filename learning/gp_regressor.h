@@ -5,6 +5,7 @@
 // vanish at xi = 0 and 1; the naive one uses the plain RBF kernel on q with a mean offset.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,7 @@ namespace ecotraj::learning {
 struct GpRegressor {
   TargetKind kind = TargetKind::kResidual;
   std::string robot, data_hash;
+  RobotFileHashes robot_files;  ///< of the training data's robot
   Normalizer input, output;
   std::vector<Svgp> joints;
 
@@ -40,6 +42,8 @@ struct GpTrainOptions {
   /// initial bound so poor, ~ -1e3 N, that L-BFGS's first steps can leave the good basin).
   /// Ignored on a warm start. Not empty.
   std::vector<double> initial_noise_variances = {1e-1, 1e-2};
+  /// When set, called with (joints fitted, joints) after each joint's fit (progress reports).
+  std::function<void(int done, int total)> progress;
   /// Refit an already trained `gp` on (typically enlarged) data instead of starting afresh: its
   /// kind, input and output normalisers and inducing inputs are kept, the hyperparameter fit
   /// starts from its current hyperparameters (a few iterations usually suffice), and q(u) is

@@ -6,6 +6,7 @@
 
 #include "ecotraj/dynamics/base/atomic_file.h"
 #include "ecotraj/dynamics/base/hash.h"
+#include "ecotraj/dynamics/base/json_keys.h"
 
 namespace ecotraj::learning::model_file {
 
@@ -29,6 +30,10 @@ Json Read(const std::string& path, const std::string& kind) {
     file = Json::parse(buffer.str());
   } catch (const Json::parse_error& e) {
     throw ModelFileError(where + " is not valid JSON (truncated?): " + e.what());
+  }
+  // The parser keeps one of two values of a key silently.
+  if (const std::string dup = FindDuplicateJsonKey(buffer.str()); !dup.empty()) {
+    throw ModelFileError(where + ": " + dup);
   }
   return NamingFile(where, [&] {
     if (file.value("format", "") != "ecotraj-model") {
@@ -77,6 +82,13 @@ Eigen::MatrixXd ToMatrix(const Json& j, int rows, int cols, const std::string& w
   if (!j.is_array() || static_cast<int>(j.size()) != rows) {
     throw ModelFileError(what + " must have " + std::to_string(rows) + " rows");
   }
+  // Every row's length first, so the matrix allocated is no larger than the file's numbers.
+  for (int r = 0; r < rows; ++r) {
+    if (!j[r].is_array() || static_cast<int>(j[r].size()) != cols) {
+      throw ModelFileError(what + " row " + std::to_string(r) + " must have " +
+                           std::to_string(cols) + " numbers");
+    }
+  }
   Eigen::MatrixXd m(rows, cols);
   for (int r = 0; r < rows; ++r) m.row(r) = ToVector(j[r], cols, what).transpose();
   return m;
@@ -90,11 +102,31 @@ TargetKind ToTargetKind(const Json& j) {
   return target == "residual" ? TargetKind::kResidual : TargetKind::kNaive;
 }
 
-int ToNv(const Json& j) {
-  const int nv = j;
-  if (nv < 1) throw ModelFileError("nv must be >= 1");
-  return nv;
+int ToBoundedInt(const Json& j, int lo, int hi, const std::string& what) {
+  const auto fail = [&] {
+    throw ModelFileError(what + " = " + j.dump() + " must be an integer in [" + std::to_string(lo) +
+                         ", " + std::to_string(hi) + "]");
+  };
+  if (!j.is_number()) fail();
+  const double x = j.get<double>();
+  if (!(x >= lo && x <= hi) || x != std::floor(x)) fail();
+  return static_cast<int>(x);
 }
+
+Json FromRobotFiles(const RobotFileHashes& files) {
+  return {{"urdf_hash", files.urdf_hash}, {"actuators_hash", files.actuators_hash}};
+}
+
+RobotFileHashes ToRobotFiles(const Json& model) {
+  RobotFileHashes files;
+  if (!model.contains("robot_files")) return files;
+  const Json& f = model.at("robot_files");
+  files.urdf_hash = f.at("urdf_hash").get<std::string>();
+  files.actuators_hash = f.at("actuators_hash").get<std::string>();
+  return files;
+}
+
+int ToNv(const Json& j) { return ToBoundedInt(j, 1, kMaxModelJoints, "nv"); }
 
 Json FromNormalizer(const Normalizer& n) {
   return {{"shift", FromVector(n.shift)}, {"scale", FromVector(n.scale)}};

@@ -2,8 +2,10 @@
 //   {"format": "ecotraj-model", "version": 1, "checksum": H, "model": {...}}
 // with H the FNV-1a hash of the compact dump of "model". Reading validates the envelope, the
 // checksum and the model's "kind", so a truncated or edited file is refused with a message
-// naming the file; the kind-specific loader then validates the payload's fields, with the
-// readers below for the fields every kind has (target, nv, normalisers) inside NamingFile.
+// naming the file, as is a key that appears twice in one object; the kind-specific loader then
+// validates the payload's fields, with the readers below for the fields every kind has (target,
+// nv, normalisers) inside NamingFile. Every size a file declares is bounded (model_file_error.h)
+// and checked before anything is allocated from it.
 #pragma once
 
 #include <Eigen/Core>
@@ -12,9 +14,11 @@
 #include <string>
 
 #include "ecotraj/learning/model_file_error.h"
+#include "ecotraj/learning/residual_dataset.h"
 #include "ecotraj/learning/residual_network.h"
 
 namespace ecotraj::learning {
+
 namespace model_file {
 
 using Json = nlohmann::ordered_json;
@@ -51,9 +55,17 @@ Json FromMatrix(const Eigen::MatrixXd& m);  ///< rows
 Eigen::VectorXd ToVector(const Json& j, int size, const std::string& what);
 Eigen::MatrixXd ToMatrix(const Json& j, int rows, int cols, const std::string& what);
 
+/// An integer in [lo, hi] (an integral JSON number), checked before any conversion; otherwise
+/// ModelFileError("WHAT = V must be an integer in [lo, hi]").
+int ToBoundedInt(const Json& j, int lo, int hi, const std::string& what);
+
+/// The optional "robot_files": {"urdf_hash", "actuators_hash"} of a payload (empty when absent).
+Json FromRobotFiles(const RobotFileHashes& files);
+RobotFileHashes ToRobotFiles(const Json& model);
+
 /// "residual" or "naive" (TargetKindName).
 TargetKind ToTargetKind(const Json& j);
-/// The number of joints, >= 1.
+/// The number of joints, in [1, kMaxModelJoints].
 int ToNv(const Json& j);
 /// {"shift": [...], "scale": [...]}, each of `size` finite numbers; `what` names it in messages
 /// ("input" gives "input shift", "input scale").

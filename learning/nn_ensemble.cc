@@ -27,6 +27,7 @@ Json Payload(const NnEnsemble& e) {
   j["kind"] = "nn-ensemble";
   j["target"] = TargetKindName(first.kind());
   j["robot"] = e.robot;
+  if (e.robot_files.known()) j["robot_files"] = model_file::FromRobotFiles(e.robot_files);
   j["nv"] = first.nv();
   std::vector<int> hidden(first.mlp().sizes().begin() + 1, first.mlp().sizes().end() - 1);
   j["hidden"] = hidden;
@@ -67,19 +68,27 @@ void NnEnsemble::Predict(double xi, const Eigen::VectorXd& q0, const Eigen::Vect
 EnsembleTrainReport TrainEnsemble(NnEnsemble* ensemble, TargetKind kind,
                                   const std::vector<int>& hidden, int members,
                                   const ResidualDataset& train, const ResidualDataset& test,
-                                  const NnTrainOptions& options, int threads) {
+                                  const NnTrainOptions& options, int threads,
+                                  const std::function<void(int done, int total)>& progress) {
   if (members < 1 || threads < 1) throw InvalidArgument("TrainEnsemble: members, threads >= 1");
   const auto start = std::chrono::steady_clock::now();
   ensemble->robot = train.robot;
+  ensemble->robot_files = train.robot_files;
   ensemble->data_hash = train.hash;
   ensemble->training = options;
   ensemble->members.assign(members, ResidualNetwork(kind, train.nv, hidden));
   EnsembleTrainReport report;
   report.members.resize(members);
+  std::mutex progress_mutex;
+  int trained = 0;
   ParallelFor(members, threads, [&](int k) {
     NnTrainOptions o = options;
     o.seed = options.seed + k;
     report.members[k] = TrainNetwork(&ensemble->members[k], train, test, o);
+    if (progress) {
+      const std::lock_guard<std::mutex> lock(progress_mutex);
+      progress(++trained, members);
+    }
   });
   auto rmse = [&](const ResidualDataset& d) {
     if (d.size() == 0) return 0.0;
@@ -105,12 +114,40 @@ NnEnsemble LoadEnsemble(const std::string& path) {
   return model_file::NamingFile(model_file::Where(path), [&] {
     const TargetKind kind = ToTargetKind(m.at("target"));
     const int nv = ToNv(m.at("nv"));
-    const std::vector<int> hidden = m.at("hidden").get<std::vector<int>>();
-    for (int h : hidden) {
-      if (h < 1) throw ModelFileError("hidden layer sizes must be >= 1");
+    // Every size is bounded, and the members' parameter counts checked against the
+    // architecture, before a network is allocated.
+    const Json& hidden_json = m.at("hidden");
+    if (!hidden_json.is_array() || hidden_json.size() > static_cast<size_t>(kMaxHiddenLayers)) {
+      throw ModelFileError("hidden must be an array of at most " +
+                           std::to_string(kMaxHiddenLayers) + " layer sizes");
+    }
+    std::vector<int> hidden;
+    for (const Json& h : hidden_json) {
+      hidden.push_back(model_file::ToBoundedInt(h, 1, kMaxHiddenUnits, "hidden layer size"));
+    }
+    const Json& members = m.at("members");
+    if (!members.is_array() || members.empty()) throw ModelFileError("no member");
+    if (members.size() > static_cast<size_t>(kMaxMembers)) {
+      throw ModelFileError("members has " + std::to_string(members.size()) + " entries, at most " +
+                           std::to_string(kMaxMembers) + " are accepted");
+    }
+    long long parameters = 0;
+    int inputs = 2 * nv + 2;
+    hidden.push_back(nv);
+    for (int outputs : hidden) {
+      parameters += (inputs + 1LL) * outputs;
+      inputs = outputs;
+    }
+    hidden.pop_back();
+    for (size_t k = 0; k < members.size(); ++k) {
+      if (!members[k].is_array() || static_cast<long long>(members[k].size()) != parameters) {
+        throw ModelFileError("member " + std::to_string(k) + " parameters must have " +
+                             std::to_string(parameters) + " numbers (the architecture's)");
+      }
     }
     NnEnsemble e;
     e.robot = m.at("robot");
+    e.robot_files = model_file::ToRobotFiles(m);
     e.data_hash = m.at("data_hash");
     e.training.weight_decay = m.at("training").at("weight_decay");
     e.training.max_iterations = m.at("training").at("max_iterations");
@@ -130,8 +167,6 @@ NnEnsemble LoadEnsemble(const std::string& path) {
     if ((proto.input.scale.array() <= 0).any() || (proto.output.scale.array() <= 0).any()) {
       throw ModelFileError("normaliser scales must be > 0");
     }
-    const Json& members = m.at("members");
-    if (!members.is_array() || members.empty()) throw ModelFileError("no member");
     for (size_t k = 0; k < members.size(); ++k) {
       ResidualNetwork net = proto;
       net.parameters = ToVector(members[k], proto.mlp().num_parameters(),

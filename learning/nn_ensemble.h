@@ -11,6 +11,7 @@
 // naming the problem.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,7 @@ namespace ecotraj::learning {
 
 struct NnEnsemble {
   std::string robot;
+  RobotFileHashes robot_files;  ///< of the training data's robot
   std::string data_hash;
   NnTrainOptions training;
   std::vector<ResidualNetwork> members;
@@ -40,11 +42,13 @@ struct EnsembleTrainReport {
 
 /// Trains `members` networks (seeds options.seed + k, which also draw each member's subsample of
 /// the training rows when options.max_samples_per_trajectory > 0) in parallel on `threads`
-/// threads. The result does not depend on `threads`.
+/// threads. The result does not depend on `threads`. `progress`, when set, is called with
+/// (members trained, members) as each member finishes (one call at a time).
 EnsembleTrainReport TrainEnsemble(NnEnsemble* ensemble, TargetKind kind,
                                   const std::vector<int>& hidden, int members,
                                   const ResidualDataset& train, const ResidualDataset& test,
-                                  const NnTrainOptions& options, int threads);
+                                  const NnTrainOptions& options, int threads,
+                                  const std::function<void(int done, int total)>& progress = {});
 
 /// Writes atomically; throws std::runtime_error on failure.
 void SaveEnsemble(const NnEnsemble& ensemble, const std::string& path);

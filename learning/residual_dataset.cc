@@ -16,6 +16,7 @@ ResidualDataset ResidualDataset::Subset(const std::vector<int>& rows) const {
   out.nv = nv;
   out.system = system;
   out.robot = robot;
+  out.robot_files = robot_files;
   out.hash = hash;
   out.inputs.resize(rows.size(), inputs.cols());
   out.residual.resize(rows.size(), residual.cols());
@@ -38,6 +39,7 @@ ResidualDataset LoadResidualDataset(const std::string& dir) {
     ResidualDataset data = ToResidualDataset(file.rows);
     data.system = meta.system;
     data.robot = meta.robot;
+    data.robot_files = {meta.identity.urdf_hash, meta.identity.actuators_hash};
     data.hash = file.hash;
     return data;
   } catch (const ocp::DatasetError& e) {

@@ -20,9 +20,18 @@ class LearningDataError : public Error {
   using Error::Error;
 };
 
+/// The robot files a dataset was generated from, as its meta.json records them (the URDF's and
+/// the actuator file's HashBytes, ocp/dataset/identity.h). Both empty when unknown (a robot
+/// loaded from strings, or a model file written before they were recorded).
+struct RobotFileHashes {
+  std::string urdf_hash, actuators_hash;
+  bool known() const { return !urdf_hash.empty() || !actuators_hash.empty(); }
+};
+
 struct ResidualDataset {
   int nv = 0;                   ///< joints
   std::string system, robot;    ///< from meta.json
+  RobotFileHashes robot_files;  ///< from meta.json's identity
   std::string hash;             ///< FNV-1a hash of samples.csv (identifies the data)
   Eigen::MatrixXd inputs;       ///< N x (2n + 2): xi, q0, qf, tf
   Eigen::MatrixXd residual;     ///< N x n

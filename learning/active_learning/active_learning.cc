@@ -173,6 +173,7 @@ ActiveLearningReport ActiveLearnImpl(const dynamics::Robot& robot,
         to->nv = share.nv;
         to->system = share.system;
         to->robot = share.robot;
+        to->robot_files = share.robot_files;
       }
       Append(to, share);
       to->hash = HashBytes(to->hash + "\n" + RowsText(share));
@@ -258,6 +259,7 @@ ResidualDataset SamplesOf(const ocp::Task& task, const ocp::Trajectory& optimum,
   ResidualDataset d = ToResidualDataset(rows);
   d.system = like.system;
   d.robot = like.robot;
+  d.robot_files = like.robot_files;
   d.hash = HashBytes(ocp::HashText(rows));
   return d;
 }

@@ -3,8 +3,10 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 
+#include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/learning/gp_regressor.h"
 #include "ecotraj/learning/nn_ensemble.h"
 #include "ecotraj/learning/planner/planner.h"
@@ -16,11 +18,23 @@ struct AnyModel {
   std::shared_ptr<NnEnsemble> ensemble;
   std::shared_ptr<GpRegressor> gp;
   const std::string& robot() const { return ensemble ? ensemble->robot : gp->robot; }
+  /// The robot files of the training data (empty when the file does not record them).
+  const RobotFileHashes& robot_files() const {
+    return ensemble ? ensemble->robot_files : gp->robot_files;
+  }
   TargetKind target() const;
 };
 
 /// Throws ModelFileError naming the file and the problem.
 AnyModel LoadAnyModel(const std::string& path);
+
+/// Whether `robot` is the robot the model was trained for: its URDF and actuator files have the
+/// hashes the model file records (those of the training dataset's identity,
+/// ocp/dataset/identity.h), so e.g. the same joints with other masses do not match. Unknown
+/// (std::nullopt) when the model records no robot files or the robot was not loaded from files;
+/// otherwise `why` (if not null) gets which file differs when they do not match.
+std::optional<bool> RobotMatchesModel(const AnyModel& model, const dynamics::Robot& robot,
+                                      std::string* why = nullptr);
 
 /// The planner for whichever regressor `regressor` holds (Planner's constructors: `model` must
 /// outlive it; throws InvalidArgument as they do, and for an empty AnyModel).
