@@ -3,9 +3,11 @@
 #include <cmath>
 #include <iomanip>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <ostream>
 
 #include "ecotraj/dynamics/base/atomic_file.h"
+#include "ecotraj/dynamics/base/format.h"
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/experiments/cli/commands.h"
 #include "ecotraj/experiments/cli/parse.h"
@@ -17,6 +19,10 @@
 
 namespace ecotraj::cli {
 namespace {
+
+// Largest --refine budgets: iterations (the oracle's default budget is 500) and solver time.
+constexpr double kMaxRefineIterations = 100000;
+constexpr double kMaxRefineSeconds = 3600;
 
 // "--refine" budgets: "20it" (iterations), "5ms" or "0.01s" (solver time).
 learning::RefineOptions ParseBudget(const std::string& text) {
@@ -35,10 +41,18 @@ learning::RefineOptions ParseBudget(const std::string& text) {
   if (!(value > 0.0) || !std::isfinite(value)) fail();
   if (unit == "it") {
     if (value != std::floor(value)) fail();
+    if (value > kMaxRefineIterations) {
+      throw InputError("--refine '" + text + "': at most " + FormatExact(kMaxRefineIterations) +
+                       " iterations (it) are accepted");
+    }
     r.oracle.max_iterations = static_cast<int>(value);
   } else if (unit == "ms" || unit == "s") {
     r.oracle.max_iterations = 1000;
     r.oracle.max_solver_time_s = unit == "ms" ? value * 1e-3 : value;
+    if (r.oracle.max_solver_time_s > kMaxRefineSeconds) {
+      throw InputError("--refine '" + text + "': at most " + FormatExact(kMaxRefineSeconds) +
+                       " s of solver time are accepted");
+    }
   } else {
     fail();
   }
@@ -78,12 +92,25 @@ class PlanCommand : public Command {
   int Run(std::ostream& out, std::ostream& err) const override {
     const learning::AnyModel model = learning::LoadAnyModel(model_);
     const dynamics::Robot robot = robot_.Load(model.robot());
-    if (!(rate_hz_ > 0.0) || !std::isfinite(rate_hz_)) throw InputError("--rate must be > 0");
     const ocp::Task task = task_.Parse();
+    const bool tf_valid = std::isfinite(task.tf) && task.tf > 0.0;
+    // The output's samples (tf * rate + 1) are bounded as solve's --out rows, before planning;
+    // an invalid tf is the planner's to refuse.
+    CsvRows(tf_valid ? task.tf : 0.0, rate_hz_, "--rate");
     learning::PlannerOptions options = options_;
     options.output_rate_hz = rate_hz_;
-    options.max_duration_s = std::isfinite(task.tf) && task.tf > 0.0 ? std::max(task.tf, 1.0) : 1.0;
+    options.max_duration_s = tf_valid ? task.tf : 1.0;
     const learning::Planner planner = learning::MakePlanner(robot.model, model, options);
+    // A robot of another name or joint count was refused by MakePlanner; one with the same name
+    // and joints but other files than the training data's (e.g. other masses) is planned for,
+    // with a warning; --json says so.
+    std::string differs;
+    const std::optional<bool> matches = learning::RobotMatchesModel(model, robot, &differs);
+    if (matches == false) {
+      err << "warning: the robot " << robot.name
+          << " is not the one the model was trained for: " << differs
+          << "; the plan may be far from optimal\n";
+    }
     learning::PlannerWorkspace ws(planner);
     const learning::PlanStatus status = planner.Plan(task, &ws);
     if (status == learning::PlanStatus::kInvalidTask) {
@@ -127,6 +154,8 @@ class PlanCommand : public Command {
       nlohmann::ordered_json j;
       j["robot"] = robot.name;
       j["model"] = model.kind;
+      // null when unknown (the model file records no robot files, or a robot without files).
+      j["robot_matches_model"] = matches ? nlohmann::ordered_json(*matches) : nullptr;
       j["target"] = learning::TargetKindName(model.target());
       j["energy_j"] = energy;
       j["prior_energy_j"] = prior;

@@ -187,6 +187,15 @@ TEST_F(CliPlan, BadInputIsRefusedWithAMessage) {
           {{"--q0", "0.1", "--qf", "0.6", "--tf", "1", "--robot", "scara"},
            "trained for the pendulum"},
           {{"--q0", "0.1", "--qf", "0.6", "--tf", "1", "--refine", "fast"}, "--refine 'fast'"},
+          {{"--q0", "0.1", "--qf", "0.6", "--tf", "1", "--refine=99999999999it"},
+           "--refine '99999999999it': at most 100000 iterations (it) are accepted"},
+          {{"--q0", "0.1", "--qf", "0.6", "--tf", "1", "--refine", "5000s"},
+           "--refine '5000s': at most 3600 s of solver time"},
+          // The output's samples are bounded as solve's --out rows, before planning.
+          {{"--q0", "0.1", "--qf", "0.6", "--tf", "2", "--rate", "1e6"},
+           "--rate = 1000000 Hz over 2 s gives more than 1000000 rows"},
+          {{"--q0", "0.1", "--qf", "0.6", "--tf", "1", "--rate", "0"},
+           "--rate must be a finite rate > 0"},
       });
   // A truncated model file.
   const std::string text = test::ReadBytes(nn);
@@ -194,6 +203,42 @@ TEST_F(CliPlan, BadInputIsRefusedWithAMessage) {
   test::WriteBytes(cut, text.substr(0, text.size() / 2));
   EXPECT_TRUE(testing::Refused(
       RunCli({"plan", "--model", cut, "--q0", "0", "--qf", "0.5", "--tf", "1"}), 1, "cut.json"));
+}
+
+// The model records its training data's robot files: the same pendulum with 10x masses is
+// planned for with a warning, and --json says the robot does not match.
+TEST_F(CliPlan, ARobotOtherThanTheModelsIsPlannedForWithAWarning) {
+  const std::string nn = (*dir_ / "nn.json").string();
+  const std::vector<std::string> task = {"--q0=-0.5", "--qf", "0.6", "--tf", "1.2", "--json"};
+  std::vector<std::string> args = {"plan", "--model", nn};
+  args.insert(args.end(), task.begin(), task.end());
+  const Result same = RunCli(args);
+  ASSERT_EQ(same.code, 0) << same.err;
+  EXPECT_EQ(same.err, "");
+  EXPECT_EQ(test::ParseJson(same.out)["robot_matches_model"], true);
+
+  const dynamics::Robot pendulum = dynamics::LoadRobot("pendulum");
+  std::string urdf = test::ReadBytes(pendulum.urdf_path);
+  const size_t at = urdf.find("<mass value=\"");
+  ASSERT_NE(at, std::string::npos);
+  size_t used = 0;
+  const double mass = std::stod(urdf.substr(at + 13), &used);
+  urdf.replace(at + 13, used, std::to_string(10 * mass));
+  const std::filesystem::path heavy = *dir_ / "heavy";
+  std::filesystem::create_directories(heavy);
+  test::WriteBytes(heavy / "pendulum.urdf", urdf);
+  test::WriteBytes(heavy / "pendulum.actuators.json", test::ReadBytes(pendulum.actuator_path));
+  args.insert(args.end(), {"--robot", (heavy / "pendulum.urdf").string()});
+  const Result other = RunCli(args);
+  ASSERT_EQ(other.code, 0) << other.err;
+  EXPECT_NE(other.err.find("warning: the robot pendulum is not the one the model was trained "
+                           "for: its URDF '" +
+                           (heavy / "pendulum.urdf").string() + "' differs"),
+            std::string::npos)
+      << other.err;
+  const nlohmann::json j = test::ParseJson(other.out);
+  EXPECT_EQ(j["robot_matches_model"], false);
+  EXPECT_EQ(j["robot"], "pendulum");
 }
 
 }  // namespace
