@@ -12,6 +12,7 @@ target_link_libraries(ecotraj_report PRIVATE ecotraj::base ecotraj::warnings)
 # The paper-reproduction chain behind `ecotraj reproduce`.
 add_library(ecotraj_reproduce STATIC
   reproduce/reproduce.cc
+  reproduce/progress.cc
   reproduce/context.cc
   reproduce/planning.cc
   reproduce/dataset_stage.cc

@@ -1,6 +1,4 @@
 // ecotraj dataset: residual datasets from a grid config (ocp/dataset/), with the evaluation sets.
-#include <unistd.h>
-
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
@@ -14,6 +12,7 @@
 #include "ecotraj/experiments/cli/commands.h"
 #include "ecotraj/experiments/cli/parse.h"
 #include "ecotraj/experiments/common/arguments.h"
+#include "ecotraj/experiments/reproduce/progress.h"
 #include "ecotraj/ocp/dataset/config.h"
 #include "ecotraj/ocp/dataset/evaluation_set.h"
 #include "ecotraj/ocp/dataset/generate.h"
@@ -22,42 +21,6 @@
 
 namespace ecotraj::cli {
 namespace {
-
-// A progress bar with ETA on a terminal, a plain line every 10% otherwise.
-class Progress {
- public:
-  Progress(std::ostream& err, std::string label)
-      : err_(err),
-        label_(std::move(label)),
-        tty_(::isatty(2)),
-        start_(std::chrono::steady_clock::now()) {}
-  void operator()(int done, int total) {
-    const double elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    const double eta = done > 0 ? elapsed * (total - done) / done : 0.0;
-    if (tty_) {
-      const int width = 30, filled = total > 0 ? width * done / total : width;
-      err_ << "\r" << label_ << " [" << std::string(filled, '#') << std::string(width - filled, '.')
-           << "] " << done << "/" << total << "  ETA " << std::fixed << std::setprecision(0) << eta
-           << " s   " << std::flush;
-      if (done == total) err_ << "\n";
-    } else {
-      const int decile = total > 0 ? 10 * done / total : 10;
-      if (decile > last_decile_ || done == total) {
-        last_decile_ = decile;
-        err_ << label_ << ": " << done << "/" << total << " trajectories, " << std::fixed
-             << std::setprecision(1) << elapsed << " s elapsed, ETA " << eta << " s\n";
-      }
-    }
-  }
-
- private:
-  std::ostream& err_;
-  std::string label_;
-  bool tty_;
-  std::chrono::steady_clock::time_point start_;
-  int last_decile_ = 0;
-};
 
 class DatasetCommand : public Command {
  public:
@@ -100,6 +63,8 @@ class DatasetCommand : public Command {
       }
       sets.push_back(s);
     }
+    if (sets.empty())
+      throw InputError("--sets is empty (give one or more of grid, inside, outside)");
     int exit_code = 0;
     for (const std::string& set : sets) {
       const std::string dir = set == "grid" ? out_ : (std::filesystem::path(out_) / set).string();
@@ -118,7 +83,7 @@ class DatasetCommand : public Command {
         }
         ocp::MergeShards(shards, dir);
       }
-      Progress progress(err, config.system + " " + set);
+      experiments::Progress progress(err, config.system + " " + set, "trajectories");
       options.progress = [&progress](int done, int total) { progress(done, total); };
       const ocp::DatasetSummary s = ocp::GenerateDataset(config, robot, tasks, dir, options);
       out << config.system << " " << set << ": " << s.trajectories << " trajectories, " << s.samples

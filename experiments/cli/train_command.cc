@@ -11,18 +11,19 @@
 #include "ecotraj/experiments/cli/commands.h"
 #include "ecotraj/experiments/cli/parse.h"
 #include "ecotraj/experiments/common/paper_settings.h"
+#include "ecotraj/experiments/reproduce/progress.h"
 #include "ecotraj/learning/gp_regressor.h"
 #include "ecotraj/learning/nn_ensemble.h"
 
 namespace ecotraj::cli {
 namespace {
 
-// Sizes accepted on the command line (far beyond the paper's 10 x 100-100 networks and 100
-// inducing points; the memory of a model stays bounded).
-constexpr int kMaxMembers = 256;
-constexpr int kMaxHiddenLayers = 16;
-constexpr int kMaxHiddenUnits = 4096;
-constexpr int kMaxInducing = 5000;
+// Sizes accepted on the command line: those a model file may declare (model_file_error.h; far
+// beyond the paper's 10 x 100-100 networks and 100 inducing points).
+using learning::kMaxHiddenLayers;
+using learning::kMaxHiddenUnits;
+using learning::kMaxInducing;
+using learning::kMaxMembers;
 
 // A fit whose error is not finite (e.g. data with huge values) is refused before anything is
 // written.
@@ -73,7 +74,7 @@ class TrainCommand : public Command {
                      "write the loss curves as CSV (member,iteration,train_loss,test_loss)");
   }
 
-  int Run(std::ostream& out, std::ostream&) const override {
+  int Run(std::ostream& out, std::ostream& err) const override {
     if (model_ != "nn" && model_ != "naive-nn" && model_ != "gp" && model_ != "naive-gp") {
       throw InputError("--model '" + model_ + "' is not one of nn, naive-nn, gp, naive-gp");
     }
@@ -158,6 +159,8 @@ class TrainCommand : public Command {
       learning::GpRegressor regressor;
       learning::GpTrainOptions gp_options = gp_options_;
       gp_options.seed = options.seed;
+      experiments::Progress progress(err, data.system + " " + model_, "joints");
+      gp_options.progress = [&progress](int done, int total) { progress(done, total); };
       gp_options.max_iterations =
           std::min(given(max_iterations_opt_) ? max_iterations_ : 2000, 1000);
       const learning::GpTrainReport report =
@@ -182,8 +185,10 @@ class TrainCommand : public Command {
       return 0;
     }
     learning::NnEnsemble ensemble;
+    experiments::Progress progress(err, data.system + " " + model_, "members");
     const learning::EnsembleTrainReport report = learning::TrainEnsemble(
-        &ensemble, kind, d.hidden, d.members, train, test, options, threads_);
+        &ensemble, kind, d.hidden, d.members, train, test, options, threads_,
+        [&progress](int done, int total) { progress(done, total); });
     RefuseNonFinite(report.train_rmse, report.test_rmse);
     learning::SaveEnsemble(ensemble, out_);
     if (!curves_.empty()) {

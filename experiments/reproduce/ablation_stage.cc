@@ -3,6 +3,7 @@
 
 #include "ecotraj/experiments/reproduce/paper_results.h"
 #include "ecotraj/experiments/reproduce/planning.h"
+#include "ecotraj/experiments/reproduce/progress.h"
 #include "ecotraj/experiments/reproduce/stages.h"
 #include "ecotraj/experiments/reproduce/statistics.h"
 
@@ -18,6 +19,10 @@ void AblationStage(const Context& context) {
               context.system +
                   ": ablation, boundary violations (max of |q(0)-q0|, |q(tf)-qf|, "
                   "|v(0)|, |v(tf)|)");
+  Progress progress(context.log, "  " + context.system + " ablation", "plans");
+  const int total = 4 * static_cast<int>(context.grid_tasks.size() + context.inside_tasks.size() +
+                                         context.outside_tasks.size());
+  int done = 0;
   for (const ModelChoice& model : {kResidualNn, kNaiveNn, kResidualGp, kNaiveGp}) {
     const bool naive = model.target == learning::TargetKind::kNaive;
     const learning::Planner planner = PlannerOn(context, model);
@@ -30,6 +35,7 @@ void AblationStage(const Context& context) {
       for (const EvaluationTask& t : tasks) {
         if (planner.Plan(t.task, &ws) == learning::PlanStatus::kOk)
           errors.push_back(ws.result.boundary_error);
+        progress(++done, total);
       }
       const Cell paper = naive && set == "training"
                              ? Cell(PaperNaiveBoundaryError(model.regressor == Regressor::kGp))

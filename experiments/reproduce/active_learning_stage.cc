@@ -4,6 +4,7 @@
 
 #include "ecotraj/experiments/reproduce/paper_results.h"
 #include "ecotraj/experiments/reproduce/planning.h"
+#include "ecotraj/experiments/reproduce/progress.h"
 #include "ecotraj/experiments/reproduce/stages.h"
 #include "ecotraj/experiments/reproduce/statistics.h"
 #include "ecotraj/learning/active_learning/active_learning.h"
@@ -64,10 +65,18 @@ void ActiveLearningStage(const Context& context) {
         gp ? learning::Planner(model, g, al.planner) : learning::Planner(model, nn, al.planner);
     learning::PlannerWorkspace before_ws(before);
     std::vector<double> saving_before(pool.size());
+    const std::string name = gp ? "GP" : "NN";
+    Progress progress(context.log, "  " + context.system + " active learning " + name + ": pool",
+                      "tasks");
     for (size_t k = 0; k < pool.size(); ++k) {
       const PlanOutcome r = PlanOnce(before, &before_ws, pool[k]);
       saving_before[k] = 100 * Saving(outside[k].prior_energy_j, r.best_energy);
+      progress(static_cast<int>(k + 1), static_cast<int>(pool.size()));
     }
+    context.log << "  " << context.system << " active learning " << name << ": adding the "
+                << context.options.al_k << " most uncertain tasks (oracle) and "
+                << (gp ? "refitting" : "fine-tuning") << "...\n"
+                << std::flush;
     const learning::ActiveLearningReport report =
         gp ? learning::ActiveLearn(context.robot, pool, al, &g, &train, &test)
            : learning::ActiveLearn(context.robot, pool, al, &nn, &train, &test);

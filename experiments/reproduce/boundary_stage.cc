@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "ecotraj/experiments/reproduce/planning.h"
+#include "ecotraj/experiments/reproduce/progress.h"
 #include "ecotraj/experiments/reproduce/stages.h"
 #include "ecotraj/experiments/reproduce/statistics.h"
 
@@ -61,6 +62,9 @@ bool BoundaryStage(const Context& context) {
                "target"},
               context.system + ": boundary error over seeded random tasks");
   bool passed = true;
+  Progress progress(context.log, "  " + context.system + " boundary check", "plans");
+  const int total = 4 * 2 * count;
+  int done = 0;
   for (const ModelChoice& model : {kResidualNn, kResidualGp, kNaiveNn, kNaiveGp}) {
     const bool naive = model.target == learning::TargetKind::kNaive;
     const learning::Planner planner = PlannerOn(context, model);
@@ -70,6 +74,7 @@ bool BoundaryStage(const Context& context) {
       for (const ocp::Task& t : RandomTasks(context, outside, count, outside ? 77 : 76)) {
         if (planner.Plan(t, &ws) == learning::PlanStatus::kOk)
           errors.push_back(ws.result.boundary_error);
+        progress(++done, total);
       }
       const double worst = Max(errors);
       // The residual models keep the boundary conditions by construction.

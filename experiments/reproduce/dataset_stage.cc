@@ -5,6 +5,7 @@
 #include <string>
 
 #include "ecotraj/experiments/reproduce/paper_results.h"
+#include "ecotraj/experiments/reproduce/progress.h"
 #include "ecotraj/experiments/reproduce/stages.h"
 #include "ecotraj/experiments/reproduce/statistics.h"
 #include "ecotraj/ocp/dataset/evaluation_set.h"
@@ -32,14 +33,8 @@ bool DatasetStage(const Context& context) {
         set == "grid" ? ocp::ExpandGrid(config, context.robot)
                       : ocp::DrawEvaluationSet(config, context.robot,
                                                set == "inside" ? config.inside : config.outside);
-    int last = 0;
-    generate.progress = [&](int done, int total) {
-      if (done == total || done - last >= std::max(1, total / 10)) {
-        last = done;
-        context.log << "  " << context.system << " dataset " << set << ": " << done << "/" << total
-                    << "\n";
-      }
-    };
+    Progress progress(context.log, "  " + context.system + " dataset " + set, "trajectories");
+    generate.progress = [&progress](int done, int total) { progress(done, total); };
     const ocp::DatasetSummary summary =
         ocp::GenerateDataset(config, context.robot, tasks, context.DatasetDir(set), generate);
     if (summary.failed > 0) passed = false;

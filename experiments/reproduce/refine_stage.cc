@@ -3,6 +3,7 @@
 #include <vector>
 
 #include "ecotraj/experiments/reproduce/planning.h"
+#include "ecotraj/experiments/reproduce/progress.h"
 #include "ecotraj/experiments/reproduce/stages.h"
 #include "ecotraj/experiments/reproduce/statistics.h"
 #include "ecotraj/learning/planner/candidate_trajectory.h"
@@ -29,11 +30,16 @@ void RefineStage(const Context& context) {
   Series series{"NN + refine", {}, {}};
   const std::vector<EvaluationTask>& inside = context.inside_tasks;
   const size_t count = std::min<size_t>(inside.size(), context.options.quick ? 3 : 20);
-  for (int budget : {0, 1, 2, 3, 5, 10, 20}) {
+  const std::vector<int> budgets = {0, 1, 2, 3, 5, 10, 20};
+  Progress progress(context.log, "  " + context.system + " refine", "plans");
+  const int total = static_cast<int>(budgets.size() * count);
+  int done = 0;
+  for (int budget : budgets) {
     std::vector<double> model_saving, ocp_saving, times;
     int within = 0;
     for (size_t k = 0; k < count; ++k) {
       const EvaluationTask& t = inside[k];
+      progress(++done, total);
       if (nn.Plan(t.task, &ws) != learning::PlanStatus::kOk) continue;
       double energy = ocp::EvaluateEnergy(context.robot.model, *learning::CandidateTrajectory(
                                                                    nn, &ws, ws.result.returned))

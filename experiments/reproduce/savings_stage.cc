@@ -10,6 +10,7 @@
 #include "ecotraj/dynamics/base/atomic_file.h"
 #include "ecotraj/experiments/reproduce/paper_results.h"
 #include "ecotraj/experiments/reproduce/planning.h"
+#include "ecotraj/experiments/reproduce/progress.h"
 #include "ecotraj/experiments/reproduce/stages.h"
 #include "ecotraj/experiments/reproduce/statistics.h"
 
@@ -51,6 +52,9 @@ bool SavingsStage(const Context& context) {
   bars.y_label = "saving (%)";
   bars.groups = {"OCP", "NN", "muNN", "GP", "muGP"};
   bool passed = true;
+  Progress progress(context.log, "  " + system + " savings", "tasks");
+  const int total = static_cast<int>(context.inside_tasks.size() + context.outside_tasks.size());
+  int done = 0;
   for (const std::string set : {"inside", "outside"}) {
     const std::vector<EvaluationTask>& tasks =
         set == "inside" ? context.inside_tasks : context.outside_tasks;
@@ -60,6 +64,7 @@ bool SavingsStage(const Context& context) {
     for (size_t k = 0; k < tasks.size(); ++k) {
       const EvaluationTask& t = tasks[k];
       const PlanOutcome a = PlanOnce(nn, &nn_ws, t.task), b = PlanOnce(gp, &gp_ws, t.task);
+      progress(++done, total);
       if (!a.ok || !b.ok) {
         context.log << "  warning: planning failed on " << set << " task " << k << "\n";
         passed = false;

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "ecotraj/experiments/reproduce/planning.h"
+#include "ecotraj/experiments/reproduce/progress.h"
 #include "ecotraj/experiments/reproduce/stages.h"
 #include "ecotraj/experiments/reproduce/statistics.h"
 #include "ecotraj/learning/planner/candidate_trajectory.h"
@@ -55,6 +56,14 @@ void TimingStage(const Context& context) {
   const ocp::MinEnergyOracle oracle(context.robot, oracle_options);
   std::vector<double> oracle_t, limit;
   std::vector<ocp::Task> tasks;
+  // Oracle solves, then 2 models x 3 variants x 3 repetitions, and the shipped variants' output
+  // errors, over every task.
+  const int all = static_cast<int>(context.inside_tasks.size() + context.outside_tasks.size());
+  const int total = static_cast<int>(std::min<size_t>(10, context.inside_tasks.size()) +
+                                     std::min<size_t>(10, context.outside_tasks.size())) +
+                    2 * (3 * 3 + 1) * all;
+  Progress progress(context.log, "  " + system + " timing", "plans and solves");
+  int done = 0;
   for (const auto* set : {&context.inside_tasks, &context.outside_tasks}) {
     for (size_t k = 0; k < set->size(); ++k) {
       tasks.push_back((*set)[k].task);
@@ -63,6 +72,7 @@ void TimingStage(const Context& context) {
         const auto start = Clock::now();
         oracle.Solve((*set)[k].task);
         oracle_t.push_back(SecondsSince(start));
+        progress(++done, total);
       }
     }
   }
@@ -103,9 +113,15 @@ void TimingStage(const Context& context) {
           if (planner.Plan(task, &ws) == learning::PlanStatus::kOk)
             t.push_back(ws.result.plan_time_s);
         }
+        done += static_cast<int>(tasks.size());
+        progress(done, total);
       }
       const bool shipped = variant == kShipped;
       const OutputError err = shipped ? MeasureOutputError(planner, &ws, tasks) : OutputError{};
+      if (shipped) {
+        done += static_cast<int>(tasks.size());
+        progress(done, total);
+      }
       const double median = Quantile(t, 0.5);
       if (shipped) medians.push_back(1e3 * median);
       const std::string name =

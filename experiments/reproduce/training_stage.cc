@@ -6,6 +6,7 @@
 #include <ostream>
 #include <string>
 
+#include "ecotraj/experiments/reproduce/progress.h"
 #include "ecotraj/experiments/reproduce/stages.h"
 #include "ecotraj/learning/gp_regressor.h"
 #include "ecotraj/learning/nn_ensemble.h"
@@ -42,8 +43,8 @@ bool ReuseModel(Context* context, const std::string& path, bool is_nn, learning:
   }
 }
 
-TrainingResult TrainAndSaveEnsemble(Context* context, learning::TargetKind target,
-                                    const std::string& path) {
+TrainingResult TrainAndSaveEnsemble(Context* context, const std::string& name,
+                                    learning::TargetKind target, const std::string& path) {
   const Settings& s = context->settings;
   learning::NnTrainOptions options;
   options.weight_decay = s.weight_decay;
@@ -52,18 +53,21 @@ TrainingResult TrainAndSaveEnsemble(Context* context, learning::TargetKind targe
   options.max_samples_per_trajectory = s.samples_per_trajectory;
   options.test_interval = s.test_interval;
   learning::NnEnsemble& e = context->models.Ensemble(target);
-  const learning::EnsembleTrainReport r =
-      learning::TrainEnsemble(&e, target, s.hidden, s.members, context->train_set,
-                              context->test_set, options, context->options.threads);
+  Progress progress(context->log, "  " + context->system + " training " + name, "members");
+  const learning::EnsembleTrainReport r = learning::TrainEnsemble(
+      &e, target, s.hidden, s.members, context->train_set, context->test_set, options,
+      context->options.threads, [&progress](int done, int total) { progress(done, total); });
   learning::SaveEnsemble(e, path);
   return {r.time_s, r.train_rmse, r.test_rmse};
 }
 
-TrainingResult TrainAndSaveGp(Context* context, learning::TargetKind target,
-                              const std::string& path) {
+TrainingResult TrainAndSaveGp(Context* context, const std::string& name,
+                              learning::TargetKind target, const std::string& path) {
   learning::GpTrainOptions options;
   options.inducing = context->settings.inducing;
   options.max_iterations = context->settings.gp_iterations;
+  Progress progress(context->log, "  " + context->system + " training " + name, "joints");
+  options.progress = [&progress](int done, int total) { progress(done, total); };
   learning::GpRegressor& g = context->models.Gp(target);
   const learning::GpTrainReport r =
       learning::TrainGp(&g, target, context->train_set, context->test_set, options);
@@ -100,8 +104,8 @@ void TrainingStage(Context* context) {
     TrainingResult result;
     if (!reused) {
       context->log << "  " << context->system << ": training " << name << "...\n" << std::flush;
-      result = is_nn ? TrainAndSaveEnsemble(context, target, path)
-                     : TrainAndSaveGp(context, target, path);
+      result = is_nn ? TrainAndSaveEnsemble(context, name, target, path)
+                     : TrainAndSaveGp(context, name, target, path);
       context->log << "  " << context->system << ": " << name << " trained in " << std::fixed
                    << std::setprecision(1) << result.time_s << " s, test RMSE "
                    << std::setprecision(6) << result.test_rmse << " rad\n";

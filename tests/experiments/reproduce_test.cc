@@ -13,10 +13,13 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <regex>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include "ecotraj/experiments/reproduce/progress.h"
 #include "tests/common/files.h"
 #include "tests/common/gnuplot.h"
 #include "tests/common/json.h"
@@ -510,6 +513,18 @@ TEST(Reproduce, TinyPendulumChainWritesTablesThatMeanWhatTheySay) {
   CheckRefine(results, inside);
   CheckActiveLearning(results, outside);
   CheckPlots(results, r.err);
+  // Every phase that can take long reports its progress, ending at its total.
+  for (const std::string phase :
+       {"pendulum dataset grid", "pendulum training nn", "pendulum training gp", "pendulum savings",
+        "pendulum ablation", "pendulum boundary check", "pendulum timing", "pendulum refine",
+        "pendulum active learning GP: pool", "pendulum active learning NN: pool"}) {
+    const size_t last = r.err.rfind(phase);
+    ASSERT_NE(last, std::string::npos) << phase << " in\n" << r.err;
+    std::smatch count;
+    const std::string rest = r.err.substr(last + phase.size());
+    ASSERT_TRUE(std::regex_search(rest, count, std::regex("(\\d+)/(\\d+)"))) << phase;
+    EXPECT_EQ(count[1], count[2]) << phase << ": the last report is not the end";
+  }
 
   // A second run reuses the dataset and the models.
   const testing::CliResult again =
@@ -521,6 +536,33 @@ TEST(Reproduce, TinyPendulumChainWritesTablesThatMeanWhatTheySay) {
   CheckDatasets(reused, grid, inside, outside, /*generated=*/false);
   CheckTraining(reused, root / "dataset", /*reused=*/true);
   CheckBoundary(reused, 50);
+}
+
+// Plain lines at every tenth of the work and at the end; on a terminal, one bar redrawn in place.
+TEST(Progress, PlainLinesAtEveryTenthOrABar) {
+  std::ostringstream plain;
+  experiments::Progress lines(plain, "x grid", "tasks", /*tty=*/false);
+  for (int done = 1; done <= 25; ++done) lines(done, 25);
+  const std::string text = plain.str();
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 10) << text;
+  for (int done : {3, 5, 8, 10, 13, 15, 18, 20, 23, 25}) {
+    EXPECT_NE(text.find("x grid: " + std::to_string(done) + "/25 tasks, "), std::string::npos)
+        << done << " in\n"
+        << text;
+  }
+  EXPECT_EQ(text.find('\r'), std::string::npos);
+
+  std::ostringstream terminal;
+  experiments::Progress bar(terminal, "x grid", "tasks", /*tty=*/true);
+  bar(1, 2);
+  bar(2, 2);
+  const std::string drawn = terminal.str();
+  EXPECT_NE(drawn.find("\rx grid [###############...............] 1/2"), std::string::npos)
+      << drawn;
+  EXPECT_NE(drawn.find("\rx grid [##############################] 2/2"), std::string::npos)
+      << drawn;
+  EXPECT_EQ(drawn.back(), '\n');
+  EXPECT_EQ(std::count(drawn.begin(), drawn.end(), '\n'), 1);
 }
 
 TEST(Reproduce, RefusesAnUnknownSystem) {

@@ -187,6 +187,22 @@ TEST_F(CliDataset, RefusesBadInput) {
   refused(RunCli({"dataset", "--robot", "pendulum", "--config", config, "--out", out, "--sets",
                   "grid,all"}),
           1, "unknown set 'all'");
+  refused(
+      RunCli({"dataset", "--robot", "pendulum", "--config", config, "--out", out, "--sets", ""}), 1,
+      "--sets is empty (give one or more of grid, inside, outside)");
+  refused(RunCli({"dataset", "--robot", "pendulum", "--config", config, "--out", out, "--sets",
+                  "grid,,inside"}),
+          1, "unknown set ''");
+  // A config value outside its domain is refused by name.
+  const std::string text = test::ReadBytes(config);
+  const size_t brace = text.find('{');
+  ASSERT_NE(brace, std::string::npos);
+  const std::string negative = dir_ / "negative.json";
+  test::WriteBytes(negative, text.substr(0, brace + 1) + R"("max_terminal_position_error": -1, )" +
+                                 text.substr(brace + 1));
+  refused(RunCli({"dataset", "--robot", "pendulum", "--config", negative, "--out", out}), 1,
+          "max_terminal_position_error = -1 must be > 0 (rad)");
+  EXPECT_FALSE(std::filesystem::exists(out));
   refused(RunCli({"dataset", "--robot", "pendulum", "--config", dir_ / "none.json", "--out", out}),
           1, "cannot open dataset config");
   refused(RunCli({"dataset", "--robot", "scara", "--config", config, "--out", out}), 1,
