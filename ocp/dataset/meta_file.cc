@@ -70,7 +70,14 @@ DatasetMeta ReadMetaFile(const std::string& path) {
     }
     meta.system = j.at("system").get<std::string>();
     meta.robot = j.at("robot").at("name").get<std::string>();
-    meta.joints = j.at("robot").at("joints").get<std::vector<std::string>>();
+    // The joint count sizes every row read from samples.csv: bounded as a robot's.
+    const Json& joints = j.at("robot").at("joints");
+    if (!joints.is_array() || joints.empty() ||
+        joints.size() > static_cast<size_t>(dynamics::kMaxMovableJoints)) {
+      throw DatasetError("robot.joints must list 1 to " +
+                         std::to_string(dynamics::kMaxMovableJoints) + " joints");
+    }
+    meta.joints = joints.get<std::vector<std::string>>();
     meta.identity = IdentityFromJson(j.at("identity"));
     const Json& counts = j.at("counts");
     meta.trajectories = counts.at("trajectories").get<int>();

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 
 #include "ecotraj/dynamics/base/atomic_file.h"
 #include "ecotraj/dynamics/base/format.h"
@@ -68,8 +69,10 @@ SampleRows ParseSampleRows(const std::string& text, int nv, const std::string& s
                            int first_line) {
   const int columns = SampleColumns(nv);
   SampleRows rows;
-  // At most one row per line; shrunk to the rows found at the end.
-  rows.Resize(static_cast<int>(std::count(text.begin(), text.end(), '\n')) + 1, nv);
+  // At most one row per line, and a row has at least 2 bytes per field: the capacity is bounded
+  // by the text itself, whatever the line count. Shrunk to the rows found at the end.
+  const size_t lines = static_cast<size_t>(std::count(text.begin(), text.end(), '\n')) + 1;
+  rows.Resize(static_cast<int>(std::min(lines, text.size() / (2 * columns) + 1)), nv);
   std::vector<double> field(columns);
   int count = 0;
   int line_number = first_line;
@@ -92,6 +95,13 @@ SampleRows ParseSampleRows(const std::string& text, int nv, const std::string& s
                            " is not a finite number or the row has the wrong length");
       }
       p = stop + (last ? 0 : 1);
+    }
+    // The trajectory id: a task index, so an integer in [0, INT_MAX] (converted only then).
+    if (!(field[0] >= 0 && field[0] <= std::numeric_limits<int>::max()) ||
+        field[0] != std::floor(field[0])) {
+      throw DatasetError("'" + source + "' line " + std::to_string(line_number) +
+                         ": column 1 (traj) is not an integer in [0, " +
+                         std::to_string(std::numeric_limits<int>::max()) + "]");
     }
     rows.traj[count] = static_cast<int>(field[0]);
     rows.xi(count) = field[1];

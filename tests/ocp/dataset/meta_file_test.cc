@@ -147,6 +147,14 @@ TEST(MetaFile, NotADatasetMetaFileIsRefused) {
     WriteBytes(path, bad);
     ExpectDatasetError([&] { ReadMetaFile(path); }, {path, "not a dataset meta file"});
   }
+  // The joint count sizes the rows of samples.csv: bounded as a robot's movable joints.
+  for (const size_t joints : {size_t{0}, size_t{65}}) {
+    Json j = {{"format", "ecotraj-dataset"}, {"version", 1}, {"system", "pendulum"}};
+    j["robot"] = {{"name", "pendulum"}, {"joints", std::vector<std::string>(joints, "j")}};
+    WriteBytes(path, j.dump());
+    ExpectDatasetError([&] { ReadMetaFile(path); },
+                       {path, "robot.joints must list 1 to 64 joints"});
+  }
 }
 
 }  // namespace

@@ -4,9 +4,11 @@
 #include "ecotraj/ocp/dataset/samples_file.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <string>
@@ -150,6 +152,44 @@ TEST(SamplesFile, CrlfLineEndingsReadAsLf) {
   stray.insert(stray.find(',', stray.find('\n')), "\r");
   WriteBytes(path, stray);
   ExpectDatasetError([&] { ReadSamplesFile(path, 2); }, {path, "line 2"});
+}
+
+// The trajectory id is an integer in [0, INT_MAX], checked before it is converted.
+TEST(SamplesFile, TrajectoryIdsOutOfRangeAreRefused) {
+  const std::string tail = ",0,0,1,0.1,0.2,0.3,0.3,0";  // xi, t, tf, q0, qf, q, prior, residual
+  EXPECT_EQ(ParseSampleRows("7" + tail + "\n", 1, "ok.csv").traj, std::vector<int>{7});
+  for (const std::string traj : {"-1", "1.5", "1e300", "3000000000"}) {
+    SCOPED_TRACE(traj);
+    ExpectDatasetError([&] { ParseSampleRows("0" + tail + "\n" + traj + tail + "\n", 1, "t.csv"); },
+                       {"'t.csv' line 2: column 1 (traj) is not an integer in [0, 2147483647]"});
+  }
+}
+
+// The rows' capacity is bounded by the text, not by its line count: a header of 64 joints over
+// a million empty lines reads as no rows without allocating a million rows of 64 joints (2.5 GB;
+// the child process reading it has 1 GB of address space).
+TEST(SamplesFile, CapacityIsBoundedByTheText) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer reserves more address space than the limit";
+#else
+  TempDir dir("samples_lines");
+  const std::string path = SamplesFilePath(dir.str());
+  WriteBytes(path, SampleHeader(64) + "\n" + std::string(1000000, '\n'));
+  // Exits 0 when reading gives the DatasetError "no samples" within the limit.
+  const auto read_with_1_gib = [&path] {
+    const rlimit limit{rlim_t{1} << 30, rlim_t{1} << 30};
+    setrlimit(RLIMIT_AS, &limit);
+    try {
+      ReadSamplesFile(path, 64);
+    } catch (const DatasetError& e) {
+      std::_Exit(std::string(e.what()).find("no samples") != std::string::npos ? 0 : 2);
+    } catch (...) {
+      std::_Exit(3);
+    }
+    std::_Exit(4);
+  };
+  EXPECT_EXIT(read_with_1_gib(), ::testing::ExitedWithCode(0), "");
+#endif
 }
 
 TEST(SamplesFile, HashTextLayout) {
