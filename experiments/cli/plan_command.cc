@@ -90,6 +90,9 @@ class PlanCommand : public Command {
   }
 
   int Run(std::ostream& out, std::ostream& err) const override {
+    // The budget is checked before anything is loaded or planned.
+    const learning::RefineOptions budget =
+        refine_.empty() ? learning::RefineOptions{} : ParseBudget(refine_);
     const learning::AnyModel model = learning::LoadAnyModel(model_);
     const dynamics::Robot robot = robot_.Load(model.robot());
     const ocp::Task task = task_.Parse();
@@ -127,7 +130,7 @@ class PlanCommand : public Command {
     nlohmann::ordered_json refine_json;
     std::shared_ptr<ocp::Trajectory> refined;
     if (!refine_.empty()) {
-      learning::RefineOptions ro = ParseBudget(refine_);
+      learning::RefineOptions ro = budget;
       ro.oracle.verify = false;
       const ocp::OracleSolution s = learning::Refine(robot, planner, &ws, ro);
       // Both on the adaptive evaluator (ocp/energy.h), so they compare exactly.
