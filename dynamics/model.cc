@@ -55,6 +55,12 @@ bool Model::IsValid(std::string* error) const {
     if (std::isnan(l.lower) || std::isnan(l.upper) || l.lower > l.upper) {
       return fail("joint '" + j + "': lower limit is above upper limit");
     }
+    if (!(std::isfinite(l.effort) && l.effort >= 0.0)) {
+      return fail("joint '" + j + "': effort limit must be finite and >= 0 (0 = none)");
+    }
+    if (!(std::isfinite(l.velocity) && l.velocity >= 0.0)) {
+      return fail("joint '" + j + "': velocity limit must be finite and >= 0 (0 = none)");
+    }
     std::string why;
     if (!actuators[i].IsValid(&why)) return fail("joint '" + j + "': actuator " + why);
   }

@@ -29,12 +29,23 @@ struct BodyInertia {
   void Merge(const BodyInertia& other, const Eigen::Isometry3d& pose);
 };
 
-/// Joint limits; position limits are +-infinity for a continuous joint.
+/// The limits of one joint, from the URDF's <limit> and overridable in the actuator file
+/// (robot_loader.h: "effort_limit_nm", "velocity_limit_rad_s", "position_lower_rad",
+/// "position_upper_rad"). The oracle holds them when OracleOptions::limits is on
+/// (min_energy_problem.h) and ocp/limits.h checks any trajectory against them:
+///     |u_i| <= effort,   |v_i| <= velocity,   lower <= q_i <= upper,
+/// u_i the full joint torque (inverse dynamics with friction). A limit that is absent is stored
+/// as 0 for effort and velocity and as -inf / +inf for the position (a continuous joint).
 struct JointLimits {
-  double lower = 0.0;     ///< rad
-  double upper = 0.0;     ///< rad
-  double velocity = 0.0;  ///< rad / s (0 when the URDF gives none)
-  double effort = 0.0;    ///< N m (0 when the URDF gives none)
+  double lower = 0.0;     ///< rad; -inf for none
+  double upper = 0.0;     ///< rad; +inf for none
+  double velocity = 0.0;  ///< rad / s; 0 = none (the URDF gives none or 0)
+  double effort = 0.0;    ///< N m; 0 = none (the URDF gives none or 0)
+
+  bool has_effort() const { return effort > 0.0; }
+  bool has_velocity() const { return velocity > 0.0; }
+  bool has_lower() const { return lower > -1e300; }
+  bool has_upper() const { return upper < 1e300; }
 };
 
 struct Model {

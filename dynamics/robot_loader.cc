@@ -49,6 +49,53 @@ double NumberField(const Json& obj, const std::string& key, const std::string& w
   return x;
 }
 
+// A finite number of any sign (position limits).
+double SignedNumberField(const Json& obj, const std::string& key, const std::string& where) {
+  const Json& value = obj.at(key);
+  if (!value.is_number()) {
+    throw RobotDescriptionError(where + ": '" + key + "' must be a number");
+  }
+  const double x = value.get<double>();
+  if (!std::isfinite(x)) throw RobotDescriptionError(where + ": '" + key + "' is not finite");
+  return x;
+}
+
+// The limit keys of a joint entry override the URDF's <limit> values.
+void ApplyLimitOverrides(const Json& j, const std::string& jw, JointLimits* limits) {
+  if (j.contains("effort_limit_nm")) limits->effort = NumberField(j, "effort_limit_nm", jw);
+  if (j.contains("velocity_limit_rad_s")) {
+    limits->velocity = NumberField(j, "velocity_limit_rad_s", jw);
+  }
+  if (j.contains("position_lower_rad")) {
+    limits->lower = SignedNumberField(j, "position_lower_rad", jw);
+  }
+  if (j.contains("position_upper_rad")) {
+    limits->upper = SignedNumberField(j, "position_upper_rad", jw);
+  }
+  if (!(limits->lower <= limits->upper)) {
+    std::ostringstream os;
+    os << jw << ": position lower limit " << limits->lower << " rad is above the upper limit "
+       << limits->upper << " rad";
+    throw RobotDescriptionError(os.str());
+  }
+}
+
+// The URDF's own effort and velocity values, which urdfdom reads without checking.
+void CheckUrdfLimits(const Model& model, const std::string& where) {
+  for (int i = 0; i < model.nv(); ++i) {
+    const JointLimits& l = model.limits[i];
+    const std::string jw = where + ", joint '" + model.joint_names[i] + "'";
+    if (!(std::isfinite(l.effort) && l.effort >= 0.0)) {
+      throw RobotDescriptionError(jw + ": the URDF's effort limit " + std::to_string(l.effort) +
+                                  " must be finite and >= 0 (0 = none)");
+    }
+    if (!(std::isfinite(l.velocity) && l.velocity >= 0.0)) {
+      throw RobotDescriptionError(jw + ": the URDF's velocity limit " + std::to_string(l.velocity) +
+                                  " must be finite and >= 0 (0 = none)");
+    }
+  }
+}
+
 }  // namespace
 
 Model BuildModel(const UrdfChain& chain) {
@@ -131,7 +178,12 @@ void ApplyActuatorJson(const std::string& json_text, const std::string& source, 
                                                    "coulomb_friction_nm",
                                                    "coulomb_smoothing_rad_s",
                                                    "rotor_inertia_kgm2",
+                                                   "effort_limit_nm",
+                                                   "velocity_limit_rad_s",
+                                                   "position_lower_rad",
+                                                   "position_upper_rad",
                                                    "comment"};
+  CheckUrdfLimits(*model, where);
   for (int i = 0; i < model->nv(); ++i) {
     const std::string& name = model->joint_names[i];
     if (!joints.contains(name)) {
@@ -179,6 +231,7 @@ void ApplyActuatorJson(const std::string& json_text, const std::string& source, 
     }
     std::string why;
     if (!act.IsValid(&why)) throw RobotDescriptionError(jw + ": " + why);
+    ApplyLimitOverrides(j, jw, &model->limits[i]);
     model->actuators[i] = act;
   }
 }

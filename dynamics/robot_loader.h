@@ -18,8 +18,12 @@
 //         "viscous_friction_nms": 0.1,           // optional, default 0
 //         "coulomb_friction_nm": 0.0,            // optional, default 0
 //         "coulomb_smoothing_rad_s": 0.01,       // required when coulomb_friction_nm > 0
-//         "rotor_inertia_kgm2": 0.0              // optional, motor side (reflected by
-//         gear_ratio^2)
+//         "rotor_inertia_kgm2": 0.0,             // optional, motor side (reflected by
+//                                                //   gear_ratio^2)
+//         "effort_limit_nm": 150,                // optional: override the URDF's <limit>
+//         "velocity_limit_rad_s": 3.14,          //   (>= 0, 0 = no limit),
+//         "position_lower_rad": -6.28,           //   and the position range (finite,
+//         "position_upper_rad": 6.28             //   lower <= upper); model.h JointLimits
 //       }, ...
 //     }
 //   }

@@ -166,5 +166,82 @@ TEST(RobotLoader, RefusesChainsBeyondTheDocumentedSizes) {
   ExpectError(std::string(kMaxUrdfBytes + 1, ' '), kOneJointActuators, "bytes");
 }
 
+// One revolute joint j1 with kUrdfLimit ([-1, 1] rad, 10 N m, 1 rad/s) and the actuator entry
+// `joint` for it.
+Robot OneJoint(const std::string& joint, const std::string& limit = kUrdfLimit) {
+  return LoadRobotFromStrings(
+      Urdf(UrdfLink("base") + UrdfJoint("j1", "revolute", "base", "l1", limit) + UrdfLink("l1")),
+      R"({"format": "ecotraj-actuators", "version": 1, "joints": {"j1": )" + joint + "}}");
+}
+
+TEST(RobotLoaderLimits, ReadsTheUrdfLimits) {
+  const JointLimits l = OneJoint(R"({"r": 1})").model.limits[0];
+  EXPECT_EQ(l.lower, -1.0);
+  EXPECT_EQ(l.upper, 1.0);
+  EXPECT_EQ(l.effort, 10.0);
+  EXPECT_EQ(l.velocity, 1.0);
+  EXPECT_TRUE(l.has_effort() && l.has_velocity() && l.has_lower() && l.has_upper());
+  const Robot ur5e = LoadRobot("ur5e");
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(ur5e.model.limits[i].effort, i < 3 ? 150.0 : 28.0);
+    EXPECT_NEAR(ur5e.model.limits[i].velocity, M_PI, 1e-15);
+  }
+  // Continuous joint: no position limits; a missing effort/velocity is 0 = none.
+  const JointLimits pendulum = LoadRobot("pendulum").model.limits[0];
+  EXPECT_FALSE(pendulum.has_lower() || pendulum.has_upper());
+  EXPECT_EQ(pendulum.effort, 100.0);
+  const JointLimits none =
+      OneJoint(R"({"r": 1})", "<limit lower=\"-1\" upper=\"1\" effort=\"0\" velocity=\"0\"/>")
+          .model.limits[0];
+  EXPECT_FALSE(none.has_effort() || none.has_velocity());
+}
+
+TEST(RobotLoaderLimits, ActuatorFileOverridesTheUrdf) {
+  const JointLimits l = OneJoint(R"({"r": 1, "effort_limit_nm": 2.5, "velocity_limit_rad_s": 0.75,
+                   "position_lower_rad": -0.5, "position_upper_rad": 2})")
+                            .model.limits[0];
+  EXPECT_EQ(l.effort, 2.5);
+  EXPECT_EQ(l.velocity, 0.75);
+  EXPECT_EQ(l.lower, -0.5);
+  EXPECT_EQ(l.upper, 2.0);
+  // 0 removes a limit; one side of the range alone keeps the other from the URDF.
+  const JointLimits off =
+      OneJoint(R"({"r": 1, "effort_limit_nm": 0, "position_upper_rad": 0.5})").model.limits[0];
+  EXPECT_FALSE(off.has_effort());
+  EXPECT_EQ(off.velocity, 1.0);
+  EXPECT_EQ(off.lower, -1.0);
+  EXPECT_EQ(off.upper, 0.5);
+}
+
+TEST(RobotLoaderLimits, RefusesMalformedLimitsByName) {
+  const std::string urdf = Urdf(
+      UrdfLink("base") + UrdfJoint("j1", "revolute", "base", "l1", kUrdfLimit) + UrdfLink("l1"));
+  auto json = [](const std::string& joint) {
+    return R"({"format": "ecotraj-actuators", "version": 1, "joints": {"j1": )" + joint + "}}";
+  };
+  ExpectError(urdf, json(R"({"r": 1, "effort_limit_nm": -1})"),
+              "'effort_limit_nm' = -1 is negative");
+  ExpectError(urdf, json(R"({"r": 1, "velocity_limit_rad_s": -0.5})"),
+              "'velocity_limit_rad_s' = -0.5 is negative");
+  ExpectError(urdf, json(R"({"r": 1, "velocity_limit_rad_s": "fast"})"),
+              "'velocity_limit_rad_s' must be a number");
+  ExpectError(urdf, json(R"({"r": 1, "position_lower_rad": 2})"),
+              "joint 'j1': position lower limit 2 rad is above the upper limit 1 rad");
+  ExpectError(urdf, json(R"({"r": 1, "position_lower_rad": 0.5, "position_upper_rad": 0.2})"),
+              "position lower limit 0.5 rad is above the upper limit 0.2 rad");
+  ExpectError(urdf, json(R"({"r": 1, "position_upper_rad": null})"),
+              "'position_upper_rad' must be a number");
+  ExpectError(urdf, json(R"({"r": 1, "effort_limit": 5})"), "effort_limit");  // misspelt key
+  // NaN (refused by urdfdom) and negative values in the URDF itself.
+  const std::string nan_limit = "<limit lower=\"-1\" upper=\"1\" effort=\"nan\" velocity=\"1\"/>";
+  ExpectError(Urdf(UrdfLink("base") + UrdfJoint("j1", "revolute", "base", "l1", nan_limit) +
+                   UrdfLink("l1")),
+              json(R"({"r": 1})"), "effort value (nan) is not a valid float");
+  const std::string negative = "<limit lower=\"-1\" upper=\"1\" effort=\"5\" velocity=\"-2\"/>";
+  ExpectError(
+      Urdf(UrdfLink("base") + UrdfJoint("j1", "revolute", "base", "l1", negative) + UrdfLink("l1")),
+      json(R"({"r": 1})"), "joint 'j1': the URDF's velocity limit");
+}
+
 }  // namespace
 }  // namespace ecotraj::dynamics
