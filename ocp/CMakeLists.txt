@@ -1,7 +1,7 @@
 # The oracle: the Ceres collocation least-squares OCP, the energy evaluator and the CVODES
 # verifier.
 ecotraj_add_library(ocp
-  SOURCES bspline.cc collocation_cost.cc energy.cc min_energy_problem.cc residual_spline.cc
+  SOURCES bspline.cc collocation_cost.cc energy.cc limits.cc min_energy_problem.cc residual_spline.cc
           task.cc verifier.cc
   PUBLIC ecotraj::dynamics
   PRIVATE Ceres::ceres ecotraj::kdl SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared

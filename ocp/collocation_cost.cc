@@ -1,6 +1,7 @@
 #include "ecotraj/ocp/collocation_cost.h"
 
 #include <cmath>
+#include <utility>
 
 #include "ecotraj/dynamics/rnea_derivatives.h"
 #include "ecotraj/ocp/prior.h"
@@ -63,8 +64,16 @@ void CoulombResidualPair(double v, double eps, double sigma, double residual[2],
 }
 
 CollocationCost::CollocationCost(const dynamics::Model& model, const Task& task,
-                                 const CollocationNode& node, const std::vector<int>& slots)
-    : model_(model), node_(node), slots_(slots), tf_(task.tf), data_(model) {
+                                 const CollocationNode& node, const std::vector<int>& slots,
+                                 std::vector<LimitHinge> hinges, const double* mu, bool energy)
+    : model_(model),
+      node_(node),
+      slots_(slots),
+      hinges_(std::move(hinges)),
+      mu_(mu),
+      energy_(energy),
+      tf_(task.tf),
+      data_(model) {
   const int n = model.nv();
   const double w = node.weight * task.tf;
   prior_q_.resize(n);
@@ -90,7 +99,18 @@ CollocationCost::CollocationCost(const dynamics::Model& model, const Task& task,
     const double dq = task.qf(i) - task.q0(i);
     coulomb_sigma_(k) = dq > 0.0 ? 1.0 : (dq < 0.0 ? -1.0 : 0.0);
   }
-  set_num_residuals(n + static_cast<int>(viscous_joints_.size() + 2 * coulomb_joints_.size()));
+  if (!energy_) {
+    viscous_joints_.clear();
+    coulomb_joints_.clear();
+    sqrt_fv_.resize(0);
+    sqrt_fc_.resize(0);
+    coulomb_sigma_.resize(0);
+  }
+  energy_rows_ =
+      energy_ ? n + static_cast<int>(viscous_joints_.size() + 2 * coulomb_joints_.size()) : 0;
+  needs_torque_ = energy_;
+  for (const LimitHinge& h : hinges_) needs_torque_ |= h.kind == LimitKind::kTorque;
+  set_num_residuals(energy_rows_ + static_cast<int>(hinges_.size()));
   for (size_t b = 0; b < slots.size(); ++b) mutable_parameter_block_sizes()->push_back(n);
   q_.resize(n);
   v_.resize(n);
@@ -114,26 +134,48 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
     v_ += (node_.n1[k] * inv_tf) * c;
     a_ += (node_.n2[k] * inv_tf2) * c;
   }
-  if (jacobians) {
-    dynamics::ComputeRneaDerivatives(model_, data_, q_, v_, a_);
-  } else {
-    dynamics::Rnea(model_, data_, q_, v_, a_);
+  if (needs_torque_) {
+    if (jacobians) {
+      dynamics::ComputeRneaDerivatives(model_, data_, q_, v_, a_);
+    } else {
+      dynamics::Rnea(model_, data_, q_, v_, a_);
+    }
+    if (!data_.tau.allFinite()) return false;
   }
-  if (!data_.tau.allFinite()) return false;
 
   const int nv_rows = static_cast<int>(viscous_joints_.size());
   const int nc_rows = static_cast<int>(coulomb_joints_.size());
-  for (int i = 0; i < n; ++i) residuals[i] = sqrt_r_(i) * data_.tau(i);
-  for (int k = 0; k < nv_rows; ++k) residuals[n + k] = sqrt_fv_(k) * v_(viscous_joints_[k]);
-  for (int k = 0; k < nc_rows; ++k) {
-    const int i = coulomb_joints_[k];
-    double r[2];
-    CoulombResidualPair(v_(i), model_.actuators[i].coulomb_smoothing, coulomb_sigma_(k), r,
-                        &dphi_(2 * k));
-    residuals[n + nv_rows + 2 * k] = sqrt_fc_(k) * r[0];
-    residuals[n + nv_rows + 2 * k + 1] = sqrt_fc_(k) * r[1];
+  // Hinge rows: residual sqrt(mu) max(0, g + lambda / mu); `hinge_on` marks the active ones.
+  const double mu = mu_ ? *mu_ : 0.0;
+  const double sqrt_mu = std::sqrt(mu);
+  const int nh = static_cast<int>(hinges_.size());
+  bool hinge_on[kMaxHingeRows];
+  for (int h = 0; h < nh; ++h) {
+    const LimitHinge& hinge = hinges_[h];
+    const int i = hinge.joint;
+    const double x = hinge.kind == LimitKind::kTorque     ? data_.tau(i)
+                     : hinge.kind == LimitKind::kVelocity ? v_(i)
+                                                          : q_(i);
+    const double g = (hinge.sign * x - hinge.bound) / hinge.scale;
+    const double shifted = g + *hinge.lambda / mu;
+    hinge_on[h] = shifted > 0.0;
+    residuals[energy_rows_ + h] = hinge_on[h] ? sqrt_mu * shifted : 0.0;
   }
-  if (!jacobians) return true;
+  if (!energy_) {
+    if (!jacobians) return true;
+  } else {
+    for (int i = 0; i < n; ++i) residuals[i] = sqrt_r_(i) * data_.tau(i);
+    for (int k = 0; k < nv_rows; ++k) residuals[n + k] = sqrt_fv_(k) * v_(viscous_joints_[k]);
+    for (int k = 0; k < nc_rows; ++k) {
+      const int i = coulomb_joints_[k];
+      double r[2];
+      CoulombResidualPair(v_(i), model_.actuators[i].coulomb_smoothing, coulomb_sigma_(k), r,
+                          &dphi_(2 * k));
+      residuals[n + nv_rows + 2 * k] = sqrt_fc_(k) * r[0];
+      residuals[n + nv_rows + 2 * k + 1] = sqrt_fc_(k) * r[1];
+    }
+    if (!jacobians) return true;
+  }
 
   const int rows = num_residuals();
   for (size_t b = 0; b < slots_.size(); ++b) {
@@ -142,15 +184,36 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
         jacobians[b], rows, n);
     const int k = slots_[b];
     const double dq = node_.n0[k], dv = node_.n1[k] * inv_tf, da = node_.n2[k] * inv_tf2;
-    du_.noalias() = dq * data_.dtau_dq;
-    du_.noalias() += dv * data_.dtau_dv;
-    du_.noalias() += da * data_.M;
-    jac.topRows(n).noalias() = sqrt_r_.asDiagonal() * du_;
-    jac.bottomRows(rows - n).setZero();
-    for (int r = 0; r < nv_rows; ++r) jac(n + r, viscous_joints_[r]) = sqrt_fv_(r) * dv;
-    for (int r = 0; r < nc_rows; ++r) {
-      jac(n + nv_rows + 2 * r, coulomb_joints_[r]) = sqrt_fc_(r) * dphi_(2 * r) * dv;
-      jac(n + nv_rows + 2 * r + 1, coulomb_joints_[r]) = sqrt_fc_(r) * dphi_(2 * r + 1) * dv;
+    if (needs_torque_) {
+      du_.noalias() = dq * data_.dtau_dq;
+      du_.noalias() += dv * data_.dtau_dv;
+      du_.noalias() += da * data_.M;
+    }
+    if (energy_) {
+      jac.topRows(n).noalias() = sqrt_r_.asDiagonal() * du_;
+      jac.middleRows(n, energy_rows_ - n).setZero();
+      for (int r = 0; r < nv_rows; ++r) jac(n + r, viscous_joints_[r]) = sqrt_fv_(r) * dv;
+      for (int r = 0; r < nc_rows; ++r) {
+        jac(n + nv_rows + 2 * r, coulomb_joints_[r]) = sqrt_fc_(r) * dphi_(2 * r) * dv;
+        jac(n + nv_rows + 2 * r + 1, coulomb_joints_[r]) = sqrt_fc_(r) * dphi_(2 * r + 1) * dv;
+      }
+    }
+    jac.bottomRows(nh).setZero();
+    for (int h = 0; h < nh; ++h) {
+      if (!hinge_on[h]) continue;
+      const LimitHinge& hinge = hinges_[h];
+      const double f = sqrt_mu * hinge.sign / hinge.scale;
+      switch (hinge.kind) {
+        case LimitKind::kTorque:
+          jac.row(energy_rows_ + h) = f * du_.row(hinge.joint);
+          break;
+        case LimitKind::kVelocity:
+          jac(energy_rows_ + h, hinge.joint) = f * dv;
+          break;
+        case LimitKind::kPosition:
+          jac(energy_rows_ + h, hinge.joint) = f * dq;
+          break;
+      }
     }
   }
   return true;

@@ -10,6 +10,7 @@
 #include "ecotraj/dynamics/data.h"
 #include "ecotraj/dynamics/model.h"
 #include "ecotraj/ocp/bspline.h"
+#include "ecotraj/ocp/limits.h"
 #include "ecotraj/ocp/task.h"
 
 namespace ecotraj::ocp {
@@ -56,16 +57,36 @@ void CoulombResidualPair(double v, double eps, double sigma, double residual[2],
 constexpr double kCoulombPairShift = 1.0;
 constexpr double kCoulombCurvature = 0.894427190999916;  // gamma = sqrt(0.8)
 
+/// One augmented-Lagrangian hinge row of a limit g <= 0 at a point (min_energy_problem.h):
+///     g = (sign x - bound) / scale,   x = u_i (torque), v_i (velocity) or q_i (position),
+///     residual = sqrt(mu) max(0, g + lambda / mu),
+/// so that half its square is the PHR term (mu / 2) max(0, g + lambda / mu)^2 up to a constant.
+/// `lambda` and `mu` point into the outer loop's state, read at every evaluation.
+struct LimitHinge {
+  int joint = 0;
+  LimitKind kind = LimitKind::kTorque;
+  double sign = 1.0;   ///< +1: x <= bound, -1: -x <= bound
+  double bound = 0.0;  ///< effort, velocity, upper or -lower (possibly tightened)
+  double scale = 1.0;  ///< effort, velocity or 1 (position, rad)
+  const double* lambda = nullptr;
+};
+
+/// At most 6 hinge rows (two sides of three kinds) per joint, for dynamics::kMaxMovableJoints.
+constexpr int kMaxHingeRows = 6 * 64;
+
 /// Residuals of one node for the free coefficient columns in its support. Parameter block b is
 /// the n-vector c_j of basis slot slots[b] (j = node.first + slots[b]). Residual layout: n torque
 /// rows sqrt(w r_i) u_i (u = RNEA + friction), then one row sqrt(w f_v,i) v_i per joint with
 /// f_v > 0, then two rows sqrt(w f_c,i) CoulombResidualPair(v_i) per joint with f_c > 0
-/// (w = weight * tf). One cost for all rows: Ceres forms J^T J per residual block, and splitting
+/// (w = weight * tf); with `energy` false (a point that only carries limits) none of these.
+/// Then one row per LimitHinge, sharing the torque derivatives du/dc of the torque rows.
+/// One cost for all rows: Ceres forms J^T J per residual block, and splitting
 /// the velocity-only rows into blocks of their own measured slower.
 class CollocationCost : public ceres::CostFunction {
  public:
   CollocationCost(const dynamics::Model& model, const Task& task, const CollocationNode& node,
-                  const std::vector<int>& slots);
+                  const std::vector<int>& slots, std::vector<LimitHinge> hinges = {},
+                  const double* mu = nullptr, bool energy = true);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
 
@@ -73,6 +94,11 @@ class CollocationCost : public ceres::CostFunction {
   const dynamics::Model& model_;
   CollocationNode node_;
   std::vector<int> slots_;
+  std::vector<LimitHinge> hinges_;
+  const double* mu_;
+  bool energy_;
+  bool needs_torque_;
+  int energy_rows_ = 0;
   double tf_;
   Eigen::VectorXd prior_q_, prior_v_, prior_a_;
   Eigen::VectorXd sqrt_r_;  // sqrt(w r_i)

@@ -3,7 +3,9 @@
 #include <ceres/ceres.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -39,6 +41,17 @@ bool OracleOptions::IsValid(std::string* error) const {
   if (!verification.IsValid(&why)) return fail(why);
   if (num_threads < 1) return fail("num_threads must be >= 1");
   if (!energy.IsValid(&why)) return fail("energy: " + why);
+  if (!limit_check.IsValid(&why)) return fail(why);
+  if (!(std::isfinite(limits_tolerance) && limits_tolerance > 0.0)) {
+    return fail("limits_tolerance must be finite and > 0");
+  }
+  if (limits_max_outer_iterations < 1) return fail("limits_max_outer_iterations must be >= 1");
+  if (!(limits_max_penalty_growth >= 1.0 && std::isfinite(limits_max_penalty_growth))) {
+    return fail("limits_max_penalty_growth must be finite and >= 1");
+  }
+  if (!(limits_candidate_band >= 0.0 && std::isfinite(limits_candidate_band))) {
+    return fail("limits_candidate_band must be finite and >= 0");
+  }
   return true;
 }
 
@@ -56,6 +69,8 @@ const char* ToString(SolveStatus status) {
       return "failed";
     case SolveStatus::kVerificationFailed:
       return "verification_failed";
+    case SolveStatus::kInfeasible:
+      return "infeasible";
   }
   return "unknown";
 }
@@ -84,8 +99,152 @@ OracleSolution MinEnergyOracle::Solve(const Task& task, const Trajectory& warm_s
   return SolveFromCoefficients(task, fit.FreeCoefficients());
 }
 
+namespace {
+
+ceres::Solver::Options MakeSolverOptions(const OracleOptions& options, int unknowns) {
+  ceres::Solver::Options solver_options;
+  solver_options.minimizer_type = ceres::TRUST_REGION;
+  solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  switch (options.linear_solver) {
+    case OracleOptions::LinearSolver::kAuto:
+      solver_options.linear_solver_type =
+          unknowns <= 40 ? ceres::DENSE_NORMAL_CHOLESKY : ceres::SPARSE_NORMAL_CHOLESKY;
+      break;
+    case OracleOptions::LinearSolver::kDenseNormalCholesky:
+      solver_options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+      break;
+    case OracleOptions::LinearSolver::kDenseQr:
+      solver_options.linear_solver_type = ceres::DENSE_QR;
+      break;
+    case OracleOptions::LinearSolver::kSparseNormalCholesky:
+      solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+      break;
+  }
+  solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.function_tolerance = options.function_tolerance;
+  solver_options.gradient_tolerance = options.gradient_tolerance;
+  solver_options.parameter_tolerance = options.parameter_tolerance;
+  solver_options.max_solver_time_in_seconds = options.max_solver_time_s;
+  solver_options.num_threads = options.num_threads;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.minimizer_progress_to_stdout = false;
+  return solver_options;
+}
+
+SolveStatus StatusOf(const ceres::Solver::Summary& summary) {
+  switch (summary.termination_type) {
+    case ceres::CONVERGENCE:
+    case ceres::USER_SUCCESS:
+      return SolveStatus::kConverged;
+    case ceres::NO_CONVERGENCE:
+      return SolveStatus::kNoConvergence;
+    default:
+      return SolveStatus::kFailed;
+  }
+}
+
+// A point where the problem has residuals: a Gauss node (energy and, in the constrained solve,
+// limits) or a breakpoint (limits only). `slots` and `columns` are the basis slots in the support
+// and their free coefficient columns.
+struct Point {
+  CollocationNode node;
+  bool energy = true;
+  std::vector<int> slots, columns;
+};
+
+Point MakePoint(const CollocationNode& node, bool energy, int degree, int num_free) {
+  Point p;
+  p.node = node;
+  p.energy = energy;
+  for (int k = 0; k <= degree; ++k) {
+    const int j = node.first + k - 2;  // free column index
+    if (j >= 0 && j < num_free) {
+      p.slots.push_back(k);
+      p.columns.push_back(j);
+    }
+  }
+  return p;
+}
+
+// One limit g <= 0 at one point (the hinge row without its multiplier).
+struct Constraint {
+  int point = 0;
+  LimitHinge hinge;
+};
+
+// The augmented-Lagrangian state over every constraint of every point.
+struct OuterState {
+  std::vector<Constraint> constraints;
+  std::vector<double> lambda, g;
+  double mu = 1.0;
+  // Tightening of each joint's limits (torque and velocity: relative; position: rad) when the
+  // dense check finds an excess between the points.
+  std::vector<double> margin_torque, margin_velocity, margin_position;
+};
+
+double Bound(const dynamics::JointLimits& l, LimitKind kind, double sign, const OuterState& st,
+             int i) {
+  switch (kind) {
+    case LimitKind::kTorque:
+      return l.effort * (1.0 - st.margin_torque[i]);
+    case LimitKind::kVelocity:
+      return l.velocity * (1.0 - st.margin_velocity[i]);
+    case LimitKind::kPosition:
+      return (sign > 0 ? l.upper : -l.lower) - st.margin_position[i];
+  }
+  return 0.0;
+}
+
+// g of every constraint at the trajectory's current coefficients.
+void EvaluateConstraints(const dynamics::Model& model, const ResidualSplineTrajectory& trajectory,
+                         const std::vector<Point>& points, OuterState* st) {
+  const int n = model.nv();
+  dynamics::Data data(model);
+  Eigen::VectorXd q(n), v(n), a(n);
+  int last_point = -1;
+  for (size_t c = 0; c < st->constraints.size(); ++c) {
+    Constraint& con = st->constraints[c];
+    if (con.point != last_point) {
+      trajectory.Evaluate(points[con.point].node.xi * trajectory.tf(), q, v, a);
+      dynamics::Rnea(model, data, q, v, a);
+      last_point = con.point;
+    }
+    LimitHinge& h = con.hinge;
+    h.bound = Bound(model.limits[h.joint], h.kind, h.sign, *st, h.joint);
+    const double x = h.kind == LimitKind::kTorque     ? data.tau(h.joint)
+                     : h.kind == LimitKind::kVelocity ? v(h.joint)
+                                                      : q(h.joint);
+    const double g = (h.sign * x - h.bound) / h.scale;
+    st->g[c] = std::isfinite(g) ? g : std::numeric_limits<double>::infinity();
+  }
+}
+
+// The largest violation max(0, g).
+double MaxViolation(const OuterState& st) {
+  double worst = 0.0;
+  for (double g : st.g) worst = std::max(worst, g);
+  return worst;
+}
+
+// The PHR optimality measure of the constraints, max |max(g, -lambda / mu)|: the violation,
+// and the slack of every limit that still carries a multiplier (0 at a KKT point).
+double KktViolation(const OuterState& st) {
+  double worst = 0.0;
+  for (size_t c = 0; c < st.g.size(); ++c) {
+    worst = std::max(worst, std::abs(std::max(st.g[c], -st.lambda[c] / st.mu)));
+  }
+  return worst;
+}
+
+}  // namespace
+
 OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
                                                       const Eigen::MatrixXd& free) const {
+  auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
   const dynamics::Model& model = robot_.model;
   std::string why;
   if (!CheckTask(model, task, &why)) throw InvalidArgument(why);
@@ -106,82 +265,222 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
     solution.prior_energy = EvaluateEnergy(model, prior, options_.energy);
   }
 
-  // Parameter blocks: the free coefficient columns, contiguous (column-major).
-  Eigen::MatrixXd x = free;
-  ceres::Problem problem;
-  const CollocationGrid grid(trajectory->basis(), options_.QuadraturePoints());
   // Parameter block j is free column j of x (column-major, so contiguous).
+  Eigen::MatrixXd x = free;
+  std::vector<Point> points;
+  const CollocationGrid grid(trajectory->basis(), options_.QuadraturePoints());
   for (const CollocationNode& node : grid.nodes()) {
-    std::vector<int> slots;
-    std::vector<double*> blocks;
-    for (int k = 0; k <= options_.degree; ++k) {
-      const int j = node.first + k - 2;  // free column index
-      if (j >= 0 && j < num_free) {
-        slots.push_back(k);
-        blocks.push_back(x.col(j).data());
+    points.push_back(MakePoint(node, true, options_.degree, num_free));
+  }
+
+  ceres::Solver::Options solver_options = MakeSolverOptions(options_, n * num_free);
+  // One Ceres solve from x; hinge rows from `st` (nullptr: the unconstrained problem) for the
+  // constraints flagged in `include`.
+  auto solve = [&](OuterState* st, const std::vector<char>* include) {
+    ceres::Problem problem;
+    std::vector<std::vector<LimitHinge>> hinges(points.size());
+    if (st) {
+      for (size_t c = 0; c < st->constraints.size(); ++c) {
+        if (!(*include)[c]) continue;
+        LimitHinge h = st->constraints[c].hinge;
+        h.lambda = &st->lambda[c];
+        hinges[st->constraints[c].point].push_back(h);
       }
     }
-    problem.AddResidualBlock(new CollocationCost(model, task, node, slots), nullptr, blocks);
-  }
+    for (size_t p = 0; p < points.size(); ++p) {
+      const Point& pt = points[p];
+      if (!pt.energy && hinges[p].empty()) continue;
+      if (pt.columns.empty()) continue;
+      std::vector<double*> blocks;
+      for (int j : pt.columns) blocks.push_back(x.col(j).data());
+      problem.AddResidualBlock(
+          new CollocationCost(model, task, pt.node, pt.slots, std::move(hinges[p]),
+                              st ? &st->mu : nullptr, pt.energy),
+          nullptr, blocks);
+    }
+    solver_options.max_solver_time_in_seconds =
+        std::max(1e-3, options_.max_solver_time_s - elapsed());
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver_options, &problem, &summary);
+    // summary.iterations[0] is the evaluation at the start point, not a step.
+    solution.iterations += std::max(0, static_cast<int>(summary.iterations.size()) - 1);
+    return summary;
+  };
 
-  ceres::Solver::Options solver_options;
-  solver_options.minimizer_type = ceres::TRUST_REGION;
-  solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  const int unknowns = n * num_free;
-  switch (options_.linear_solver) {
-    case OracleOptions::LinearSolver::kAuto:
-      solver_options.linear_solver_type =
-          unknowns <= 40 ? ceres::DENSE_NORMAL_CHOLESKY : ceres::SPARSE_NORMAL_CHOLESKY;
-      break;
-    case OracleOptions::LinearSolver::kDenseNormalCholesky:
-      solver_options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-      break;
-    case OracleOptions::LinearSolver::kDenseQr:
-      solver_options.linear_solver_type = ceres::DENSE_QR;
-      break;
-    case OracleOptions::LinearSolver::kSparseNormalCholesky:
-      solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-      break;
-  }
-  solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
-  solver_options.max_num_iterations = options_.max_iterations;
-  solver_options.function_tolerance = options_.function_tolerance;
-  solver_options.gradient_tolerance = options_.gradient_tolerance;
-  solver_options.parameter_tolerance = options_.parameter_tolerance;
-  solver_options.max_solver_time_in_seconds = options_.max_solver_time_s;
-  solver_options.num_threads = options_.num_threads;
-  solver_options.logging_type = ceres::SILENT;
-  solver_options.minimizer_progress_to_stdout = false;
-
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &problem, &summary);
-
+  start = std::chrono::steady_clock::now();  // solve_time_s: the solves and limit checks
+  ceres::Solver::Summary summary = solve(nullptr, nullptr);
   solution.message = summary.message;
-  // summary.iterations[0] is the evaluation at the start point, not a step.
-  solution.iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
-  solution.solve_time_s = summary.total_time_in_seconds;
   solution.initial_cost = summary.initial_cost;
   solution.final_cost = summary.final_cost;
-  switch (summary.termination_type) {
-    case ceres::CONVERGENCE:
-    case ceres::USER_SUCCESS:
-      solution.status = SolveStatus::kConverged;
-      break;
-    case ceres::NO_CONVERGENCE:
-      solution.status = SolveStatus::kNoConvergence;
-      break;
-    default:
-      solution.status = SolveStatus::kFailed;
-      break;
-  }
+  solution.status = StatusOf(summary);
   if (options_.max_iterations == 0) solution.status = SolveStatus::kNoConvergence;
   if (!x.allFinite()) {
     solution.status = SolveStatus::kFailed;
     solution.message = "non-finite coefficients: " + solution.message;
+    solution.solve_time_s = elapsed();
     return solution;
   }
   trajectory->SetFreeCoefficients(x);
+
+  const bool limits = options_.limits && HasLimits(model);
+  if (limits) solution.limits = CheckLimits(model, *trajectory, options_.limit_check);
+  // A solve stopped by its budget still goes on to the limits (a refine from a plan that
+  // violates them: learning/planner/refine.h); every solve gets the same iteration budget.
+  if (limits && solution.status != SolveStatus::kFailed && !solution.limits.feasible &&
+      options_.max_iterations > 0) {
+    // The augmented-Lagrangian outer loop (min_energy_problem.h).
+    const auto& basis = trajectory->basis();
+    for (int s = 0; s <= basis.segments(); ++s) {
+      CollocationNode node;
+      node.xi = basis.Breakpoint(s);
+      node.first = basis.Evaluate(node.xi, node.n0, node.n1, node.n2);
+      points.push_back(MakePoint(node, false, options_.degree, num_free));
+    }
+    OuterState st;
+    st.margin_torque.assign(n, 0.0);
+    st.margin_velocity.assign(n, 0.0);
+    st.margin_position.assign(n, 0.0);
+    for (size_t p = 0; p < points.size(); ++p) {
+      for (int i = 0; i < n; ++i) {
+        const dynamics::JointLimits& l = model.limits[i];
+        auto add = [&](LimitKind kind, double sign, double scale) {
+          Constraint c;
+          c.point = static_cast<int>(p);
+          c.hinge.joint = i;
+          c.hinge.kind = kind;
+          c.hinge.sign = sign;
+          c.hinge.scale = scale;
+          st.constraints.push_back(c);
+        };
+        if (l.has_effort()) {
+          add(LimitKind::kTorque, 1.0, l.effort);
+          add(LimitKind::kTorque, -1.0, l.effort);
+        }
+        if (l.has_velocity()) {
+          add(LimitKind::kVelocity, 1.0, l.velocity);
+          add(LimitKind::kVelocity, -1.0, l.velocity);
+        }
+        if (l.has_upper()) add(LimitKind::kPosition, 1.0, 1.0);
+        if (l.has_lower()) add(LimitKind::kPosition, -1.0, 1.0);
+      }
+    }
+    const size_t m = st.constraints.size();
+    st.lambda.assign(m, 0.0);
+    st.g.assign(m, 0.0);
+    std::vector<char> include(m, 0);
+    EvaluateConstraints(model, *trajectory, points, &st);
+    double sum_g2 = 0.0;
+    for (double g : st.g) sum_g2 += g > 0.0 ? g * g : 0.0;
+    const double cost = std::max(summary.final_cost, 1e-12);
+    st.mu = std::clamp(10.0 * cost / std::max(sum_g2, 1e-300), cost, 1e4 * cost);
+    const double mu_max = st.mu * options_.limits_max_penalty_growth;
+
+    Eigen::MatrixXd best_x = x;
+    double best_violation = std::numeric_limits<double>::infinity();
+    double previous = KktViolation(st);
+    bool done = false;
+    int tightenings = 0, stalled = 0;
+    SolveStatus inner = SolveStatus::kConverged;
+    std::string inner_message;
+    for (int outer = 0; outer < options_.limits_max_outer_iterations && !done; ++outer) {
+      for (size_t c = 0; c < m; ++c) {
+        include[c] = st.lambda[c] > 0.0 || st.g[c] > -options_.limits_candidate_band;
+      }
+      const Eigen::MatrixXd x_before = x;
+      summary = solve(&st, &include);
+      ++solution.outer_iterations;
+      inner = StatusOf(summary);
+      inner_message = summary.message;
+      if (inner == SolveStatus::kFailed || !x.allFinite()) {
+        x = x_before;
+        inner = SolveStatus::kFailed;
+        break;
+      }
+      trajectory->SetFreeCoefficients(x);
+      EvaluateConstraints(model, *trajectory, points, &st);
+      const double violation = MaxViolation(st);
+      // Stalled: no 1 % gain on the smallest violation for 3 outer iterations while it is
+      // still well above the tolerance (the penalty grows meanwhile): infeasible.
+      if (violation < 0.99 * best_violation || violation <= 10.0 * options_.limits_tolerance) {
+        stalled = 0;
+      } else if (++stalled >= 3) {
+        break;
+      }
+      if (violation < best_violation) {
+        best_violation = violation;
+        best_x = x;
+      }
+      const double kkt = KktViolation(st);
+      if (kkt <= options_.limits_tolerance) {
+        solution.limits = CheckLimits(model, *trajectory, options_.limit_check);
+        if (solution.limits.feasible) {
+          done = true;
+          break;
+        }
+        // An excess between the points: tighten the limits that show it and go on.
+        if (++tightenings > 3) break;
+        for (const ActiveLimit& a : solution.limits.active) {
+          if (!a.violated) continue;
+          const double excess = a.kind == LimitKind::kPosition ? a.peak : a.peak - 1.0;
+          (a.kind == LimitKind::kTorque     ? st.margin_torque
+           : a.kind == LimitKind::kVelocity ? st.margin_velocity
+                                            : st.margin_position)[a.joint] += 2.0 * excess;
+        }
+        EvaluateConstraints(model, *trajectory, points, &st);
+        previous = KktViolation(st);
+        continue;
+      }
+      for (size_t c = 0; c < m; ++c) st.lambda[c] = std::max(0.0, st.lambda[c] + st.mu * st.g[c]);
+      if (kkt > 0.25 * previous) {
+        if (st.mu >= mu_max) break;  // no progress at the largest penalty: infeasible
+        st.mu *= 10.0;
+      }
+      previous = kkt;
+      if (elapsed() > options_.max_solver_time_s) {
+        inner = SolveStatus::kNoConvergence;
+        inner_message = "time budget exhausted";
+        break;
+      }
+    }
+    solution.final_cost = summary.final_cost;
+    if (done) {
+      solution.status = inner;
+      solution.message = inner_message;
+    } else if (inner == SolveStatus::kFailed) {
+      solution.status = SolveStatus::kFailed;
+      solution.message = "constrained solve failed: " + inner_message;
+    } else {
+      // The iterate with the smallest violation. Infeasible only when the last inner solve
+      // converged; a budget that ran out proves nothing.
+      x = best_x;
+      trajectory->SetFreeCoefficients(x);
+      solution.limits = CheckLimits(model, *trajectory, options_.limit_check);
+      solution.status =
+          inner == SolveStatus::kConverged ? SolveStatus::kInfeasible : SolveStatus::kNoConvergence;
+      std::ostringstream os;
+      os << (inner == SolveStatus::kConverged ? "limits not met"
+                                              : "limits not met within the budget")
+         << ": smallest violation reached " << best_violation << " at the collocation points, "
+         << solution.limits.max_violation() << " on the dense check (torque ratio "
+         << solution.limits.max_torque_ratio << ", velocity ratio "
+         << solution.limits.max_velocity_ratio << ", position "
+         << solution.limits.max_position_violation_rad << " rad)";
+      if (inner != SolveStatus::kConverged) os << "; last solve: " << inner_message;
+      solution.message = os.str();
+    }
+    trajectory->SetFreeCoefficients(x);
+    if (inner == SolveStatus::kFailed && !done) {
+      solution.limits = CheckLimits(model, *trajectory, options_.limit_check);
+    }
+  }
+  // The rule: never converged with a limit exceeded beyond the tolerance.
+  if (limits && solution.status == SolveStatus::kConverged && !solution.limits.feasible) {
+    solution.status = SolveStatus::kInfeasible;
+    solution.message =
+        "limits exceeded on the dense check by " + std::to_string(solution.limits.max_violation());
+  }
   solution.energy = EvaluateEnergy(model, *trajectory, options_.energy);
+  solution.solve_time_s = elapsed();
   if (options_.verify) {
     solution.verification =
         VerifyBySimulation(robot_, *trajectory, options_.verification, solution.energy.energy_j);

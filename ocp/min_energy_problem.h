@@ -19,6 +19,33 @@
 // or, for small problems (<= 40 unknowns), dense Cholesky. Every solution is also re-simulated by
 // the CVODES verifier (verifier.h) unless OracleOptions::verify is false. The reported energy is
 // always EvaluateEnergy's signed integral of P, never the solver's cost.
+//
+// Joint limits (OracleOptions::limits, on by default; dynamics::JointLimits):
+//     |u_i| <= effort_i,   |v_i| <= velocity_i,   lower_i <= q_i <= upper_i
+// held at every Gauss node and at every breakpoint of the spline (where a piecewise-polynomial
+// torque or velocity most often peaks between nodes), then checked densely (limits.h).
+// 1. The unconstrained problem is solved first. If its optimum passes the dense check it is the
+//    answer: no limit is active, and the cost is that of the unconstrained solve plus one check.
+// 2. Otherwise an augmented Lagrangian (Powell-Hestenes-Rockafellar), staying in Ceres: every
+//    limit at every point is g = (sign x - bound) / scale <= 0 (x = u_i, v_i or q_i; scale =
+//    effort, velocity or 1 rad), and the least-squares problem gets one hinge residual
+//        sqrt(mu) max(0, g + lambda / mu)
+//    per limit near activity (lambda > 0 or g > -limits_candidate_band), with analytic
+//    Jacobians from the same du/dc the torque residuals compute (collocation_cost.h). Each outer
+//    iteration solves it warm-started from the last iterate, then sets
+//    lambda <- max(0, lambda + mu g), and multiplies mu by 10 unless the largest violation fell
+//    by 4x. It stops when the largest violation at the points is <= limits_tolerance and the
+//    dense check passes; an excess found only between the points tightens that limit by twice
+//    the excess (at most 3 times). Why this and not an exact (L1) penalty: the L1 penalty's
+//    kink has no least-squares form, so Ceres' Gauss-Newton model would not see it, whereas
+//    the PHR hinge is a residual whose square is C1, its optimum is the exact constrained
+//    optimum for finite mu once lambda is right (no mu -> infinity ill-conditioning), and the
+//    inner problems keep the block-banded structure and the warm start.
+// 3. When the violation stops falling at the largest penalty (mu0 * limits_max_penalty_growth)
+//    or the outer iterations run out, the status is kInfeasible, and the solution carries the
+//    iterate with the smallest violation reached and its dense check. The rule: a solution is
+//    never kConverged with a limit exceeded by more than LimitCheckOptions' tolerance (0.1 %)
+//    on the dense check.
 #pragma once
 
 #include <cmath>
@@ -27,6 +54,7 @@
 
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/ocp/energy.h"
+#include "ecotraj/ocp/limits.h"
 #include "ecotraj/ocp/residual_spline.h"
 #include "ecotraj/ocp/task.h"
 #include "ecotraj/ocp/verifier.h"
@@ -55,6 +83,14 @@ struct OracleOptions {
   EnergyOptions energy;  ///< for the reported energies
   bool verify = true;    ///< re-simulate every solution with CVODES (verifier.h)
   VerificationOptions verification;
+  /// Hold the robot's joint limits (see the file comment); false: ignore them (the
+  /// unconstrained OCP, no limits report).
+  bool limits = true;
+  LimitCheckOptions limit_check;           ///< the dense check and its 0.1 % tolerance
+  double limits_tolerance = 1e-7;          ///< largest g accepted at the points (relative; rad)
+  int limits_max_outer_iterations = 30;    ///< augmented-Lagrangian outer iterations
+  double limits_max_penalty_growth = 1e9;  ///< mu stops at mu0 times this: then infeasible
+  double limits_candidate_band = 0.2;      ///< hinge rows for limits with g > -band (or lambda > 0)
 
   bool IsValid(std::string* error) const;
   /// The Gauss points per interval actually used.
@@ -69,23 +105,30 @@ enum class SolveStatus {
   kFailed,              ///< numerical failure (e.g. non-finite torques)
   kVerificationFailed,  ///< Ceres converged but the simulation check did not pass
                         ///< (verifier.h): the result is not a trajectory to trust
+  kInfeasible,          ///< the limits could not be held within tolerance (OracleOptions::limits);
+                        ///< the solution is the iterate with the smallest violation reached
 };
 
-/// The status's stable name: "converged", "no_convergence", "failed", "verification_failed".
+/// The status's stable name: "converged", "no_convergence", "failed", "verification_failed",
+/// "infeasible".
 const char* ToString(SolveStatus status);
 
 struct OracleSolution {
   SolveStatus status = SolveStatus::kFailed;
-  std::string message;      ///< Ceres' termination message, or why it failed
-  int iterations = 0;       ///< Levenberg-Marquardt iterations (successful + unsuccessful)
-  double solve_time_s = 0;  ///< wall time of the Ceres solve
-  double initial_cost = 0;  ///< Ceres cost (half the sum of squares) at the start
+  std::string message;       ///< Ceres' termination message, or why it failed
+  int iterations = 0;        ///< Levenberg-Marquardt iterations (successful + unsuccessful), all
+                             ///< solves
+  int outer_iterations = 0;  ///< constrained (augmented-Lagrangian) solves after the first one
+  double solve_time_s = 0;   ///< wall time of the Ceres solves and the limit checks
+  double initial_cost = 0;   ///< Ceres cost (half the sum of squares) at the start
   double final_cost = 0;
   std::shared_ptr<ResidualSplineTrajectory> trajectory;  ///< the solution (or last iterate)
   EnergyReport energy;                                   ///< of the solution
   EnergyReport prior_energy;                             ///< of the cubic prior of the same task
   bool verified = false;      ///< `verification` was computed (OracleOptions::verify)
   Verification verification;  ///< the CVODES re-simulation of the solution
+  LimitsReport limits;        ///< dense check of the solution (checked: OracleOptions::limits on
+                              ///< and the robot has limits)
 
   /// Converged and, when verification was on, verified: the only status to trust.
   bool converged() const { return status == SolveStatus::kConverged; }

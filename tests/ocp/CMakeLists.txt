@@ -5,4 +5,5 @@ ecotraj_add_test(collocation_cost_test SOURCES collocation_cost_test.cc LIBS ${_
 ecotraj_add_test(min_energy_problem_test SOURCES min_energy_problem_test.cc LIBS ${_libs})
 ecotraj_add_test(task_test SOURCES task_test.cc LIBS ${_libs})
 ecotraj_add_test(energy_test SOURCES energy_test.cc LIBS ${_libs})
+ecotraj_add_test(limits_test SOURCES limits_test.cc LIBS ${_libs})
 add_subdirectory(dataset)

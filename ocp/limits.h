@@ -1,0 +1,76 @@
+// Joint limits along a trajectory: the one dense check that the oracle (min_energy_problem.h) and
+// the learned planner (learning/planner/) apply to every trajectory they return.
+//
+// For each joint i with a limit (dynamics::JointLimits; an absent limit is not checked):
+//     torque     |u_i(t)| <= effort_i,     u = RNEA(q, v, a) + friction (dynamics/rnea.h)
+//     velocity   |v_i(t)| <= velocity_i
+//     position   lower_i <= q_i(t) <= upper_i
+// sampled at `samples_per_piece` uniformly spaced times on every smooth piece of the trajectory
+// (Trajectory::Breakpoints, both ends included), and at least `min_samples` in all. For the
+// oracle's default resolution (12 spline intervals of 4 Gauss nodes) that is more than 10 samples
+// per interval between collocation nodes.
+//
+// Tolerance: a limit counts as held when exceeded by at most `relative_tolerance` (0.1 %) of it,
+// i.e. |u_i| <= (1 + 1e-3) effort_i and |v_i| <= (1 + 1e-3) velocity_i, and a position limit when
+// exceeded by at most `position_tolerance_rad`.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "ecotraj/dynamics/model.h"
+#include "ecotraj/ocp/trajectory.h"
+
+namespace ecotraj::ocp {
+
+enum class LimitKind { kTorque, kVelocity, kPosition };
+
+/// "torque", "velocity", "position".
+const char* ToString(LimitKind kind);
+
+/// A limit that the trajectory reaches (within `LimitCheckOptions::active_band`) or exceeds.
+struct ActiveLimit {
+  int joint = 0;
+  std::string joint_name;
+  LimitKind kind = LimitKind::kTorque;
+  /// torque, velocity: peak |u_i| / effort_i or |v_i| / velocity_i (1 = on the limit);
+  /// position: the largest excursion past a bound, max(q_i - upper_i, lower_i - q_i) in rad
+  /// (0 = on the bound, negative inside).
+  double peak = 0.0;
+  bool violated = false;  ///< beyond the tolerance
+};
+
+struct LimitCheckOptions {
+  int samples_per_piece = 64;            ///< per smooth piece, both ends included; >= 2
+  int min_samples = 1000;                ///< in all (more per piece when there are few pieces)
+  double relative_tolerance = 1e-3;      ///< on torque and velocity ratios
+  double position_tolerance_rad = 1e-3;  ///< on position excursions
+  /// A limit is listed as active when its ratio is >= 1 - active_band (positions: excursion
+  /// >= -active_band rad).
+  double active_band = 1e-3;
+
+  bool IsValid(std::string* error) const;
+};
+
+struct LimitsReport {
+  bool checked = false;                     ///< false: no check was made (limits switched off)
+  bool feasible = true;                     ///< every limit held within the tolerance
+  double max_torque_ratio = 0.0;            ///< max over limited joints and samples of |u|/effort
+  double max_velocity_ratio = 0.0;          ///< max of |v| / velocity
+  double max_position_violation_rad = 0.0;  ///< max(0, largest excursion past a bound)
+  std::vector<ActiveLimit> active;          ///< joint by joint, torque, velocity, position
+  int samples = 0;                          ///< times checked
+
+  /// The largest excess over any limit, in the tolerance's units (0 when all hold):
+  /// max(max_torque_ratio - 1, max_velocity_ratio - 1, max_position_violation_rad, 0).
+  double max_violation() const;
+};
+
+/// True when the model has any torque, velocity or position limit.
+bool HasLimits(const dynamics::Model& model);
+
+/// The dense check of the file comment. Never throws (a non-finite sample counts as a violation).
+LimitsReport CheckLimits(const dynamics::Model& model, const Trajectory& trajectory,
+                         const LimitCheckOptions& options = {});
+
+}  // namespace ecotraj::ocp
