@@ -379,7 +379,14 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
     double best_violation = std::numeric_limits<double>::infinity();
     double previous = KktViolation(st);
     bool done = false;
+    LimitCheckOptions strict_check = options_.limit_check;
+    strict_check.relative_tolerance *= 0.25;
+    strict_check.position_tolerance_rad *= 0.25;
     int tightenings = 0, stalled = 0;
+    // Inner solves that converged since the violation last fell: a stall among converged
+    // penalty problems is the evidence of infeasibility; among budget-limited ones it is not.
+    int stalled_converged = 0;
+    bool evidence = false;
     SolveStatus inner = SolveStatus::kConverged;
     std::string inner_message;
     for (int outer = 0; outer < options_.limits_max_outer_iterations && !done; ++outer) {
@@ -403,8 +410,13 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
       // still well above the tolerance (the penalty grows meanwhile): infeasible.
       if (violation < 0.99 * best_violation || violation <= 10.0 * options_.limits_tolerance) {
         stalled = 0;
-      } else if (++stalled >= 3) {
-        break;
+        stalled_converged = 0;
+      } else {
+        stalled_converged += inner == SolveStatus::kConverged;
+        if (++stalled >= 3) {
+          evidence = stalled_converged > 0;
+          break;
+        }
       }
       if (violation < best_violation) {
         best_violation = violation;
@@ -412,14 +424,17 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
       }
       const double kkt = KktViolation(st);
       if (kkt <= options_.limits_tolerance) {
-        solution.limits = CheckLimits(model, *trajectory, options_.limit_check);
-        if (solution.limits.feasible) {
-          done = true;
+        // The dense check with a quarter of the tolerance: an excess between the points above
+        // it tightens the limits that show it (twice the excess) and goes on, at most 3 times;
+        // then the full tolerance decides.
+        const LimitsReport strict = CheckLimits(model, *trajectory, strict_check);
+        if (strict.feasible || tightenings >= 3) {
+          solution.limits = CheckLimits(model, *trajectory, options_.limit_check);
+          done = solution.limits.feasible;
           break;
         }
-        // An excess between the points: tighten the limits that show it and go on.
-        if (++tightenings > 3) break;
-        for (const ActiveLimit& a : solution.limits.active) {
+        ++tightenings;
+        for (const ActiveLimit& a : strict.active) {
           if (!a.violated) continue;
           const double excess = a.kind == LimitKind::kPosition ? a.peak : a.peak - 1.0;
           (a.kind == LimitKind::kTorque     ? st.margin_torque
@@ -432,7 +447,10 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
       }
       for (size_t c = 0; c < m; ++c) st.lambda[c] = std::max(0.0, st.lambda[c] + st.mu * st.g[c]);
       if (kkt > 0.25 * previous) {
-        if (st.mu >= mu_max) break;  // no progress at the largest penalty: infeasible
+        if (st.mu >= mu_max) {  // no progress at the largest penalty: infeasible
+          evidence = inner == SolveStatus::kConverged || stalled_converged > 0;
+          break;
+        }
         st.mu *= 10.0;
       }
       previous = kkt;
@@ -455,17 +473,17 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
       x = best_x;
       trajectory->SetFreeCoefficients(x);
       solution.limits = CheckLimits(model, *trajectory, options_.limit_check);
-      solution.status =
-          inner == SolveStatus::kConverged ? SolveStatus::kInfeasible : SolveStatus::kNoConvergence;
+      solution.status = evidence || inner == SolveStatus::kConverged ? SolveStatus::kInfeasible
+                                                                     : SolveStatus::kNoConvergence;
       std::ostringstream os;
-      os << (inner == SolveStatus::kConverged ? "limits not met"
-                                              : "limits not met within the budget")
+      os << (solution.status == SolveStatus::kInfeasible ? "limits not met"
+                                                         : "limits not met within the budget")
          << ": smallest violation reached " << best_violation << " at the collocation points, "
          << solution.limits.max_violation() << " on the dense check (torque ratio "
          << solution.limits.max_torque_ratio << ", velocity ratio "
          << solution.limits.max_velocity_ratio << ", position "
          << solution.limits.max_position_violation_rad << " rad)";
-      if (inner != SolveStatus::kConverged) os << "; last solve: " << inner_message;
+      if (solution.status != SolveStatus::kInfeasible) os << "; last solve: " << inner_message;
       solution.message = os.str();
     }
     trajectory->SetFreeCoefficients(x);
