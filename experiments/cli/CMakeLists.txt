@@ -4,6 +4,7 @@ add_library(ecotraj_cli STATIC
   commands.cc
   dataset_command.cc
   dynamics_command.cc
+  limits_json.cc
   parse.cc
   plan_command.cc
   reproduce_command.cc

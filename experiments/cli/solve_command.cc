@@ -9,6 +9,7 @@
 #include "ecotraj/dynamics/base/atomic_file.h"
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/experiments/cli/commands.h"
+#include "ecotraj/experiments/cli/limits_json.h"
 #include "ecotraj/experiments/cli/parse.h"
 #include "ecotraj/experiments/cli/trajectory_csv.h"
 #include "ecotraj/ocp/min_energy_problem.h"
@@ -32,6 +33,11 @@ class SolveCommand : public Command {
         ->capture_default_str();
     app_->add_option("--max-iterations", options_.max_iterations, "solver iteration budget")
         ->capture_default_str();
+    app_->add_option("--limits", limits_,
+                     "hold the robot's torque, velocity and position limits (on) or ignore "
+                     "them (off)")
+        ->check(CLI::IsMember({"on", "off"}))
+        ->capture_default_str();
     app_->add_option("--rate", rate_hz_, "sample rate of --out (Hz)")->capture_default_str();
     app_->add_option("--out", out_csv_, "write the trajectory as CSV");
     app_->add_flag("--json", json_, "print JSON");
@@ -42,10 +48,12 @@ class SolveCommand : public Command {
     const ocp::Task task = task_.Parse();
     std::string why;
     if (!ocp::CheckTask(robot.model, task, &why)) throw InputError(why);
-    if (!options_.IsValid(&why)) throw InputError(why);
+    ocp::OracleOptions options = options_;
+    options.limits = limits_ == "on";
+    if (!options.IsValid(&why)) throw InputError(why);
     if (!out_csv_.empty()) CsvRows(task.tf, rate_hz_, "--rate");  // before solving
 
-    const ocp::MinEnergyOracle oracle(robot, options_);
+    const ocp::MinEnergyOracle oracle(robot, options);
     const ocp::OracleSolution s = oracle.Solve(task);
     const ocp::Verification& ver = s.verification;
     if (!out_csv_.empty()) {
@@ -84,6 +92,7 @@ class SolveCommand : public Command {
                            {"energy_j", ver.energy_j}};
       if (!ver.passed) j["verification"]["failure"] = ver.failure;
       if (!ver.integrated) j["verification"]["message"] = ver.message;
+      if (s.limits.checked) j["limits"] = LimitsJson(s.limits);
       out << j.dump(2) << "\n";
     } else {
       out << std::setprecision(6);
@@ -98,6 +107,7 @@ class SolveCommand : public Command {
           << "  open-loop replay: terminal position error " << ver.terminal_position_error
           << " rad, velocity error " << ver.terminal_velocity_error << " rad/s, max deviation "
           << ver.max_deviation << " rad, simulated energy " << ver.energy_j << " J\n";
+      if (s.limits.checked) out << "  limits: " << LimitsLine(s.limits) << "\n";
       if (!s.converged()) out << "  NOT an optimum: " << s.message << "\n";
       if (!out_csv_.empty()) out << "  trajectory written to " << out_csv_ << "\n";
     }
@@ -118,6 +128,7 @@ class SolveCommand : public Command {
   std::string out_csv_;
   double rate_hz_ = 100.0;
   ocp::OracleOptions options_;
+  std::string limits_ = "on";
   bool json_ = false;
 };
 

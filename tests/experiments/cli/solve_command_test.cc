@@ -164,6 +164,59 @@ TEST(SolveCommand, StoppingEarlyIsExitStatus3WithTheResult) {
   EXPECT_NE(text.out.find("NOT an optimum"), std::string::npos) << text.out;
 }
 
+// Joint limits: the UR5e's base turning 2 rad in 0.5 s needs an average 4 rad/s, beyond its
+// pi rad/s: "infeasible", exit 3, with the smallest violation reached; --limits off solves the
+// unconstrained OCP (no "limits").
+TEST(SolveCommand, AnInfeasibleTaskIsExitStatus3WithItsViolation) {
+  const std::vector<std::string> task = {"--q0", "0,-1.57,1.57,-1.57,-1.57,0", "--qf",
+                                         "2,-1.57,1.57,-1.57,-1.57,0", "--tf", "0.5", "--json"};
+  std::vector<std::string> args = {"solve", "--robot", "ur5e"};
+  args.insert(args.end(), task.begin(), task.end());
+  const Result r = RunCli(args);
+  EXPECT_EQ(r.code, 3);
+  EXPECT_NE(r.err.find("not an optimum (infeasible)"), std::string::npos) << r.err;
+  const nlohmann::json j = test::ParseJson(r.out);
+  EXPECT_EQ(j["status"], "infeasible");
+  EXPECT_FALSE(j["converged"].get<bool>());
+  EXPECT_NE(j["message"].get<std::string>().find("smallest violation"), std::string::npos);
+  ASSERT_TRUE(test::HasKeys(j["limits"], {"feasible", "max_torque_ratio", "max_velocity_ratio",
+                                          "max_position_violation_rad", "active"}));
+  EXPECT_FALSE(j["limits"]["feasible"].get<bool>());
+  EXPECT_GT(j["limits"]["max_velocity_ratio"].get<double>(), 1.001);
+  bool velocity_violated = false;
+  for (const nlohmann::json& a : j["limits"]["active"]) {
+    ASSERT_TRUE(test::HasKeys(a, {"joint", "kind", "peak", "violated"}));
+    velocity_violated |= a["kind"] == "velocity" && a["violated"].get<bool>();
+  }
+  EXPECT_TRUE(velocity_violated);
+
+  args.push_back("--limits");
+  args.push_back("off");
+  const Result off = RunCli(args);
+  EXPECT_EQ(off.code, 0) << off.err;
+  const nlohmann::json o = test::ParseJson(off.out);
+  EXPECT_EQ(o["status"], "converged");
+  EXPECT_FALSE(o.contains("limits"));
+}
+
+// A pendulum swing in 0.23 s needs more than its 100 N m unconstrained; with the limit held the
+// solve converges on it, with the energy above the unconstrained optimum's.
+TEST(SolveCommand, AnActiveTorqueLimitIsHeld) {
+  const ocp::Task task = MakeTask({-0.5}, {0.6}, 0.23);
+  const nlohmann::json on = SolveJson("pendulum", task);
+  const nlohmann::json off = SolveJson("pendulum", task, {"--limits", "off"});
+  EXPECT_EQ(on["status"], "converged");
+  EXPECT_TRUE(on["limits"]["feasible"].get<bool>());
+  EXPECT_LE(on["limits"]["max_torque_ratio"].get<double>(), 1.001);
+  EXPECT_GE(on["limits"]["max_torque_ratio"].get<double>(), 0.999);
+  ASSERT_FALSE(on["limits"]["active"].empty());
+  EXPECT_EQ(on["limits"]["active"][0]["kind"], "torque");
+  EXPECT_GT(on["energy_j"].get<double>(), off["energy_j"].get<double>());
+  EXPECT_TRUE(testing::Refused(RunCli({"solve", "--robot", "pendulum", "--q0=-0.5", "--qf", "0.6",
+                                       "--tf", "1", "--limits", "maybe"}),
+                               2, "--limits"));
+}
+
 TEST(SolveCommand, RefusesBadInput) {
   const test::TempDir dir("cli_solve");
   testing::ExpectEachRefused(
