@@ -8,10 +8,12 @@
 #include "ecotraj/dynamics/base/atomic_file.h"
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/experiments/cli/commands.h"
+#include "ecotraj/experiments/cli/limits_json.h"
 #include "ecotraj/experiments/cli/parse.h"
 #include "ecotraj/experiments/cli/trajectory_csv.h"
 #include "ecotraj/learning/planner/candidate_trajectory.h"
 #include "ecotraj/learning/planner/model_loading.h"
+#include "ecotraj/learning/planner/plan_limits.h"
 #include "ecotraj/learning/planner/refine.h"
 #include "ecotraj/ocp/energy.h"
 
@@ -71,6 +73,11 @@ class PlanCommand : public Command {
     app_->add_option("--refine", refine_,
                      "warm-start the oracle from the best candidate with this budget: "
                      "20it, 5ms or 0.01s");
+    app_->add_option("--limits", limits_,
+                     "check the returned trajectory against the robot's torque, velocity and "
+                     "position limits, and hold them in --refine (on), or not (off)")
+        ->check(CLI::IsMember({"on", "off"}))
+        ->capture_default_str();
     app_->add_option("--out", out_csv_, "write the trajectory as CSV (columns of ecotraj solve)");
     app_->add_flag("--json", json_, "print JSON");
   }
@@ -93,20 +100,28 @@ class PlanCommand : public Command {
       err << "error: planning failed: " << learning::ToString(status) << "\n";
       return 3;
     }
+    const bool limits = limits_ == "on" && ocp::HasLimits(robot.model);
+    if (limits) learning::CheckPlanLimits(planner, &ws);
     const learning::PlanResult& r = ws.result;
+    const bool plan_violates = r.status == learning::PlanStatus::kLimitsViolated;
     std::unique_ptr<ocp::Trajectory> best = learning::CandidateTrajectory(planner, &ws, r.returned);
 
     double energy = r.energy_j, prior = r.prior_energy_j;
     nlohmann::ordered_json refine_json;
+    ocp::LimitsReport refine_limits;
     std::shared_ptr<ocp::Trajectory> refined;
     if (!refine_.empty()) {
       learning::RefineOptions ro = ParseBudget(refine_);
       ro.oracle.verify = false;
+      ro.oracle.limits = limits;
       const ocp::OracleSolution s = learning::Refine(robot, planner, &ws, ro);
-      // Both on the adaptive evaluator (ocp/energy.h), so they compare exactly.
+      // Both on the adaptive evaluator (ocp/energy.h), so they compare exactly. With limits on,
+      // the refined trajectory is used only when it holds them, and then always when the plan
+      // does not (the repair).
       const double candidate = ocp::EvaluateEnergy(robot.model, *best).energy_j;
-      const bool better =
-          s.status != ocp::SolveStatus::kFailed && s.trajectory && s.energy.energy_j < candidate;
+      const bool usable =
+          s.status != ocp::SolveStatus::kFailed && s.trajectory && (!limits || s.limits.feasible);
+      const bool better = usable && (plan_violates || s.energy.energy_j < candidate);
       refine_json = {{"budget", refine_},
                      {"status", ocp::ToString(s.status)},
                      {"iterations", s.iterations},
@@ -114,18 +129,28 @@ class PlanCommand : public Command {
                      {"candidate_energy_j", candidate},
                      {"refined_energy_j", s.energy.energy_j},
                      {"used", better}};
+      if (s.limits.checked) refine_json["limits"] = LimitsJson(s.limits);
+      refine_limits = s.limits;
       prior = s.prior_energy.energy_j;
       energy = better ? s.energy.energy_j : candidate;
       if (better) refined = s.trajectory;
     }
     const ocp::Trajectory& returned = refined ? *refined : *best;
     const double saving = (prior - energy) / std::abs(prior);
+    // The limits of what is returned: the plan's, or the refined solution's; a plan that
+    // exceeds them and is not repaired is status "limits_violated".
+    const ocp::LimitsReport& returned_limits = refined ? refine_limits : r.limits;
+    const bool violated = limits && !returned_limits.feasible;
+    const char* plan_status = violated ? "limits_violated" : "ok";
     if (!out_csv_.empty()) {
-      WriteFileAtomically(out_csv_, TrajectoryCsv(robot.model, returned, rate_hz_));
+      const std::string note =
+          violated ? "limits exceeded: " + LimitsLine(returned_limits) : std::string();
+      WriteFileAtomically(out_csv_, TrajectoryCsv(robot.model, returned, rate_hz_, note));
     }
     if (json_) {
       nlohmann::ordered_json j;
       j["robot"] = robot.name;
+      j["status"] = plan_status;
       j["model"] = model.kind;
       j["target"] = learning::TargetKindName(model.target());
       j["energy_j"] = energy;
@@ -141,6 +166,7 @@ class PlanCommand : public Command {
       }
       j["candidates"] = candidates;
       j["boundary_error"] = r.boundary_error;
+      if (limits) j["limits"] = LimitsJson(returned_limits);
       if (!refine_.empty()) j["refine"] = refine_json;
       out << j.dump(2) << "\n";
     } else {
@@ -157,7 +183,15 @@ class PlanCommand : public Command {
             << " after " << refine_json["iterations"].get<int>() << " iterations, "
             << (refined ? "used" : "not better than the candidate") << "\n";
       }
+      if (limits) out << "  limits: " << LimitsLine(returned_limits) << "\n";
       if (!out_csv_.empty()) out << "  trajectory written to " << out_csv_ << "\n";
+    }
+    if (violated) {
+      err << "error: the plan exceeds the robot's limits (" << plan_status
+          << "): " << LimitsLine(returned_limits)
+          << (refine_.empty() ? "; --refine may repair it" : "; --refine did not repair it")
+          << "\n";
+      return 3;
     }
     return 0;
   }
@@ -166,6 +200,7 @@ class PlanCommand : public Command {
   RobotOptions robot_;
   TaskOptions task_;
   std::string model_, refine_, out_csv_;
+  std::string limits_ = "on";
   double rate_hz_ = 100.0;
   learning::PlannerOptions options_;
   bool json_ = false;

@@ -80,7 +80,7 @@ class CandidateTrajectoryView final : public ocp::Trajectory {
 
 std::unique_ptr<ocp::Trajectory> CandidateTrajectory(const Planner& planner, PlannerWorkspace* ws,
                                                      int candidate) {
-  if (ws == nullptr || ws->owner != &planner.predictor() || ws->result.status != PlanStatus::kOk) {
+  if (ws == nullptr || ws->owner != &planner.predictor() || !HoldsPlan(ws->result.status)) {
     throw InvalidArgument("CandidateTrajectory: the workspace holds no plan of this planner");
   }
   const bool polished =

@@ -6,6 +6,8 @@
 
 #include <Eigen/Core>
 
+#include "ecotraj/ocp/limits.h"
+
 namespace ecotraj::learning {
 
 enum class PlanStatus {
@@ -14,6 +16,10 @@ enum class PlanStatus {
                       ///< the output capacity (Planner::DescribeInvalidTask says which)
   kNumericalFailure,  ///< a non-finite prediction or energy
   kWrongWorkspace,    ///< the workspace was not made for this planner (or a copy of it)
+  /// The returned trajectory exceeds a joint limit (set by CheckPlanLimits, plan_limits.h, not
+  /// by Plan; PlanResult::limits says which): a trajectory not to send to the robot unless
+  /// Refine (refine.h) repairs it.
+  kLimitsViolated,
 };
 
 inline const char* ToString(PlanStatus status) {
@@ -26,8 +32,16 @@ inline const char* ToString(PlanStatus status) {
       return "numerical failure";
     case PlanStatus::kWrongWorkspace:
       return "wrong workspace";
+    case PlanStatus::kLimitsViolated:
+      return "limits violated";
   }
   return "unknown";
+}
+
+/// True when the workspace holds a plan whose trajectories can be read (candidate_trajectory.h,
+/// refine.h): kOk, or kLimitsViolated (a plan made, then found to exceed a limit).
+inline bool HoldsPlan(PlanStatus status) {
+  return status == PlanStatus::kOk || status == PlanStatus::kLimitsViolated;
 }
 
 struct PlanResult {
@@ -45,8 +59,11 @@ struct PlanResult {
   double uncertainty = 0.0;     ///< RMS of the standard deviation over nodes and joints, rad
   double boundary_error = 0.0;  ///< max of |q(0)-q0|, |q(tf)-qf|, |v(0)|, |v(tf)| (returned)
   double plan_time_s = 0.0;     ///< wall time of Plan()
-  Eigen::VectorXd node_t;       ///< the score nodes, s
-  Eigen::MatrixXd node_std;     ///< n x nodes: the regressor's standard deviation there, rad
+  /// The dense limit check of the returned trajectory, made by CheckPlanLimits (plan_limits.h)
+  /// after Plan; Plan resets limits.checked to false (and allocates nothing for it).
+  ocp::LimitsReport limits;
+  Eigen::VectorXd node_t;    ///< the score nodes, s
+  Eigen::MatrixXd node_std;  ///< n x nodes: the regressor's standard deviation there, rad
   /// With PlannerOptions::output_rate_hz > 0: `points` samples of the returned trajectory at
   /// t = k / rate (the last exactly at tf) in the first `points` entries / columns of t and the
   /// n x capacity matrices q (rad), v (rad/s), a (rad/s^2).

@@ -162,6 +162,8 @@ PlanStatus Planner::Plan(const ocp::Task& task, PlannerWorkspace* ws) const noex
   PlanResult& res = ws->result;
   res.best = -1;
   res.points = 0;
+  res.limits.checked = false;  // CheckPlanLimits checks the new plan (clear keeps the capacity)
+  res.limits.active.clear();
   if (!ValidTask(task)) return res.status = PlanStatus::kInvalidTask;
   ws->task.q0 = task.q0;
   ws->task.qf = task.qf;

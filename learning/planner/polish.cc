@@ -196,7 +196,7 @@ void PolishBest(const Planner& planner, PlannerWorkspace* ws) noexcept {
 }
 
 Eigen::VectorXd PolishGradient(const Planner& planner, PlannerWorkspace* ws) {
-  if (ws->result.status != PlanStatus::kOk || !planner.residual()) return {};
+  if (!HoldsPlan(ws->result.status) || !planner.residual()) return {};
   const Eigen::VectorXd& points = planner.evaluation_points();
   // The predictions may hold other points (EvaluateCandidate).
   planner.predictor().EvaluateAll(points.data(), static_cast<int>(points.size()),
@@ -209,7 +209,7 @@ Eigen::VectorXd PolishGradient(const Planner& planner, PlannerWorkspace* ws) {
 
 double ScorePolishCombination(const Planner& planner, PlannerWorkspace* ws,
                               const Eigen::VectorXd& x) {
-  if (ws->result.status != PlanStatus::kOk || !planner.residual() ||
+  if (!HoldsPlan(ws->result.status) || !planner.residual() ||
       x.size() != planner.polish_directions().size()) {
     return std::numeric_limits<double>::quiet_NaN();
   }

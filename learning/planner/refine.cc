@@ -14,7 +14,7 @@ ocp::OracleSolution Refine(const dynamics::Robot& robot, const Planner& planner,
     throw InvalidArgument("Refine: the robot is the " + robot.model.name + ", the planner's the " +
                           planner.model().name);
   }
-  if (ws == nullptr || ws->owner != &planner.predictor() || ws->result.status != PlanStatus::kOk) {
+  if (ws == nullptr || ws->owner != &planner.predictor() || !HoldsPlan(ws->result.status)) {
     throw InvalidArgument("Refine: the workspace holds no successful plan of this planner");
   }
   const ocp::MinEnergyOracle oracle(robot, options.oracle);

@@ -1,7 +1,9 @@
 // The refine step (beyond the paper; not real-time): the oracle (ocp/min_energy_problem.h)
 // warm-started from a plan's returned trajectory (the polished one, or the best candidate), so
 // a few Levenberg-Marquardt iterations move it toward the optimum of the same task. It runs
-// Ceres and allocates.
+// Ceres and allocates. The oracle holds the robot's joint limits (OracleOptions::limits, on by
+// default), so a plan that exceeds them (PlanStatus::kLimitsViolated, plan_limits.h) is
+// repaired when the returned solution's limits report is feasible.
 #pragma once
 
 #include "ecotraj/dynamics/robot_loader.h"
@@ -12,8 +14,9 @@ namespace ecotraj::learning {
 
 struct RefineOptions {
   RefineOptions() { oracle.max_iterations = 10; }
-  /// The oracle's settings; its budgets max_iterations (10 by default here) and
-  /// max_solver_time_s stop the warm-started solve, whichever is met first.
+  /// The oracle's settings; its budgets max_iterations (10 by default here; per Ceres solve,
+  /// i.e. per outer iteration of the limits' loop) and max_solver_time_s (all solves) stop the
+  /// warm-started solve, whichever is met first.
   ocp::OracleOptions oracle;
 };
 

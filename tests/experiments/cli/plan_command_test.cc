@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "ecotraj/dynamics/robot_loader.h"
 #include "tests/common/files.h"
@@ -174,6 +175,38 @@ TEST_F(CliPlan, RefineReachesTheOracle) {
   EXPECT_EQ(j["prior_energy_j"].get<double>(), o["prior_energy_j"].get<double>());
   EXPECT_NEAR(j["saving"].get<double>(),
               1.0 - j["energy_j"].get<double>() / j["prior_energy_j"].get<double>(), 1e-12);
+}
+
+// A pendulum swing in 0.22 s: the learned trajectory needs more than the 100 N m limit, so the
+// plan is "limits_violated" with exit status 3; the constrained refine repairs it.
+TEST_F(CliPlan, AViolatingPlanIsExitStatus3UnlessRefineRepairsIt) {
+  const std::vector<std::string> task = {"plan",      "--model", (*dir_ / "nn.json").string(),
+                                         "--q0=-0.5", "--qf",    "0.6",
+                                         "--tf",      "0.22",    "--json"};
+  const Result r = RunCli(task);
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.err.find("exceeds the robot's limits"), std::string::npos) << r.err;
+  const nlohmann::json j = test::ParseJson(r.out);
+  EXPECT_EQ(j["status"], "limits_violated");
+  EXPECT_FALSE(j["limits"]["feasible"].get<bool>());
+  EXPECT_GT(j["limits"]["max_torque_ratio"].get<double>(), 1.001);
+
+  std::vector<std::string> refine = task;
+  refine.insert(refine.end(), {"--refine", "100it"});
+  const Result fixed = RunCli(refine);
+  EXPECT_EQ(fixed.code, 0) << fixed.err;
+  const nlohmann::json f = test::ParseJson(fixed.out);
+  EXPECT_EQ(f["status"], "ok");
+  EXPECT_TRUE(f["limits"]["feasible"].get<bool>());
+  EXPECT_TRUE(f["refine"]["used"].get<bool>());
+  EXPECT_TRUE(f["refine"]["limits"]["feasible"].get<bool>());
+  EXPECT_LE(f["limits"]["max_torque_ratio"].get<double>(), 1.001);
+
+  std::vector<std::string> off = task;
+  off.insert(off.end(), {"--limits", "off"});
+  const Result unchecked = RunCli(off);
+  EXPECT_EQ(unchecked.code, 0) << unchecked.err;
+  EXPECT_FALSE(test::ParseJson(unchecked.out).contains("limits"));
 }
 
 TEST_F(CliPlan, BadInputIsRefusedWithAMessage) {

@@ -168,8 +168,9 @@ TEST(SolveCommand, StoppingEarlyIsExitStatus3WithTheResult) {
 // pi rad/s: "infeasible", exit 3, with the smallest violation reached; --limits off solves the
 // unconstrained OCP (no "limits").
 TEST(SolveCommand, AnInfeasibleTaskIsExitStatus3WithItsViolation) {
-  const std::vector<std::string> task = {"--q0", "0,-1.57,1.57,-1.57,-1.57,0", "--qf",
-                                         "2,-1.57,1.57,-1.57,-1.57,0", "--tf", "0.5", "--json"};
+  const std::vector<std::string> task = {
+      "--q0",  "0,-1.57,1.57,-1.57,-1.57,0", "--qf", "2,-1.57,1.57,-1.57,-1.57,0", "--tf", "0.5",
+      "--json"};
   std::vector<std::string> args = {"solve", "--robot", "ur5e"};
   args.insert(args.end(), task.begin(), task.end());
   const Result r = RunCli(args);
