@@ -42,3 +42,7 @@ target_include_directories(oracle_resolution PRIVATE ${PROJECT_BINARY_DIR}/inclu
 add_executable(dataset_table dataset_table.cc)
 target_link_libraries(dataset_table PRIVATE ecotraj::dataset ecotraj::warnings)
 target_include_directories(dataset_table PRIVATE ${PROJECT_BINARY_DIR}/include)
+
+add_executable(limits_sweep limits_sweep.cc)
+target_link_libraries(limits_sweep PRIVATE ecotraj::ocp ecotraj::warnings)
+target_include_directories(limits_sweep PRIVATE ${PROJECT_BINARY_DIR}/include)
