@@ -6,14 +6,16 @@
 // -1.57, 0) as in experiments/common/task_sampler.h, tf uniform in [0.2, 1.5] s. Each task is
 // solved with OracleOptions::limits off and on (default resolution, no simulation); every
 // converged constrained solution is checked again independently of the oracle's own check, at
-// 4x its density (256 samples per spline interval).
+// 4x its density (256 samples per spline interval). Times are the thread CPU time of the whole
+// MinEnergyOracle::Solve call.
 //
-//   ./build/experiments/limits_sweep [--tasks 1000] [--seed 1]
+//   ./build/experiments/limits_sweep [--tasks 1000] [--seed 1] [--limits-tolerance 1e-7]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <map>
 #include <random>
 #include <string>
@@ -23,18 +25,32 @@
 #include "ecotraj/ocp/limits.h"
 #include "ecotraj/ocp/min_energy_problem.h"
 
+namespace {
+
+// CPU time of this thread, s: robust to other processes sharing the machine.
+double ThreadCpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace ecotraj;
   int tasks = 1000;
   unsigned seed = 1;
+  double tolerance = ecotraj::ocp::OracleOptions().limits_tolerance;
   for (int a = 1; a < argc; ++a) {
     const bool has_value = a + 1 < argc;
     if (std::strcmp(argv[a], "--tasks") == 0 && has_value) {
       tasks = std::atoi(argv[++a]);
+    } else if (std::strcmp(argv[a], "--limits-tolerance") == 0 && has_value) {
+      tolerance = std::strtod(argv[++a], nullptr);
     } else if (std::strcmp(argv[a], "--seed") == 0 && has_value) {
       seed = static_cast<unsigned>(std::strtoul(argv[++a], nullptr, 10));
     } else {
-      std::fprintf(stderr, "usage: limits_sweep [--tasks N] [--seed S]\n");
+      std::fprintf(stderr, "usage: limits_sweep [--tasks N] [--seed S] [--limits-tolerance X]\n");
       return 2;
     }
   }
@@ -46,6 +62,7 @@ int main(int argc, char** argv) {
   ocp::OracleOptions off, on;
   off.verify = on.verify = false;
   off.limits = false;
+  on.limits_tolerance = tolerance;
   const ocp::MinEnergyOracle free(robot, off), limited(robot, on);
   ocp::LimitCheckOptions fine;
   fine.samples_per_piece = 256;
@@ -61,6 +78,8 @@ int main(int argc, char** argv) {
   int converged_violating = 0, converged_with_active = 0, skipped_outer = 0;
   std::map<std::string, int> outcome;
   std::vector<double> time_free, time_limited;
+  // The tasks whose unconstrained optimum exceeds a limit and whose constrained solve converged.
+  std::vector<double> active_free, active_limited, active_ratio;
   double worst_converged_excess = 0.0;
   for (int k = 0; k < tasks; ++k) {
     ocp::Task task{Eigen::VectorXd(6), Eigen::VectorXd(6), uniform(0.2, 1.5)};
@@ -68,13 +87,18 @@ int main(int argc, char** argv) {
       task.q0(i) = home[i] + uniform(-0.6, 0.6);
       task.qf(i) = home[i] + uniform(-0.6, 0.6);
     }
+    const double t0 = ThreadCpuSeconds();
     const ocp::OracleSolution u = free.Solve(task);
+    const double t1 = ThreadCpuSeconds();
     const ocp::OracleSolution c = limited.Solve(task);
-    time_free.push_back(u.solve_time_s);
-    time_limited.push_back(c.solve_time_s);
+    const double t2 = ThreadCpuSeconds();
+    time_free.push_back(t1 - t0);
+    time_limited.push_back(t2 - t1);
+    bool free_violates = false;
     if (u.converged()) {
       ++free_converged;
       const ocp::LimitsReport r = ocp::CheckLimits(robot.model, *u.trajectory);
+      free_violates = !r.feasible;
       if (!r.feasible) {
         ++free_violating;
         free_violating_torque += r.max_torque_ratio > 1.001;
@@ -92,13 +116,20 @@ int main(int argc, char** argv) {
         std::printf("VIOLATION: task %d converged with excess %.3g\n", k, r.max_violation());
       }
       if (c.outer_iterations > 0) ++converged_with_active;
+      if (free_violates) {
+        active_free.push_back(t1 - t0);
+        active_limited.push_back(t2 - t1);
+        active_ratio.push_back((t2 - t1) / (t1 - t0));
+      }
     }
   }
   auto median = [](std::vector<double> v) {
+    if (v.empty()) return 0.0;
     std::sort(v.begin(), v.end());
     return v[v.size() / 2];
   };
-  std::printf("limits_sweep: %d UR5e tasks, seed %u, tf in [0.2, 1.5] s\n", tasks, seed);
+  std::printf("limits_sweep: %d UR5e tasks, seed %u, tf in [0.2, 1.5] s, limits_tolerance %g\n",
+              tasks, seed, tolerance);
   std::printf(
       "unconstrained: %d converged, %d of them exceed a limit (torque %d, velocity %d, "
       "position %d)\n",
@@ -114,7 +145,14 @@ int main(int argc, char** argv) {
       "converged with a limit exceeded by > 0.1 %% (independent check, 256 samples per "
       "interval): %d (largest excess among converged: %.3g)\n",
       converged_violating, worst_converged_excess);
-  std::printf("median solve time: unconstrained %.2f ms, constrained %.2f ms\n",
-              1e3 * median(time_free), 1e3 * median(time_limited));
+  std::printf(
+      "median Solve CPU time (whole call, thread CPU), all tasks: unconstrained %.2f ms, "
+      "constrained %.2f ms\n",
+      1e3 * median(time_free), 1e3 * median(time_limited));
+  std::printf(
+      "  the %zu tasks with active limits solved within them: unconstrained %.2f ms, "
+      "constrained %.2f ms; median per-task ratio %.2f\n",
+      active_ratio.size(), 1e3 * median(active_free), 1e3 * median(active_limited),
+      median(active_ratio));
   return converged_violating == 0 ? 0 : 3;
 }
