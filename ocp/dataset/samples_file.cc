@@ -80,8 +80,8 @@ SampleRows ParseSampleRows(const std::string& text, int nv, const std::string& s
     size_t end = text.find('\n', begin);
     if (end == std::string::npos) end = text.size();
     // A line ending in "\r\n" (a file saved on Windows) reads as one ending in '\n'.
-    const size_t stop = end > begin && text[end - 1] == '\r' ? end - 1 : end;
-    const std::string line = text.substr(begin, stop - begin);
+    const size_t line_end = end > begin && text[end - 1] == '\r' ? end - 1 : end;
+    const std::string line = text.substr(begin, line_end - begin);
     begin = end + 1;
     if (line.empty()) continue;
     const char* p = line.c_str();
