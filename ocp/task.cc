@@ -3,6 +3,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "ecotraj/dynamics/joint_wrap.h"
+
 namespace ecotraj::ocp {
 namespace {
 
@@ -50,6 +52,34 @@ bool CheckTask(const dynamics::Model& model, const Task& task, std::string* erro
     return false;
   }
   return true;
+}
+
+std::vector<int> JointsWithShorterGoal(const dynamics::Model& model, const Task& task) {
+  std::vector<int> out;
+  for (int i = 0; i < model.nv(); ++i) {
+    const double q0 = task.q0(i), qf = task.qf(i);
+    const dynamics::JointLimits& l = model.limits[i];
+    const double nearer = dynamics::NearestEquivalent(qf, q0, l.lower, l.upper);
+    if (std::abs(nearer - q0) < std::abs(qf - q0) - 1e-9) out.push_back(i);
+  }
+  return out;
+}
+
+std::string ShorterGoalWarning(const dynamics::Model& model, const Task& task) {
+  const std::vector<int> joints = JointsWithShorterGoal(model, task);
+  if (joints.empty()) return "";
+  std::ostringstream os;
+  os << "warning: ";
+  for (size_t k = 0; k < joints.size(); ++k) {
+    const int i = joints[k];
+    const dynamics::JointLimits& l = model.limits[i];
+    os << (k ? ", " : "") << model.joint_names[i] << " (qf[" << i << "] = " << task.qf(i) << " -> "
+       << dynamics::NearestEquivalent(task.qf(i), task.q0(i), l.lower, l.upper) << ")";
+  }
+  os << (joints.size() == 1 ? " could reach its goal" : " could reach their goals")
+     << " the short way within " << (joints.size() == 1 ? "its" : "their")
+     << " limits; the task is solved as given";
+  return os.str();
 }
 
 }  // namespace ecotraj::ocp

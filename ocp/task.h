@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <vector>
 
 #include "ecotraj/dynamics/model.h"
 
@@ -20,5 +21,16 @@ struct Task {
 /// "q0 has 5 entries, the ur5e has 6 joints" or "qf[2] = 3.5 is above the upper limit 3.14159 of
 /// elbow_joint". Never throws.
 bool CheckTask(const dynamics::Model& model, const Task& task, std::string* error);
+
+/// The joints i (ascending) whose goal has a 2pi-equivalent qf_i + 2 pi k within the joint's
+/// limits (every k for a continuous joint) nearer q0_i than qf_i itself (by more than 1e-9 rad):
+/// the task turns them the long way round. Joints of non-finite angles are never listed. Needs
+/// q0 and qf of model.nv() entries (CheckTask).
+std::vector<int> JointsWithShorterGoal(const dynamics::Model& model, const Task& task);
+
+/// One line (no newline) naming those joints with their nearer goal, e.g.
+/// "warning: shoulder_pan_joint (qf[0] = 3 -> -3.28319) could reach its goal the short way
+/// within its limits; the task is solved as given", or "" when there is none.
+std::string ShorterGoalWarning(const dynamics::Model& model, const Task& task);
 
 }  // namespace ecotraj::ocp

@@ -14,6 +14,7 @@
 #include "ecotraj/learning/planner/model_loading.h"
 #include "ecotraj/learning/planner/refine.h"
 #include "ecotraj/ocp/energy.h"
+#include "ecotraj/ocp/task.h"
 
 namespace ecotraj::cli {
 namespace {
@@ -89,6 +90,8 @@ class PlanCommand : public Command {
     if (status == learning::PlanStatus::kInvalidTask) {
       throw InputError(planner.DescribeInvalidTask(task));
     }
+    if (const std::string w = ocp::ShorterGoalWarning(robot.model, task); !w.empty())
+      err << w << "\n";
     if (status != learning::PlanStatus::kOk) {
       err << "error: planning failed: " << learning::ToString(status) << "\n";
       return 3;

@@ -12,6 +12,7 @@
 #include "ecotraj/experiments/cli/parse.h"
 #include "ecotraj/experiments/cli/trajectory_csv.h"
 #include "ecotraj/ocp/min_energy_problem.h"
+#include "ecotraj/ocp/task.h"
 #include "ecotraj/ocp/verifier.h"
 
 namespace ecotraj::cli {
@@ -44,6 +45,8 @@ class SolveCommand : public Command {
     if (!ocp::CheckTask(robot.model, task, &why)) throw InputError(why);
     if (!options_.IsValid(&why)) throw InputError(why);
     if (!out_csv_.empty()) CsvRows(task.tf, rate_hz_, "--rate");  // before solving
+    if (const std::string w = ocp::ShorterGoalWarning(robot.model, task); !w.empty())
+      err << w << "\n";
 
     const ocp::MinEnergyOracle oracle(robot, options_);
     const ocp::OracleSolution s = oracle.Solve(task);

@@ -147,7 +147,7 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
       j,
       {"format", "version", "comment", "system", "robot", "sample_rate_hz", "tf_s", "space",
        "start", "goal", "ik_branch", "ur_geometry", "orientation_rpy", "requirements", "oracle",
-       "max_terminal_position_error", "evaluation"},
+       "max_terminal_position_error", "evaluation", "reference_configuration"},
       where);
   if (j.value("format", "") != kFormat) {
     throw DatasetError(where + ": \"format\" must be \"" + kFormat + "\"");
@@ -206,6 +206,19 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
         c.orientation_rpy(k) =
             ParseNumber(r[k], where + ".orientation_rpy[" + std::to_string(k) + "]");
       }
+    }
+  }
+  if (j.contains("reference_configuration")) {
+    // Its length is checked against the robot's joints by the coordinate map.
+    const Json& r = j["reference_configuration"];
+    if (!c.cartesian)
+      throw DatasetError(where + ": reference_configuration is for a cartesian grid");
+    if (!r.is_array() || r.empty())
+      throw DatasetError(where + ": reference_configuration must be a non-empty array of angles");
+    c.reference_configuration.resize(static_cast<Eigen::Index>(r.size()));
+    for (size_t k = 0; k < r.size(); ++k) {
+      c.reference_configuration(static_cast<Eigen::Index>(k)) =
+          ParseNumber(r[k], where + ".reference_configuration[" + std::to_string(k) + "]");
     }
   }
   static const std::set<std::string> kTypes = {"abs_goal_greater", "min_abs_delta", "not_equal",

@@ -66,6 +66,9 @@ struct DatasetConfig {
   std::string ik_branch;              ///< cartesian: UR IK branch name (ur_kinematics.h)
   std::string ur_geometry = "ur5e";   ///< cartesian: DH geometry of the arm
   Eigen::Vector3d orientation_rpy = Eigen::Vector3d::Zero();  ///< cartesian: tool rpy in the root
+  /// cartesian: rad, one per joint; the starts' 2pi-equivalents are the nearest to it (empty: the
+  /// default of coordinate_map.h)
+  Eigen::VectorXd reference_configuration;
   std::vector<Requirement> requirements;
   OracleOptions oracle;
   double max_terminal_position_error = 1e-4;  ///< rad; larger verification errors fail a task

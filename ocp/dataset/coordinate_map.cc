@@ -1,7 +1,9 @@
 #include "ecotraj/ocp/dataset/coordinate_map.h"
 
+#include <cmath>
 #include <sstream>
 
+#include "ecotraj/dynamics/joint_wrap.h"
 #include "ecotraj/dynamics/rnea.h"
 
 namespace ecotraj::ocp {
@@ -54,6 +56,56 @@ CoordinateMap::CoordinateMap(const DatasetConfig& config, const dynamics::Robot&
                        "' (e.g. right-down-noflip, righty-below-noflip)");
   }
   branch_ = *branch;
+  const int n = robot.model.nv();
+  if (config.reference_configuration.size() > 0) {
+    if (config.reference_configuration.size() != n) {
+      throw DatasetError(config.source + ": reference_configuration has " +
+                         std::to_string(config.reference_configuration.size()) + " angles, the " +
+                         robot.name + " has " + std::to_string(n) + " joints");
+    }
+    if (!config.reference_configuration.allFinite()) {
+      throw DatasetError(config.source + ": reference_configuration is not finite");
+    }
+    reference_ = config.reference_configuration;
+    return;
+  }
+  // Default: the branch's solution at the centre of the start ranges, else mid-limits.
+  Eigen::VectorXd centre(static_cast<Eigen::Index>(config.start.size()));
+  for (size_t a = 0; a < config.start.size(); ++a) {
+    centre(static_cast<Eigen::Index>(a)) = 0.5 * (config.start[a].lo + config.start[a].hi);
+  }
+  std::string why;
+  if (!Solve(centre, &reference_, &why)) {
+    reference_.resize(n);
+    for (int i = 0; i < n; ++i) {
+      const auto& l = robot.model.limits[i];
+      reference_(i) =
+          std::isfinite(l.lower) && std::isfinite(l.upper) ? 0.5 * (l.lower + l.upper) : 0.0;
+    }
+  }
+}
+
+bool CoordinateMap::Solve(const Eigen::VectorXd& coordinates, Eigen::VectorXd* q,
+                          std::string* why) const {
+  const Eigen::Isometry3d target =
+      root_from_dh0_.inverse() * PoseAt(coordinates, config_.orientation_rpy);
+  Eigen::Matrix<double, 6, 1> sol;
+  const auto status = dynamics::UrInverseKinematics(geometry_, target, branch_, &sol);
+  if (status != dynamics::UrIkStatus::kOk) {
+    std::ostringstream os;
+    os << "pose (" << coordinates.transpose() << ") m: " << dynamics::ToString(status)
+       << " on branch " << branch_.Name();
+    *why = os.str();
+    return false;
+  }
+  *q = sol;
+  return true;
+}
+
+Task CoordinateMap::MakeTask(const Eigen::VectorXd& q0, const Eigen::VectorXd& qf,
+                             double tf) const {
+  if (!config_.cartesian) return Task{q0, qf, tf};
+  return Task{q0, dynamics::NearestEquivalent(robot_.model, qf, q0), tf};
 }
 
 bool CoordinateMap::ToJoints(const Eigen::VectorXd& coordinates, Eigen::VectorXd* q,
@@ -61,18 +113,8 @@ bool CoordinateMap::ToJoints(const Eigen::VectorXd& coordinates, Eigen::VectorXd
   if (!config_.cartesian) {
     *q = coordinates;
   } else {
-    const Eigen::Isometry3d target =
-        root_from_dh0_.inverse() * PoseAt(coordinates, config_.orientation_rpy);
-    Eigen::Matrix<double, 6, 1> sol;
-    const auto status = dynamics::UrInverseKinematics(geometry_, target, branch_, &sol);
-    if (status != dynamics::UrIkStatus::kOk) {
-      std::ostringstream os;
-      os << "pose (" << coordinates.transpose() << ") m: " << dynamics::ToString(status)
-         << " on branch " << branch_.Name();
-      *why = os.str();
-      return false;
-    }
-    *q = sol;
+    if (!Solve(coordinates, q, why)) return false;
+    *q = dynamics::NearestEquivalent(robot_.model, *q, reference_);
   }
   for (int i = 0; i < robot_.model.nv(); ++i) {
     const auto& l = robot_.model.limits[i];

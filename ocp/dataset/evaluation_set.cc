@@ -45,7 +45,7 @@ GridExpansion DrawEvaluationSet(const DatasetConfig& config, const dynamics::Rob
     }
     GridTask t;
     t.index = static_cast<int>(out.tasks.size());
-    t.task = Task{q0, qf, tf};
+    t.task = map.MakeTask(q0, qf, tf);
     t.start_coordinates = s;
     t.goal_coordinates = g;
     out.tasks.push_back(t);

@@ -6,8 +6,8 @@
 //   outside  every coordinate range widened by set.margin on both sides and the tf range by
 //            set.tf_margin, keeping only tasks with at least one coordinate outside its
 //            training range.
-// The config's requirements, the joint limits and reachability (coordinate_map.h) apply as for
-// the grid, and tf > 0.
+// The config's requirements, the joint limits, reachability and the shortest joint paths
+// (coordinate_map.h) apply as for the grid, and tf > 0.
 #pragma once
 
 #include "ecotraj/dynamics/robot_loader.h"

@@ -35,7 +35,8 @@ GridExpansion ExpandGrid(const DatasetConfig& config, const dynamics::Robot& rob
   const CoordinateMap map(config, robot);
   GridExpansion out;
   const std::vector<Eigen::VectorXd> starts = Product(config.start), goals = Product(config.goal);
-  // Joint configurations per grid point (IK once per pose).
+  // Joint configurations per grid point (IK once per pose); a goal's 2pi-equivalents are chosen
+  // per pair, relative to its start (MakeTask).
   auto joints_of = [&](const std::vector<Eigen::VectorXd>& points, const char* what) {
     std::vector<std::pair<bool, Eigen::VectorXd>> q(points.size());
     for (size_t k = 0; k < points.size(); ++k) {
@@ -58,7 +59,7 @@ GridExpansion ExpandGrid(const DatasetConfig& config, const dynamics::Robot& rob
         if (!q_starts[a].first || !q_goals[b].first) continue;
         GridTask t;
         t.index = static_cast<int>(out.tasks.size());
-        t.task = Task{q_starts[a].second, q_goals[b].second, tf};
+        t.task = map.MakeTask(q_starts[a].second, q_goals[b].second, tf);
         t.start_coordinates = starts[a];
         t.goal_coordinates = goals[b];
         out.tasks.push_back(t);

@@ -1,6 +1,7 @@
 // The training grid of a dataset config: every (tf, start, goal) combination of the config's
 // axes that passes its requirements and whose start and goal map to joint configurations
-// (coordinate_map.h), in a fixed order (tf, then start, then goal; within start and goal the
+// (coordinate_map.h; a Cartesian task takes each joint's shortest way from start to goal within
+// its limits), in a fixed order (tf, then start, then goal; within start and goal the
 // first axis slowest). A task's index is its position in that order and names its trajectory in
 // the dataset files.
 #pragma once

@@ -1,5 +1,7 @@
 // CheckTask: valid tasks pass; wrong sizes, non-finite values, bad durations and configurations
 // outside the joint limits are refused with a message naming the problem, and it never throws.
+// JointsWithShorterGoal / ShorterGoalWarning: joints turned the long way round although a
+// 2pi-equivalent goal within their limits is nearer.
 #include "ecotraj/ocp/task.h"
 
 #include <gtest/gtest.h>
@@ -7,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "ecotraj/dynamics/robot_loader.h"
 
@@ -179,6 +182,60 @@ TEST_F(CheckTaskTest, RefusesConfigurationsOutsideTheJointLimits) {
   EXPECT_FALSE(CheckTask(scara.model, s, &error));
   EXPECT_NE(error.find("below the lower limit"), std::string::npos) << error;
   EXPECT_NE(error.find("joint2"), std::string::npos) << error;
+}
+
+// ---- the long way round --------------------------------------------------------------------
+
+TEST_F(CheckTaskTest, ListsJointsWithAShorterGoalWithinTheirLimits) {
+  Task task = ValidUr5eTask();  // every joint moves by 0.5 rad
+  EXPECT_TRUE(JointsWithShorterGoal(model(), task).empty());
+  EXPECT_EQ(ShorterGoalWarning(model(), task), "");
+
+  // shoulder_pan 3.0 -> -3.0 turns 6 rad; -3.0 + 2 pi = 3.28 is inside +-2 pi and 0.28 away.
+  task.q0(0) = 3.0;
+  task.qf(0) = -3.0;
+  // elbow 3.0 -> -3.0 likewise, but -3.0 + 2 pi is outside its +-pi: the long way is the only one.
+  task.q0(2) = 3.0;
+  task.qf(2) = -3.0;
+  // wrist_3 5.0 -> -4.0 (9 rad): -4.0 + 2 pi = 2.28 is inside, 2.72 away.
+  task.q0(5) = 5.0;
+  task.qf(5) = -4.0;
+  // wrist_1 turning exactly pi: its other way is as long, not shorter.
+  task.qf(3) = task.q0(3) + M_PI;
+  ASSERT_TRUE(CheckTask(model(), task, nullptr));
+  EXPECT_EQ(JointsWithShorterGoal(model(), task), (std::vector<int>{0, 5}));
+  const std::string w = ShorterGoalWarning(model(), task);
+  for (const char* needle : {"warning: ", "shoulder_pan_joint (qf[0] = -3 -> 3.28319)",
+                             "wrist_3_joint (qf[5] = -4 -> 2.28319)", "could reach their goals",
+                             "the short way within their limits", "solved as given"}) {
+    EXPECT_NE(w.find(needle), std::string::npos) << "'" << w << "' lacks '" << needle << "'";
+  }
+  EXPECT_EQ(w.find("elbow_joint"), std::string::npos) << w;
+  EXPECT_EQ(w.find("wrist_1_joint"), std::string::npos) << w;
+  EXPECT_EQ(w.find('\n'), std::string::npos) << "one line";
+
+  // One joint: the singular wording. A turn of 6 rad on shoulder_lift the other way round.
+  Task one = ValidUr5eTask();
+  one.q0(1) = -3.0;
+  one.qf(1) = 3.0;
+  EXPECT_EQ(ShorterGoalWarning(model(), one),
+            "warning: shoulder_lift_joint (qf[1] = 3 -> -3.28319) could reach its goal the short "
+            "way within its limits; the task is solved as given");
+}
+
+TEST_F(CheckTaskTest, ShorterGoalOfAContinuousJoint) {
+  const dynamics::Robot pendulum = dynamics::LoadRobot("pendulum");
+  Task task;
+  task.q0 = Eigen::VectorXd::Constant(1, 0.0);
+  task.qf = Eigen::VectorXd::Constant(1, 3.0);
+  task.tf = 1.0;
+  EXPECT_TRUE(JointsWithShorterGoal(pendulum.model, task).empty());
+  task.qf(0) = 4.0;  // 4 - 2 pi = -2.28 is nearer
+  EXPECT_EQ(JointsWithShorterGoal(pendulum.model, task), (std::vector<int>{0}));
+  task.qf(0) = 20.0;  // several turns
+  EXPECT_EQ(JointsWithShorterGoal(pendulum.model, task), (std::vector<int>{0}));
+  task.qf(0) = kNan;
+  EXPECT_TRUE(JointsWithShorterGoal(pendulum.model, task).empty());
 }
 
 }  // namespace

@@ -122,6 +122,36 @@ TEST(DatasetConfig, ShippedConfigsAreValid) {
   }
 }
 
+TEST(DatasetConfig, ReferenceConfiguration) {
+  const std::string ur5e = Ur5eConfigText();
+  auto with = [&](const std::string& value) {
+    return Replace(ur5e, R"("space": "cartesian",)",
+                   R"("space": "cartesian", "reference_configuration": )" + value + ",");
+  };
+  EXPECT_EQ(ParseDatasetConfig(ur5e, "u.json").reference_configuration.size(), 0)
+      << "absent: the coordinate map's default";
+  const DatasetConfig c =
+      ParseDatasetConfig(with(R"(["pi", "-pi/2", 0, 1.5, "pi/2", 0])"), "u.json");
+  ASSERT_EQ(c.reference_configuration.size(), 6);
+  EXPECT_EQ(c.reference_configuration(0), kPi);
+  EXPECT_EQ(c.reference_configuration(1), -kPi / 2);
+  EXPECT_EQ(c.reference_configuration(3), 1.5);
+  ExpectDatasetError([&] { ParseDatasetConfig(with("3"), "r.json"); },
+                     {"r.json", "reference_configuration must be a non-empty array"});
+  ExpectDatasetError([&] { ParseDatasetConfig(with("[]"), "r.json"); },
+                     {"r.json", "reference_configuration must be a non-empty array"});
+  ExpectDatasetError([&] { ParseDatasetConfig(with(R"([0, "half"])"), "r.json"); },
+                     {"r.json", "reference_configuration[1]", "expression like"});
+  // A joint grid's coordinates are its joints: no reference to choose them by.
+  ExpectDatasetError(
+      [&] {
+        ParseDatasetConfig(Replace(PendulumConfigText(), R"("system")",
+                                   R"("reference_configuration": [0], "system")"),
+                           "p.json");
+      },
+      {"p.json", "reference_configuration is for a cartesian grid"});
+}
+
 TEST(GridAxis, ValuesIncludeBothEnds) {
   EXPECT_EQ((GridAxis{0.5, 0.5, 1}.Values()), std::vector<double>{0.5});
   EXPECT_EQ((GridAxis{-1.0, 1.0, 3}.Values()), (std::vector<double>{-1.0, 0.0, 1.0}));

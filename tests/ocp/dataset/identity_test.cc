@@ -41,5 +41,23 @@ TEST(DatasetIdentity, CoversConfigRobotFilesAndTasks) {
   EXPECT_NE(id, IdentityOf(config, RobotNamed("scara"), grid)) << "other robot files";
 }
 
+// A config that chooses other 2pi-equivalents (here a reference on the other side of the seam)
+// is another dataset: both its text and its tasks differ, so an old directory is not reused.
+TEST(DatasetIdentity, AnotherReferenceConfigurationIsAnotherDataset) {
+  const dynamics::Robot& robot = RobotNamed("ur5e");
+  const DatasetConfig config = ParseDatasetConfig(Ur5eConfigText(), "u.json");
+  const DatasetIdentity id = IdentityOf(config, robot, ExpandGrid(config, robot));
+  const DatasetConfig turned = ParseDatasetConfig(
+      Replace(Ur5eConfigText(), R"("space": "cartesian",)",
+              R"("space": "cartesian", "reference_configuration": ["-pi", 0, 0, 0, 0, 0],)"),
+      "u.json");
+  const GridExpansion turned_grid = ExpandGrid(turned, robot);
+  const DatasetIdentity other = IdentityOf(turned, robot, turned_grid);
+  EXPECT_NE(id.config_hash, other.config_hash);
+  EXPECT_NE(id.tasks_hash, other.tasks_hash);
+  EXPECT_EQ(id.tasks, other.tasks);
+  EXPECT_NE(id, other);
+}
+
 }  // namespace
 }  // namespace ecotraj::ocp
