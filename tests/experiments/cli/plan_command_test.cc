@@ -1,6 +1,7 @@
 // `ecotraj plan`: JSON keys and values (the best candidate is the argmin of the scores and the
 // returned energy no higher, the saving consistent, the boundary conditions exact for residual
-// models only), the trajectory CSV contract, the refine budget, and refusal of bad input.
+// models only), the trajectory CSV contract, the refine budget, a warning for a goal the long way
+// round, and refusal of bad input.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -174,6 +175,18 @@ TEST_F(CliPlan, RefineReachesTheOracle) {
   EXPECT_EQ(j["prior_energy_j"].get<double>(), o["prior_energy_j"].get<double>());
   EXPECT_NEAR(j["saving"].get<double>(),
               1.0 - j["energy_j"].get<double>() / j["prior_energy_j"].get<double>(), 1e-12);
+}
+
+// A goal the long way round (the pendulum's joint is continuous: 2.5 - 2 pi is 1.78 rad from
+// -2, not 4.5) is planned as given, with one line on stderr naming the joint.
+TEST_F(CliPlan, LongWayRoundIsPlannedAsGivenWithAWarning) {
+  const Result r = RunCli({"plan", "--model", (*dir_ / "nn.json").string(), "--q0", "-2", "--qf",
+                           "2.5", "--tf", "1.2", "--samples", "4", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err,
+            "warning: joint (qf[0] = 2.5 -> -3.78319) could reach its goal the short way within "
+            "its limits; the task is solved as given\n");
+  EXPECT_LE(test::ParseJson(r.out)["boundary_error"].get<double>(), 1e-12);
 }
 
 TEST_F(CliPlan, BadInputIsRefusedWithAMessage) {

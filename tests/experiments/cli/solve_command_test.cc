@@ -1,7 +1,8 @@
 // `ecotraj solve`: the JSON values (energy below the prior, the saving and the energy parts
 // consistent, the work-energy balance of the mechanical part, the verification by simulation
 // close), the trajectory CSV (its contract, and its power integrating to the energy), exit
-// status 3 when the solve stops early, and refusal of bad input with exit status 1.
+// status 3 when the solve stops early, a warning for a goal the long way round, and refusal of
+// bad input with exit status 1.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -145,6 +146,20 @@ TEST(SolveCommand, CsvPowerIntegratesToTheEnergy) {
   integral *= task.tf / m / 3;
   const double energy = j["energy_j"];
   EXPECT_NEAR(integral, energy, 1e-6 * energy);
+}
+
+// A joint task is solved as given; a goal the long way round is warned about in one line naming
+// the joints that could take the short way within their limits (SCARA joint1: +-2 pi; joint2:
+// +-3, so 2.5 -> -2.5 has no short way inside).
+TEST(SolveCommand, LongWayRoundIsSolvedAsGivenWithAWarning) {
+  const Result r = RunCli(
+      {"solve", "--robot", "scara", "--q0", "-2,2.5", "--qf", "2.5,-2.5", "--tf", "3", "--json"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err,
+            "warning: joint1 (qf[0] = 2.5 -> -3.78319) could reach its goal the short way within "
+            "its limits; the task is solved as given\n");
+  const nlohmann::json j = test::ParseJson(r.out);
+  EXPECT_TRUE(j["converged"].get<bool>());
 }
 
 TEST(SolveCommand, StoppingEarlyIsExitStatus3WithTheResult) {
