@@ -104,6 +104,12 @@ TEST(CoordinateMap, DefaultReferenceIsTheBranchAtTheCentreOfTheStarts) {
   EXPECT_LT((q - map.reference()).cwiseAbs().maxCoeff(), 1e-12);
   // The workspace (y <= 0 in a base frame turned by pi) lies at shoulder_pan ~ +-pi.
   EXPECT_GT(std::abs(map.reference()(0)), 2.0);
+  // Start x in [0.4, 2.0] m: the centre (x = 1.2 m) is out of reach, so the middle of the
+  // limits, q = 0 (every UR5e limit is symmetric).
+  const CoordinateMap far(
+      ParseDatasetConfig(Ur5eConfigText(R"({"range": [0.4, 2.0], "samples": 2})"), "far.json"),
+      robot);
+  EXPECT_EQ(far.reference(), Eigen::VectorXd::Zero(6));
   // A joint grid has none.
   EXPECT_EQ(CoordinateMap(ParseDatasetConfig(kScaraDatasetConfig, "s.json"), RobotNamed("scara"))
                 .reference()
