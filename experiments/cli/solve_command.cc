@@ -13,6 +13,7 @@
 #include "ecotraj/experiments/cli/parse.h"
 #include "ecotraj/experiments/cli/trajectory_csv.h"
 #include "ecotraj/ocp/min_energy_problem.h"
+#include "ecotraj/ocp/task.h"
 #include "ecotraj/ocp/verifier.h"
 
 namespace ecotraj::cli {
@@ -52,6 +53,8 @@ class SolveCommand : public Command {
     options.limits = limits_ == "on";
     if (!options.IsValid(&why)) throw InputError(why);
     if (!out_csv_.empty()) CsvRows(task.tf, rate_hz_, "--rate");  // before solving
+    if (const std::string w = ocp::ShorterGoalWarning(robot.model, task); !w.empty())
+      err << w << "\n";
 
     const ocp::MinEnergyOracle oracle(robot, options);
     const ocp::OracleSolution s = oracle.Solve(task);
