@@ -5,6 +5,8 @@
 #include <cstdlib>
 #include <vector>
 
+#include "ecotraj/learning/planner/refine.h"
+
 namespace ecotraj::cli {
 
 Eigen::VectorXd ParseVector(const std::string& text, const std::string& what) {
@@ -38,6 +40,32 @@ Eigen::VectorXd ParseVector(const std::string& text, const std::string& what) {
     start = comma + 1;
   }
   return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+learning::RefineOptions ParseBudget(const std::string& text, const std::string& what) {
+  learning::RefineOptions r;
+  const auto fail = [&] {
+    throw InputError(what + " '" + text + "' is not a budget like 20it, 5ms or 0.01s");
+  };
+  size_t used = 0;
+  double value = 0.0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    fail();
+  }
+  const std::string unit = text.substr(used);
+  if (!(value > 0.0) || !std::isfinite(value)) fail();
+  if (unit == "it") {
+    if (value != std::floor(value)) fail();
+    r.oracle.max_iterations = static_cast<int>(value);
+  } else if (unit == "ms" || unit == "s") {
+    r.oracle.max_iterations = 1000;
+    r.oracle.max_solver_time_s = unit == "ms" ? value * 1e-3 : value;
+  } else {
+    fail();
+  }
+  return r;
 }
 
 void CheckSize(const Eigen::VectorXd& x, int size, const std::string& what,

@@ -7,6 +7,10 @@
 
 #include "ecotraj/dynamics/base/error.h"
 
+namespace ecotraj::learning {
+struct RefineOptions;  // learning/planner/refine.h
+}  // namespace ecotraj::learning
+
 namespace ecotraj::cli {
 
 class InputError : public Error {
@@ -16,6 +20,10 @@ class InputError : public Error {
 
 /// Parses "a,b,c" into finite doubles. `what` names the option in messages ("--q").
 Eigen::VectorXd ParseVector(const std::string& text, const std::string& what);
+
+/// Parses a "--refine" budget: "20it" (oracle iterations), "5ms" or "0.01s" (solver time, with
+/// up to 1000 iterations). `what` names the option in messages.
+learning::RefineOptions ParseBudget(const std::string& text, const std::string& what);
 
 /// Checks that `x` has `size` entries: "--q has 5 entries, the ur5e has 6 joints".
 void CheckSize(const Eigen::VectorXd& x, int size, const std::string& what,

@@ -18,33 +18,6 @@
 namespace ecotraj::cli {
 namespace {
 
-// "--refine" budgets: "20it" (iterations), "5ms" or "0.01s" (solver time).
-learning::RefineOptions ParseBudget(const std::string& text) {
-  learning::RefineOptions r;
-  const auto fail = [&] {
-    throw InputError("--refine '" + text + "' is not a budget like 20it, 5ms or 0.01s");
-  };
-  size_t used = 0;
-  double value = 0.0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    fail();
-  }
-  const std::string unit = text.substr(used);
-  if (!(value > 0.0) || !std::isfinite(value)) fail();
-  if (unit == "it") {
-    if (value != std::floor(value)) fail();
-    r.oracle.max_iterations = static_cast<int>(value);
-  } else if (unit == "ms" || unit == "s") {
-    r.oracle.max_iterations = 1000;
-    r.oracle.max_solver_time_s = unit == "ms" ? value * 1e-3 : value;
-  } else {
-    fail();
-  }
-  return r;
-}
-
 class PlanCommand : public Command {
  public:
   explicit PlanCommand(CLI::App& root)
@@ -100,7 +73,7 @@ class PlanCommand : public Command {
     nlohmann::ordered_json refine_json;
     std::shared_ptr<ocp::Trajectory> refined;
     if (!refine_.empty()) {
-      learning::RefineOptions ro = ParseBudget(refine_);
+      learning::RefineOptions ro = ParseBudget(refine_, "--refine");
       ro.oracle.verify = false;
       const ocp::OracleSolution s = learning::Refine(robot, planner, &ws, ro);
       // Both on the adaptive evaluator (ocp/energy.h), so they compare exactly.
