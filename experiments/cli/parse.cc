@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <vector>
 
 #include "ecotraj/learning/planner/refine.h"
@@ -57,7 +58,8 @@ learning::RefineOptions ParseBudget(const std::string& text, const std::string& 
   const std::string unit = text.substr(used);
   if (!(value > 0.0) || !std::isfinite(value)) fail();
   if (unit == "it") {
-    if (value != std::floor(value)) fail();
+    // An iteration count is a whole number an int holds (larger ones would not convert).
+    if (value != std::floor(value) || value > std::numeric_limits<int>::max()) fail();
     r.oracle.max_iterations = static_cast<int>(value);
   } else if (unit == "ms" || unit == "s") {
     r.oracle.max_iterations = 1000;

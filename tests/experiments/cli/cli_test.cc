@@ -1,10 +1,11 @@
 // The command line as a whole (experiments/cli/cli.h): usage errors name the problem in our words,
-// and vector arguments are parsed strictly.
+// and vector arguments and --refine budgets are parsed strictly.
 #include "ecotraj/experiments/cli/cli.h"
 
 #include <gtest/gtest.h>
 
 #include "ecotraj/experiments/cli/parse.h"
+#include "ecotraj/learning/planner/refine.h"
 #include "tests/experiments/cli/run_cli.h"
 
 namespace ecotraj::cli {
@@ -43,6 +44,28 @@ TEST(ParseVector, NamesTheEntryAndWhatIsWrong) {
   EXPECT_EQ(message("1e400"), "--q entry 1 ('1e400') is not finite");
   EXPECT_EQ(message("1e-400"),
             "--q entry 1 ('1e-400') is too small to be represented as a double (underflow)");
+}
+
+TEST(ParseBudget, IterationsOrSolverTime) {
+  EXPECT_EQ(ParseBudget("20it", "--refine").oracle.max_iterations, 20);
+  EXPECT_EQ(ParseBudget("2147483647it", "--refine").oracle.max_iterations, 2147483647);
+  const learning::RefineOptions ms = ParseBudget("5ms", "--refine");
+  EXPECT_EQ(ms.oracle.max_solver_time_s, 5e-3);
+  EXPECT_EQ(ms.oracle.max_iterations, 1000);
+  EXPECT_EQ(ParseBudget("0.01s", "--refine").oracle.max_solver_time_s, 0.01);
+  // Refused: no unit, another unit, a fraction of an iteration, more iterations than an int
+  // holds (3e9it once converted out of range), zero, negative, NaN and overflowing values.
+  for (const std::string text : {"20", "5min", "2.5it", "3e9it", "2147483648it", "0it", "-1ms",
+                                 "nanms", "1e400s", "", "it"}) {
+    SCOPED_TRACE(text);
+    try {
+      ParseBudget(text, "--refine");
+      ADD_FAILURE() << "accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()),
+                "--refine '" + text + "' is not a budget like 20it, 5ms or 0.01s");
+    }
+  }
 }
 
 }  // namespace
