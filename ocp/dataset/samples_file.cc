@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 
 #include "ecotraj/dynamics/base/atomic_file.h"
 #include "ecotraj/dynamics/base/format.h"
@@ -90,6 +91,11 @@ SampleRows ParseSampleRows(const std::string& text, int nv, const std::string& s
                            " is not a finite number or the row has the wrong length");
       }
       p = stop + (last ? 0 : 1);
+    }
+    // The trajectory id is an integer an int holds (a larger one would not convert).
+    if (field[0] != std::floor(field[0]) || std::abs(field[0]) > std::numeric_limits<int>::max()) {
+      throw DatasetError("'" + source + "' line " + std::to_string(line_number) +
+                         ": column 1 (traj) is not an integer trajectory id");
     }
     rows.traj[count] = static_cast<int>(field[0]);
     rows.xi(count) = field[1];

@@ -95,6 +95,12 @@ TEST(SamplesFile, MalformedRowsNameTheSourceAndLine) {
     ExpectDatasetError([&] { ParseSampleRows(bad, 2, "some.csv", 10); },
                        {"'some.csv' line " + std::to_string(line + 9)});
   }
+  // The trajectory id is an integer an int holds: 1e300 once converted out of range.
+  for (const std::string id : {"1e300", "2147483648", "2.5", "-1e10"}) {
+    ExpectDatasetError([&] { ParseSampleRows(id + second.substr(second.find(',')), 2, "id.csv"); },
+                       {"'id.csv' line 1", "column 1 (traj) is not an integer trajectory id"});
+  }
+  EXPECT_EQ(ParseSampleRows("-7" + second.substr(second.find(',')), 2, "id.csv").traj[0], -7);
   // Rows of 2 joints are not rows of 1 or 3.
   ExpectDatasetError([&] { ParseSampleRows(text, 1, "some.csv"); }, {"line 1"});
   ExpectDatasetError([&] { ParseSampleRows(text, 3, "some.csv"); }, {"line 1"});
