@@ -25,7 +25,7 @@ template <typename Error, typename Json>
 Json ParseJson(const std::string& json_text, const std::string& where) {
   try {
     return Json::parse(json_text);
-  } catch (const typename Json::parse_error& e) {
+  } catch (const typename Json::exception& e) {  // parse_error, or out_of_range: 1e999
     throw Error(where + " is not valid JSON: " + e.what());
   }
 }

@@ -90,6 +90,9 @@ TEST(RobotLoader, RefusesBadActuatorFiles) {
   const std::string urdf = Urdf(
       UrdfLink("base") + UrdfJoint("j1", "revolute", "base", "l1", kUrdfLimit) + UrdfLink("l1"));
   ExpectError(urdf, "{not json", "not valid JSON");
+  ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 1,
+      "joints": {"j1": {"r": 1e999}}})",
+              "not valid JSON");  // beyond a double's range
   ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 1, "joints": {}})",
               "joint 'j1' is missing");
   ExpectError(urdf, R"({"format": "ecotraj-actuators", "version": 1,

@@ -22,6 +22,11 @@ TEST(DatasetConfig, BadInputIsRefusedWithAMessage) {
 
   ExpectDatasetError([&] { ParseDatasetConfig(good.substr(0, good.size() / 2), "bad.json"); },
                      {"bad.json", "not valid JSON"});
+  ExpectDatasetError(  // a number beyond a double's range
+      [&] {
+        ParseDatasetConfig(Replace(good, R"("version": 1)", R"("version": 1e999)"), "b.json");
+      },
+      {"b.json", "not valid JSON", "number overflow"});
   ExpectDatasetError(
       [&] {
         ParseDatasetConfig(Replace(good, "ecotraj-dataset-config", "ecotraj-actuators"),
