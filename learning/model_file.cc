@@ -27,7 +27,7 @@ Json Read(const std::string& path, const std::string& kind) {
   Json file;
   try {
     file = Json::parse(buffer.str());
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {  // parse_error, or out_of_range: a number like 1e999
     throw ModelFileError(where + " is not valid JSON (truncated?): " + e.what());
   }
   return NamingFile(where, [&] {

@@ -96,6 +96,8 @@ TEST(NnEnsemble, TruncatedOrEditedFilesAreRefused) {
   SaveEnsemble(e, dir / "good.json");
   const std::string good = test::ReadBytes(dir / "good.json");
   ExpectRefused(dir, good.substr(0, good.size() / 2), "not valid JSON");
+  // A number beyond a double's range is a parse error too (nlohmann throws it as out_of_range).
+  ExpectRefused(dir, R"({"format": "ecotraj-model", "version": 1e999})", "not valid JSON");
   // Edit one parameter digit: the checksum no longer matches.
   std::string edited = good;
   const size_t members = edited.find("\"members\"");
