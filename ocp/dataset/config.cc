@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -18,6 +19,8 @@ namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
 
 constexpr const char* kFormat = "ecotraj-dataset-config";
+constexpr long long kIntMax = std::numeric_limits<int>::max();
+constexpr long long kUnsignedMax = std::numeric_limits<unsigned>::max();
 
 // A number, or a string "[-][k*]pi[/d]" such as "pi/4", "-3*pi/4".
 double ParseNumber(const Json& j, const std::string& where) {
@@ -36,24 +39,61 @@ double ParseNumber(const Json& j, const std::string& where) {
     }
     double k = 1.0, d = 1.0;
     const size_t pi = s.find("pi");
+    // The whole of `t` as a number ("3x" is not one).
+    const auto whole = [](const std::string& t) {
+      size_t used = 0;
+      const double x = std::stod(t, &used);
+      if (used != t.size()) throw InvalidArgument("trailing characters");
+      return x;
+    };
     if (pi != std::string::npos) {
       try {
         if (pi > 0) {
           if (s[pi - 1] != '*') throw InvalidArgument("no *");
-          k = std::stod(s.substr(0, pi - 1));
+          k = whole(s.substr(0, pi - 1));
         }
         const std::string rest = s.substr(pi + 2);
         if (!rest.empty()) {
           if (rest[0] != '/') throw InvalidArgument("no /");
-          d = std::stod(rest.substr(1));
+          d = whole(rest.substr(1));
         }
         if (d == 0.0) throw InvalidArgument("zero");
-        return sign * k * M_PI / d;
+        // Not numbers: "nan*pi", "1e308*pi", "pi/1e-320".
+        const double x = sign * k * M_PI / d;
+        if (std::isfinite(x)) return x;
       } catch (const std::exception&) {
       }
     }
   }
   throw DatasetError(where + " must be a number or an expression like \"-3*pi/4\"");
+}
+
+// j[key] as an integer in [lo, hi], `fallback` when j has no `key`. Anything else (a string, a
+// fraction, 1e300, an integer out of range) throws "WHERE.KEY must be an integer in [lo, hi]".
+long long IntegerField(const Json& j, const char* key, long long fallback, long long lo,
+                       long long hi, const std::string& where) {
+  if (!j.contains(key)) return fallback;
+  const Json& v = j[key];
+  if (v.is_number_unsigned()
+          ? v.get<unsigned long long>() <= static_cast<unsigned long long>(hi)
+          : v.is_number_integer() && v.get<long long>() >= lo && v.get<long long>() <= hi) {
+    return v.get<long long>();
+  }
+  throw DatasetError(where + "." + key + " must be an integer in [" + std::to_string(lo) + ", " +
+                     std::to_string(hi) + "]");
+}
+
+// j[key] as a string, `fallback` when j has no `key`; another type throws naming it.
+std::string StringField(const Json& j, const char* key, const std::string& fallback,
+                        const std::string& where) {
+  if (!j.contains(key)) return fallback;
+  if (!j[key].is_string()) throw DatasetError(where + ": \"" + key + "\" must be a string");
+  return j[key].get<std::string>();
+}
+
+// Throws unless j is an object (checked before its keys are).
+void RequireObject(const Json& j, const std::string& where) {
+  if (!j.is_object()) throw DatasetError(where + " must be an object");
 }
 
 GridAxis ParseAxis(const Json& j, const std::string& where) {
@@ -63,10 +103,8 @@ GridAxis ParseAxis(const Json& j, const std::string& where) {
   GridAxis axis;
   axis.lo = ParseNumber(j["range"][0], where + ".range[0]");
   axis.hi = ParseNumber(j["range"][1], where + ".range[1]");
-  if (!j.contains("samples") || !j["samples"].is_number_integer() || j["samples"].get<int>() < 1) {
-    throw DatasetError(where + ".samples must be an integer >= 1");
-  }
-  axis.samples = j["samples"].get<int>();
+  if (!j.contains("samples")) throw DatasetError(where + ".samples must be an integer >= 1");
+  axis.samples = static_cast<int>(IntegerField(j, "samples", 1, 1, kIntMax, where));
   if (axis.samples > 1 && axis.lo == axis.hi) {
     throw DatasetError(where + " has " + std::to_string(axis.samples) +
                        " samples of an empty range");
@@ -75,14 +113,13 @@ GridAxis ParseAxis(const Json& j, const std::string& where) {
 }
 
 EvaluationSetConfig ParseEvaluation(const Json& j, const std::string& where, bool outside) {
+  RequireObject(j, where);
   CheckKeys<DatasetError>(j, {"count", "seed", "margin", "tf_margin_s"}, where);
   EvaluationSetConfig set;
   set.outside = outside;
-  if (!j.contains("count") || !j["count"].is_number_integer() || j["count"].get<int>() < 0) {
-    throw DatasetError(where + ".count must be an integer >= 0");
-  }
-  set.count = j["count"].get<int>();
-  set.seed = j.value("seed", 0u);
+  if (!j.contains("count")) throw DatasetError(where + ".count must be an integer >= 0");
+  set.count = static_cast<int>(IntegerField(j, "count", 0, 0, kIntMax, where));
+  set.seed = static_cast<unsigned>(IntegerField(j, "seed", 0, 0, kUnsignedMax, where));
   if (j.contains("margin")) set.margin = ParseNumber(j["margin"], where + ".margin");
   if (j.contains("tf_margin_s"))
     set.tf_margin = ParseNumber(j["tf_margin_s"], where + ".tf_margin_s");
@@ -149,10 +186,11 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
        "start", "goal", "ik_branch", "ur_geometry", "orientation_rpy", "requirements", "oracle",
        "max_terminal_position_error", "evaluation"},
       where);
-  if (j.value("format", "") != kFormat) {
+  if (!j.contains("format") || j["format"] != kFormat) {
     throw DatasetError(where + ": \"format\" must be \"" + kFormat + "\"");
   }
-  if (j.value("version", 0) != 1) throw DatasetError(where + ": unsupported \"version\" (reads 1)");
+  if (!j.contains("version") || j["version"] != 1)
+    throw DatasetError(where + ": unsupported \"version\" (reads 1)");
   DatasetConfig c;
   c.source = source;
   c.text = json_text;
@@ -169,7 +207,7 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
   if (!j.contains("tf_s")) throw DatasetError(where + ": \"tf_s\" is missing");
   c.tf = ParseAxis(j["tf_s"], where + ".tf_s");
   if (!(c.tf.lo > 0.0) || !(c.tf.hi > 0.0)) throw DatasetError(where + ": tf_s must be > 0");
-  const std::string space = j.value("space", "joint");
+  const std::string space = StringField(j, "space", "joint", where);
   if (space != "joint" && space != "cartesian") {
     throw DatasetError(where + ": \"space\" must be \"joint\" or \"cartesian\"");
   }
@@ -197,7 +235,7 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
       throw DatasetError(where + ": unknown IK branch '" + c.ik_branch +
                          "' (e.g. right-down-noflip, righty-below-noflip)");
     }
-    c.ur_geometry = j.value("ur_geometry", "ur5e");
+    c.ur_geometry = StringField(j, "ur_geometry", "ur5e", where);
     if (j.contains("orientation_rpy")) {
       const Json& r = j["orientation_rpy"];
       if (!r.is_array() || r.size() != 3)
@@ -212,7 +250,8 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
                                                "increase", "min_l1_delta"};
   for (const Json& r : j.value("requirements", Json::array())) {
     const std::string rw = where + ": requirement " + r.dump();
-    if (!r.is_object() || !r.contains("type") || !kTypes.count(r["type"].get<std::string>())) {
+    if (!r.is_object() || !r.contains("type") || !r["type"].is_string() ||
+        !kTypes.count(r["type"].get<std::string>())) {
       throw DatasetError(rw +
                          " has no known \"type\" (abs_goal_greater, min_abs_delta, "
                          "not_equal, increase, min_l1_delta)");
@@ -220,7 +259,7 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
     CheckKeys<DatasetError>(r, {"type", "index", "value"}, rw);
     Requirement req;
     req.type = r["type"];
-    req.index = r.value("index", 0);
+    req.index = static_cast<int>(IntegerField(r, "index", 0, 0, kIntMax, rw));
     if (req.index < 0 || req.index >= static_cast<int>(c.start.size())) {
       throw DatasetError(rw + ": index out of range");
     }
@@ -229,14 +268,23 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
   }
   if (j.contains("oracle")) {
     const Json& o = j["oracle"];
+    RequireObject(o, where + ".oracle");
     CheckKeys<DatasetError>(
         o, {"degree", "segments", "knot_grading", "max_iterations", "function_tolerance"},
         where + ".oracle");
-    c.oracle.degree = o.value("degree", c.oracle.degree);
-    c.oracle.segments = o.value("segments", c.oracle.segments);
-    c.oracle.knot_grading = o.value("knot_grading", c.oracle.knot_grading);
-    c.oracle.max_iterations = o.value("max_iterations", c.oracle.max_iterations);
-    c.oracle.function_tolerance = o.value("function_tolerance", c.oracle.function_tolerance);
+    const std::string ow = where + ".oracle";
+    c.oracle.degree = static_cast<int>(IntegerField(o, "degree", c.oracle.degree, 0, kIntMax, ow));
+    c.oracle.segments =
+        static_cast<int>(IntegerField(o, "segments", c.oracle.segments, 0, kIntMax, ow));
+    if (o.contains("knot_grading")) {
+      c.oracle.knot_grading = ParseNumber(o["knot_grading"], ow + ".knot_grading");
+    }
+    c.oracle.max_iterations = static_cast<int>(
+        IntegerField(o, "max_iterations", c.oracle.max_iterations, 0, kIntMax, ow));
+    if (o.contains("function_tolerance")) {
+      c.oracle.function_tolerance =
+          ParseNumber(o["function_tolerance"], ow + ".function_tolerance");
+    }
   }
   std::string why;
   if (!c.oracle.IsValid(&why)) throw DatasetError(where + ": " + why);
@@ -246,6 +294,7 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
   }
   if (j.contains("evaluation")) {
     const Json& e = j["evaluation"];
+    RequireObject(e, where + ".evaluation");
     CheckKeys<DatasetError>(e, {"inside", "outside"}, where + ".evaluation");
     if (e.contains("inside"))
       c.inside = ParseEvaluation(e["inside"], where + ".evaluation.inside", false);

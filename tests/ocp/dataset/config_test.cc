@@ -79,6 +79,45 @@ TEST(DatasetConfig, BadInputIsRefusedWithAMessage) {
       {"pi.json", "start[0].range[0]", "expression like"});
 }
 
+// Values of the wrong type or out of range are DatasetErrors naming the key, never a JSON
+// library's exception or an out-of-range conversion (each was once one of those).
+TEST(DatasetConfig, ValuesOfTheWrongTypeOrRangeAreRefusedNamingTheKey) {
+  const std::string good = PendulumConfigText(3);
+  const auto refused = [&](const std::string& from, const std::string& to,
+                           const std::vector<std::string>& fragments) {
+    SCOPED_TRACE(to);
+    ExpectDatasetError([&] { ParseDatasetConfig(Replace(good, from, to), "t.json"); }, fragments);
+  };
+  refused(R"("ecotraj-dataset-config")", "1", {"t.json", "\"format\""});
+  refused(R"("version": 1)", R"("version": "1")", {"t.json", "\"version\""});
+  refused(R"("version": 1)", R"("version": 1e300)", {"t.json", "\"version\""});
+  refused(R"("space": "joint")", R"("space": 0)", {"t.json", "\"space\" must be a string"});
+  refused(R"("seed": 101)", R"("seed": "x")", {"evaluation.inside.seed must be an integer"});
+  refused(R"("seed": 101)", R"("seed": -1)", {"evaluation.inside.seed must be an integer"});
+  refused(R"("seed": 101)", R"("seed": 1e300)", {"evaluation.inside.seed must be an integer"});
+  refused(R"("count": 20, "seed": 101)", R"("count": 4294967296, "seed": 101)",
+          {"evaluation.inside.count must be an integer in [0, 2147483647]"});
+  refused(R"("samples": 3}])", R"("samples": 2.5}])", {"start[0].samples must be an integer"});
+  refused(R"("samples": 3}])", R"("samples": 4294967297}])",
+          {"start[0].samples must be an integer"});
+  refused(R"("type": "abs_goal_greater")", R"("type": 3)", {"no known \"type\""});
+  refused(R"("index": 0})", R"("index": "0"})", {"requirement", "index must be an integer"});
+  refused(R"("index": 0})", R"("index": 1e300})", {"requirement", "index must be an integer"});
+  refused(R"("evaluation": {)", R"("oracle": [1], "evaluation": {)",
+          {"t.json", "oracle must be an object"});
+  refused(R"("evaluation": {)", R"("oracle": {"degree": "5"}, "evaluation": {)",
+          {"oracle.degree must be an integer"});
+  refused(R"("evaluation": {)", R"("oracle": {"knot_grading": true}, "evaluation": {)",
+          {"oracle.knot_grading must be a number"});
+  refused(R"("inside": {"count": 20, "seed": 101})", R"("inside": [20, 101])",
+          {"evaluation.inside must be an object"});
+  // Expressions of pi are whole and finite.
+  for (const std::string bad : {"3x*pi", "pi/4abc", "nan*pi", "1e308*pi", "pi/1e-320"}) {
+    refused(R"("start": [{"range": ["-pi/4")", R"("start": [{"range": [")" + bad + R"(")",
+            {"start[0].range[0]", "expression like"});
+  }
+}
+
 TEST(DatasetConfig, ReadsExpressionsOfPiAndDefaults) {
   const DatasetConfig c = ParseDatasetConfig(PendulumConfigText(), "pendulum-test.json");
   EXPECT_EQ(c.system, "pendulum");
