@@ -3,6 +3,7 @@
 #include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -89,6 +90,19 @@ UrdfChain ParseUrdfChain(const std::string& xml, const std::string& source) {
     model = urdf::parseURDF(xml);
     console_bridge::restorePreviousOutputHandler();
   }
+  // urdfdom links hold their children by shared_ptr, so joints that form a loop (a link that is
+  // its own parent's child) make a cycle that would never be freed: the links' child pointers
+  // are cut when this function returns or throws.
+  struct CutChildPointers {
+    urdf::ModelInterfaceSharedPtr model;
+    ~CutChildPointers() {
+      if (!model) return;
+      for (auto& [name, l] : model->links_) {
+        l->child_links.clear();
+        l->child_joints.clear();
+      }
+    }
+  } cut{model};
   if (!model) {
     throw RobotDescriptionError("URDF '" + source + "' is not valid URDF" +
                                 (capture.messages.empty() ? "" : ": " + capture.messages));
@@ -169,6 +183,21 @@ UrdfChain ParseUrdfChain(const std::string& xml, const std::string& source) {
     }
     e.child_inertia = ToBodyInertia(link->inertial);
     chain.elements.push_back(e);
+  }
+  // A link the chain from the root does not reach has a parent but no path to the root: its
+  // joints form a loop (urdfdom accepts one).
+  if (chain.elements.size() + 1 != model->links_.size()) {
+    for (const auto& [name, l] : model->links_) {
+      const bool in_chain =
+          name == chain.root_link ||
+          std::any_of(chain.elements.begin(), chain.elements.end(),
+                      [&](const UrdfChainElement& e) { return e.child_link == name; });
+      if (!in_chain) {
+        throw RobotDescriptionError("URDF '" + source + "': link '" + name +
+                                    "' is not connected to the root link '" + chain.root_link +
+                                    "' (its joints form a loop)");
+      }
+    }
   }
   return chain;
 }

@@ -82,6 +82,13 @@ TEST(RobotLoader, RefusesBadUrdf) {
       Urdf(UrdfLink("base") + UrdfJoint("j1", "revolute", "base", "l1", kUrdfLimit) +
            UrdfLink("l1") + UrdfJoint("j2", "revolute", "base", "l2", kUrdfLimit) + UrdfLink("l2")),
       kOneJointActuators, "link 'base' has 2 child joints");
+  // A joint whose parent is its own child: urdfdom accepts the loop (and its links, which hold
+  // each other, once leaked); the chain from the root never reaches l2.
+  ExpectError(
+      Urdf(UrdfLink("base") + UrdfJoint("j1", "revolute", "base", "l1", kUrdfLimit) +
+           UrdfLink("l1") + UrdfJoint("j2", "revolute", "l2", "l2", kUrdfLimit) + UrdfLink("l2")),
+      kOneJointActuators,
+      "link 'l2' is not connected to the root link 'base' (its joints form a loop)");
   ExpectError(Urdf(UrdfLink("base") + UrdfJoint("f", "fixed", "base", "l1") + UrdfLink("l1")), "{}",
               "no revolute or continuous joint");
 }
