@@ -6,6 +6,7 @@
 
 #include "ecotraj/dynamics/base/atomic_file.h"
 #include "ecotraj/dynamics/base/hash.h"
+#include "ecotraj/dynamics/urdf_chain.h"  // kMaxMovableJoints
 
 namespace ecotraj::learning::model_file {
 
@@ -77,6 +78,12 @@ Eigen::MatrixXd ToMatrix(const Json& j, int rows, int cols, const std::string& w
   if (!j.is_array() || static_cast<int>(j.size()) != rows) {
     throw ModelFileError(what + " must have " + std::to_string(rows) + " rows");
   }
+  // Every row's length before anything is allocated: rows x cols is then bounded by the file.
+  for (int r = 0; r < rows; ++r) {
+    if (!j[r].is_array() || static_cast<int>(j[r].size()) != cols) {
+      throw ModelFileError(what + " must have " + std::to_string(cols) + " numbers");
+    }
+  }
   Eigen::MatrixXd m(rows, cols);
   for (int r = 0; r < rows; ++r) m.row(r) = ToVector(j[r], cols, what).transpose();
   return m;
@@ -90,10 +97,20 @@ TargetKind ToTargetKind(const Json& j) {
   return target == "residual" ? TargetKind::kResidual : TargetKind::kNaive;
 }
 
+long long ToInteger(const Json& j, long long lo, long long hi, const std::string& what) {
+  const bool in_range =
+      j.is_number_unsigned()
+          ? j.get<unsigned long long>() <= static_cast<unsigned long long>(hi)
+          : j.is_number_integer() && j.get<long long>() >= lo && j.get<long long>() <= hi;
+  if (!in_range) {
+    throw ModelFileError(what + " must be an integer in [" + std::to_string(lo) + ", " +
+                         std::to_string(hi) + "]");
+  }
+  return j.get<long long>();
+}
+
 int ToNv(const Json& j) {
-  const int nv = j;
-  if (nv < 1) throw ModelFileError("nv must be >= 1");
-  return nv;
+  return static_cast<int>(ToInteger(j, 1, dynamics::kMaxMovableJoints, "nv"));
 }
 
 Json FromNormalizer(const Normalizer& n) {

@@ -51,9 +51,13 @@ Json FromMatrix(const Eigen::MatrixXd& m);  ///< rows
 Eigen::VectorXd ToVector(const Json& j, int size, const std::string& what);
 Eigen::MatrixXd ToMatrix(const Json& j, int rows, int cols, const std::string& what);
 
+/// An integer in [lo, hi] (throws ModelFileError "WHAT must be an integer in [lo, hi]": a
+/// fraction, 1e300 or a string is not one).
+long long ToInteger(const Json& j, long long lo, long long hi, const std::string& what);
+
 /// "residual" or "naive" (TargetKindName).
 TargetKind ToTargetKind(const Json& j);
-/// The number of joints, >= 1.
+/// The number of joints, in [1, dynamics::kMaxMovableJoints].
 int ToNv(const Json& j);
 /// {"shift": [...], "scale": [...]}, each of `size` finite numbers; `what` names it in messages
 /// ("input" gives "input shift", "input scale").
