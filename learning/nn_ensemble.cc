@@ -3,6 +3,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <thread>
 
@@ -16,6 +17,7 @@ namespace {
 using Json = model_file::Json;
 using model_file::FromNormalizer;
 using model_file::FromVector;
+using model_file::ToInteger;
 using model_file::ToNormalizer;
 using model_file::ToNv;
 using model_file::ToTargetKind;
@@ -105,24 +107,45 @@ NnEnsemble LoadEnsemble(const std::string& path) {
   return model_file::NamingFile(model_file::Where(path), [&] {
     const TargetKind kind = ToTargetKind(m.at("target"));
     const int nv = ToNv(m.at("nv"));
-    const std::vector<int> hidden = m.at("hidden").get<std::vector<int>>();
-    for (int h : hidden) {
-      if (h < 1) throw ModelFileError("hidden layer sizes must be >= 1");
+    constexpr long long kIntMax = std::numeric_limits<int>::max();
+    const Json& hidden_json = m.at("hidden");
+    if (!hidden_json.is_array()) throw ModelFileError("hidden must be an array of layer sizes");
+    std::vector<int> hidden;
+    for (const Json& h : hidden_json) {
+      hidden.push_back(static_cast<int>(ToInteger(h, 1, kIntMax, "hidden layer sizes")));
+    }
+    // The network's parameter count, counted without overflow, must be the length of the
+    // members' parameter lists before the network is built (its size is then bounded by the file).
+    const Json& members = m.at("members");
+    if (!members.is_array() || members.empty()) throw ModelFileError("no member");
+    long long parameters = 0;
+    long long fan_in = 2 * nv + 2;
+    for (size_t l = 0; l <= hidden.size() && parameters <= kIntMax; ++l) {
+      const long long width = l < hidden.size() ? hidden[l] : nv;
+      parameters += width * fan_in + width;  // weights and biases: < 2^63
+      fan_in = width;
+    }
+    if (!members[0].is_array() || static_cast<long long>(members[0].size()) != parameters) {
+      throw ModelFileError("member 0 parameters must have " + std::to_string(parameters) +
+                           " numbers (the network's size)");
     }
     NnEnsemble e;
     e.robot = m.at("robot");
     e.data_hash = m.at("data_hash");
-    e.training.weight_decay = m.at("training").at("weight_decay");
-    e.training.max_iterations = m.at("training").at("max_iterations");
-    e.training.patience = m.at("training").at("patience");
-    e.training.seed = m.at("training").at("seed");
+    const Json& training = m.at("training");
+    e.training.weight_decay = training.at("weight_decay");
+    e.training.max_iterations =
+        static_cast<int>(ToInteger(training.at("max_iterations"), 0, kIntMax, "max_iterations"));
+    e.training.patience =
+        static_cast<int>(ToInteger(training.at("patience"), 0, kIntMax, "patience"));
+    e.training.seed = static_cast<unsigned>(
+        ToInteger(training.at("seed"), 0, std::numeric_limits<unsigned>::max(), "seed"));
     // Absent from files written before they existed: every row was used, every iteration tested.
-    e.training.max_samples_per_trajectory = m.at("training").value("max_samples_per_trajectory", 0);
-    e.training.test_interval = m.at("training").value("test_interval", 1);
-    if (e.training.max_samples_per_trajectory < 0 || e.training.test_interval < 1) {
-      throw ModelFileError(
-          "training.max_samples_per_trajectory must be >= 0 and training.test_interval >= 1");
-    }
+    e.training.max_samples_per_trajectory =
+        static_cast<int>(ToInteger(training.value("max_samples_per_trajectory", Json(0)), 0,
+                                   kIntMax, "training.max_samples_per_trajectory"));
+    e.training.test_interval = static_cast<int>(
+        ToInteger(training.value("test_interval", Json(1)), 1, kIntMax, "training.test_interval"));
     ResidualNetwork proto(kind, nv, hidden);
     const int d = 2 * nv + 2;
     proto.input = ToNormalizer(m.at("input_normalizer"), d, "input");
@@ -130,8 +153,6 @@ NnEnsemble LoadEnsemble(const std::string& path) {
     if ((proto.input.scale.array() <= 0).any() || (proto.output.scale.array() <= 0).any()) {
       throw ModelFileError("normaliser scales must be > 0");
     }
-    const Json& members = m.at("members");
-    if (!members.is_array() || members.empty()) throw ModelFileError("no member");
     for (size_t k = 0; k < members.size(); ++k) {
       ResidualNetwork net = proto;
       net.parameters = ToVector(members[k], proto.mlp().num_parameters(),

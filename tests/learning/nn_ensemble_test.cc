@@ -4,9 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <random>
 #include <string>
 
+#include "ecotraj/learning/model_file.h"
 #include "tests/common/files.h"
 #include "tests/learning/synthetic_residuals.h"
 
@@ -109,6 +111,52 @@ TEST(NnEnsemble, TruncatedOrEditedFilesAreRefused) {
   format.replace(format.find("ecotraj-model"), 13, "something-els");
   ExpectRefused(dir, format, "format");
   EXPECT_THROW(LoadEnsemble(dir / "does_not_exist.json"), ModelFileError);
+}
+
+// Payloads edited and written with a valid checksum: a count that is not an integer in range, or
+// a network larger than the members' parameter lists, is refused before anything of that size is
+// built (each was once an out-of-range conversion, an int overflow or a giant allocation).
+TEST(NnEnsemble, PayloadsOfTheWrongTypeOrSizeAreRefused) {
+  const NnEnsemble e = TrainSmall(2);
+  const test::TempDir dir("nn_ensemble_payload_test");
+  SaveEnsemble(e, dir / "good.json");
+  const model_file::Json good = model_file::Read(dir / "good.json", "nn-ensemble");
+  const auto refused = [&](const std::function<void(model_file::Json&)>& edit,
+                           const std::string& needle) {
+    SCOPED_TRACE(needle);
+    model_file::Json m = good;
+    edit(m);
+    model_file::Write(dir / "bad.json", m, -1);
+    try {
+      LoadEnsemble(dir / "bad.json");
+      ADD_FAILURE() << "accepted";
+    } catch (const ModelFileError& err) {
+      EXPECT_NE(std::string(err.what()).find(needle), std::string::npos) << err.what();
+    }
+  };
+  refused([](model_file::Json& m) { m["nv"] = 1e300; }, "nv must be an integer in [1, 64]");
+  refused([](model_file::Json& m) { m["nv"] = 1 << 30; }, "nv must be an integer in [1, 64]");
+  refused(
+      [](model_file::Json& m) {
+        m["hidden"] = {8, 1e10};
+      },
+      "hidden layer sizes must be an integer");
+  refused(
+      [](model_file::Json& m) {
+        m["hidden"] = {100000, 100000};
+      },
+      "member 0 parameters must have");
+  refused(
+      [](model_file::Json& m) {
+        m["hidden"] = {2147483647, 2147483647, 2147483647};
+      },
+      "member 0 parameters must have");
+  refused([](model_file::Json& m) { m["training"]["seed"] = -1; }, "seed must be an integer");
+  refused([](model_file::Json& m) { m["training"]["patience"] = "5"; },
+          "patience must be an integer");
+  // The untouched payload loads.
+  model_file::Write(dir / "same.json", good, -1);
+  EXPECT_EQ(LoadEnsemble(dir / "same.json").members.size(), e.members.size());
 }
 
 }  // namespace
