@@ -7,7 +7,12 @@
 
 #include <cstddef>
 
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)  // clang's spelling of gcc's __SANITIZE_ADDRESS__
+#define ECOTRAJ_UNDER_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(ECOTRAJ_UNDER_ASAN)
 #define ECOTRAJ_ALLOCATIONS_COUNTED 0
 namespace {
 thread_local long g_allocations = 0;
@@ -35,4 +40,4 @@ extern "C" void* realloc(void* p, std::size_t size) {
   ++g_allocations;
   return __libc_realloc(p, size);
 }
-#endif  // __SANITIZE_ADDRESS__
+#endif  // AddressSanitizer
