@@ -26,6 +26,7 @@ option(ECOTRAJ_BUILD_BENCHMARKS "Build the Google Benchmark programs (with the e
 option(ECOTRAJ_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
 set(ECOTRAJ_SANITIZE "" CACHE STRING
     "Sanitizers for every target, e.g. address,undefined (the CI's second build)")
+option(ECOTRAJ_FUZZ "Build the libFuzzer targets of tests/fuzz/ (clang only, with the tests)" OFF)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -80,6 +81,13 @@ if(ECOTRAJ_SANITIZE)
   add_compile_options(-fsanitize=${ECOTRAJ_SANITIZE} -fno-omit-frame-pointer
                       -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${ECOTRAJ_SANITIZE})
+endif()
+if(ECOTRAJ_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "ECOTRAJ_FUZZ needs clang (libFuzzer): configure with CXX=clang++")
+  endif()
+  # Coverage feedback for libFuzzer from every target; only the fuzz targets link its main.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 # ecotraj_add_library(<name> SOURCES <files...> [PUBLIC <libs...>] [PRIVATE <libs...>])

@@ -5,6 +5,9 @@ if(ECOTRAJ_BUILD_EXPERIMENTS)
   add_subdirectory(experiments)  # the command line and the reproduction chain
 endif()
 add_subdirectory(learning)
+if(ECOTRAJ_FUZZ)
+  add_subdirectory(fuzz)  # libFuzzer targets (tests/fuzz/README.md)
+endif()
 
 # The installed package: `cmake --install` into a scratch prefix, examples/ built against it
 # (not in a sanitizer build: its flags are not part of the exported targets).
