@@ -85,10 +85,14 @@ TEST(SamplesFile, RowsReadBackToTheSameBits) {
 TEST(SamplesFile, MalformedRowsNameTheSourceAndLine) {
   const std::string text = FormatSampleRows(Awkward());
   const std::string second = text.substr(text.find('\n') + 1);
-  for (const auto& [bad, line] : {std::pair{text + "1,2,3\n", 3},
-                                  std::pair{second + second.substr(0, second.rfind(',')) + "\n", 2},
-                                  std::pair{"x" + text, 1}, std::pair{text + "nan" + second, 3},
-                                  std::pair{text.substr(0, text.size() - 1) + ",1\n", 2}}) {
+  for (const auto& [bad_text, bad_line] :
+       {std::pair{text + "1,2,3\n", 3},
+        std::pair{second + second.substr(0, second.rfind(',')) + "\n", 2}, std::pair{"x" + text, 1},
+        std::pair{text + "nan" + second, 3},
+        std::pair{text.substr(0, text.size() - 1) + ",1\n", 2}}) {
+    // Copies: clang 14 does not capture structured bindings in lambdas.
+    const std::string bad = bad_text;
+    const int line = bad_line;
     SCOPED_TRACE(bad);
     ExpectDatasetError([&] { ParseSampleRows(bad, 2, "some.csv"); },
                        {"'some.csv' line " + std::to_string(line), "not a finite number"});
