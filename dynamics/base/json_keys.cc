@@ -48,7 +48,7 @@ std::string FindDuplicateJsonKey(const std::string& json_text) {
     return true;
   };
   try {
-    Json::parse(json_text, callback, /*allow_exceptions=*/true);
+    static_cast<void>(Json::parse(json_text, callback, /*allow_exceptions=*/true));
   } catch (const Json::exception&) {
     return "";
   }
