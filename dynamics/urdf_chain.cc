@@ -187,7 +187,8 @@ UrdfChain ParseUrdfChain(const std::string& xml, const std::string& source) {
   // A link the chain from the root does not reach has a parent but no path to the root: its
   // joints form a loop (urdfdom accepts one).
   if (chain.elements.size() + 1 != model->links_.size()) {
-    for (const auto& [name, l] : model->links_) {
+    for (const auto& name_link : model->links_) {
+      const std::string& name = name_link.first;
       const bool in_chain =
           name == chain.root_link ||
           std::any_of(chain.elements.begin(), chain.elements.end(),
