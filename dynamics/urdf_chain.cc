@@ -53,6 +53,41 @@ BodyInertia ToBodyInertia(const urdf::InertialSharedPtr& inertial) {
   return body;
 }
 
+// The offset of the first byte of `text` that does not start or continue a well-formed UTF-8
+// sequence, or npos. (TinyXML, under urdfdom, steps over a multi-byte sequence by its lead byte
+// alone and reads past the end of a text that ends inside one.)
+size_t InvalidUtf8At(const std::string& text) {
+  const auto* u = reinterpret_cast<const unsigned char*>(text.data());
+  const size_t n = text.size();
+  for (size_t i = 0; i < n;) {
+    const unsigned c = u[i];
+    size_t len = 1;
+    unsigned lo = 0x80, hi = 0xBF;  // the range of the second byte
+    if (c < 0x80) {
+      ++i;
+      continue;
+    } else if (c >= 0xC2 && c <= 0xDF) {
+      len = 2;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      len = 3;
+      if (c == 0xE0) lo = 0xA0;  // no overlong form
+      if (c == 0xED) hi = 0x9F;  // no surrogate
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      len = 4;
+      if (c == 0xF0) lo = 0x90;
+      if (c == 0xF4) hi = 0x8F;  // <= U+10FFFF
+    } else {
+      return i;
+    }
+    if (i + len > n || u[i + 1] < lo || u[i + 1] > hi) return i;
+    for (size_t k = 2; k < len; ++k) {
+      if ((u[i + k] & 0xC0) != 0x80) return i;
+    }
+    i += len;
+  }
+  return std::string::npos;
+}
+
 std::string TypeName(int type) {
   switch (type) {
     case urdf::Joint::REVOLUTE:
@@ -79,6 +114,10 @@ UrdfChain ParseUrdfChain(const std::string& xml, const std::string& source) {
     throw RobotDescriptionError("URDF '" + source + "' has " + std::to_string(xml.size()) +
                                 " bytes, more than the " + std::to_string(kMaxUrdfBytes) +
                                 " accepted");
+  }
+  if (const size_t bad = InvalidUtf8At(xml); bad != std::string::npos) {
+    throw RobotDescriptionError("URDF '" + source + "' is not valid UTF-8 (byte " +
+                                std::to_string(bad) + ")");
   }
   // console_bridge's handler is process-global.
   static std::mutex mutex;

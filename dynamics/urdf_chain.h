@@ -2,8 +2,9 @@
 //
 // Accepted: a serial chain, i.e. every link has at most one child joint, of `revolute`,
 // `continuous` (no position limits) and `fixed` joints. Refused, with a message naming the
-// offending link or joint: a file that is missing or not valid URDF, a branched tree, and
-// prismatic, floating or planar joints. Fixed joints are kept here; Model building merges them.
+// offending link or joint: a file that is missing or not valid URDF (or not UTF-8), a branched
+// tree, joints that form a loop, and prismatic, floating or planar joints. Fixed joints are kept
+// here; Model building merges them.
 #pragma once
 
 #include <Eigen/Core>

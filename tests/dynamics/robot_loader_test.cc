@@ -73,6 +73,19 @@ TEST(RobotLoader, RefusesBadUrdf) {
   EXPECT_THROW(LoadRobot("/nonexistent/robot.urdf"), RobotDescriptionError);
   EXPECT_THROW(LoadRobot("no_such_robot"), RobotDescriptionError);
   ExpectError("<robot name=", kOneJointActuators, "not valid URDF");
+  // Text that is not UTF-8: a truncated sequence at the end once made TinyXML (under urdfdom)
+  // read past the end of the text; a stray continuation byte, an overlong form.
+  const std::string one_joint = Urdf(
+      UrdfLink("base") + UrdfJoint("j1", "revolute", "base", "l1", kUrdfLimit) + UrdfLink("l1"));
+  const std::string cut = "<robot name=\"r\"><link name=\"base\"/><axis xyz=\"\xe8\x03";
+  ExpectError(cut, kOneJointActuators,
+              "is not valid UTF-8 (byte " + std::to_string(cut.size() - 2));
+  ExpectError("\x80" + one_joint, kOneJointActuators, "is not valid UTF-8 (byte 0)");
+  ExpectError(one_joint + "<!-- \xc0\xaf -->", kOneJointActuators,
+              "is not valid UTF-8 (byte " + std::to_string(one_joint.size() + 5));
+  // Well-formed UTF-8 (2, 3 and 4 bytes) is accepted.
+  EXPECT_NO_THROW(LoadRobotFromStrings(
+      one_joint + "<!-- \xc3\xa9 \xe2\x82\xac \xf0\x9f\xa4\x96 -->", kOneJointActuators));
   ExpectError(Urdf(UrdfLink("base") + UrdfJoint("j1", "prismatic", "base", "l1", kUrdfLimit) +
                    UrdfLink("l1")),
               kOneJointActuators, "joint 'j1' is prismatic");
