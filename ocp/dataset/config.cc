@@ -75,7 +75,8 @@ long long IntegerField(const Json& j, const char* key, long long fallback, long 
   if (!j.contains(key)) return fallback;
   const Json& v = j[key];
   if (v.is_number_unsigned()
-          ? v.get<unsigned long long>() <= static_cast<unsigned long long>(hi)
+          ? v.get<unsigned long long>() <= static_cast<unsigned long long>(hi) &&
+                static_cast<long long>(v.get<unsigned long long>()) >= lo
           : v.is_number_integer() && v.get<long long>() >= lo && v.get<long long>() <= hi) {
     return v.get<long long>();
   }

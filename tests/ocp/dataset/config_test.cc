@@ -98,6 +98,8 @@ TEST(DatasetConfig, ValuesOfTheWrongTypeOrRangeAreRefusedNamingTheKey) {
   refused(R"("count": 20, "seed": 101)", R"("count": 4294967296, "seed": 101)",
           {"evaluation.inside.count must be an integer in [0, 2147483647]"});
   refused(R"("samples": 3}])", R"("samples": 2.5}])", {"start[0].samples must be an integer"});
+  refused(R"("samples": 3}])", R"("samples": 0}])",
+          {"start[0].samples must be an integer in [1, 2147483647]"});
   refused(R"("samples": 3}])", R"("samples": 4294967297}])",
           {"start[0].samples must be an integer"});
   refused(R"("type": "abs_goal_greater")", R"("type": 3)", {"no known \"type\""});
