@@ -100,7 +100,8 @@ TargetKind ToTargetKind(const Json& j) {
 long long ToInteger(const Json& j, long long lo, long long hi, const std::string& what) {
   const bool in_range =
       j.is_number_unsigned()
-          ? j.get<unsigned long long>() <= static_cast<unsigned long long>(hi)
+          ? j.get<unsigned long long>() <= static_cast<unsigned long long>(hi) &&
+                static_cast<long long>(j.get<unsigned long long>()) >= lo
           : j.is_number_integer() && j.get<long long>() >= lo && j.get<long long>() <= hi;
   if (!in_range) {
     throw ModelFileError(what + " must be an integer in [" + std::to_string(lo) + ", " +

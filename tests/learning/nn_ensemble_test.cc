@@ -136,6 +136,7 @@ TEST(NnEnsemble, PayloadsOfTheWrongTypeOrSizeAreRefused) {
   };
   refused([](model_file::Json& m) { m["nv"] = 1e300; }, "nv must be an integer in [1, 64]");
   refused([](model_file::Json& m) { m["nv"] = 1 << 30; }, "nv must be an integer in [1, 64]");
+  refused([](model_file::Json& m) { m["nv"] = 0; }, "nv must be an integer in [1, 64]");
   refused(
       [](model_file::Json& m) {
         m["hidden"] = {8, 1e10};
