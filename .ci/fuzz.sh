@@ -36,7 +36,7 @@ for t in "${targets[@]}"; do
     echo "fuzz: $t FAILED; the input is in $findings/ (full log: $build/fuzz/$t.log)" >&2
     exit 1
   fi
-  grep -E '^#[0-9]+ +DONE|stat::number_of_executed_units|stat::average_exec_per_sec' \
+  grep -E '^#[0-9]+[[:space:]]+DONE|stat::number_of_executed_units|stat::average_exec_per_sec' \
     "$build/fuzz/$t.log" || true
 done
 echo "fuzz: all ${#targets[@]} targets ran ${seconds} s each without a finding"
