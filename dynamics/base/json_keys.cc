@@ -48,7 +48,9 @@ std::string FindDuplicateJsonKey(const std::string& json_text) {
     return true;
   };
   try {
-    static_cast<void>(Json::parse(json_text, callback, /*allow_exceptions=*/true));
+    // Kept in a variable: gcc's warn_unused_result is not silenced by a cast to void.
+    const Json parsed = Json::parse(json_text, callback, /*allow_exceptions=*/true);
+    static_cast<void>(parsed);
   } catch (const Json::exception&) {
     return "";
   }
