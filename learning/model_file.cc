@@ -28,7 +28,7 @@ Json Read(const std::string& path, const std::string& kind) {
   Json file;
   try {
     file = Json::parse(buffer.str());
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {  // parse_error, or out_of_range: a number like 1e999
     throw ModelFileError(where + " is not valid JSON (truncated?): " + e.what());
   }
   // The parser keeps one of two values of a key silently.
@@ -102,15 +102,17 @@ TargetKind ToTargetKind(const Json& j) {
   return target == "residual" ? TargetKind::kResidual : TargetKind::kNaive;
 }
 
-int ToBoundedInt(const Json& j, int lo, int hi, const std::string& what) {
-  const auto fail = [&] {
+long long ToInteger(const Json& j, long long lo, long long hi, const std::string& what) {
+  const bool in_range =
+      j.is_number_unsigned()
+          ? j.get<unsigned long long>() <= static_cast<unsigned long long>(hi) &&
+                static_cast<long long>(j.get<unsigned long long>()) >= lo
+          : j.is_number_integer() && j.get<long long>() >= lo && j.get<long long>() <= hi;
+  if (!in_range) {
     throw ModelFileError(what + " = " + j.dump() + " must be an integer in [" + std::to_string(lo) +
                          ", " + std::to_string(hi) + "]");
-  };
-  if (!j.is_number()) fail();
-  const double x = j.get<double>();
-  if (!(x >= lo && x <= hi) || x != std::floor(x)) fail();
-  return static_cast<int>(x);
+  }
+  return j.get<long long>();
 }
 
 Json FromRobotFiles(const RobotFileHashes& files) {
@@ -126,7 +128,7 @@ RobotFileHashes ToRobotFiles(const Json& model) {
   return files;
 }
 
-int ToNv(const Json& j) { return ToBoundedInt(j, 1, kMaxModelJoints, "nv"); }
+int ToNv(const Json& j) { return static_cast<int>(ToInteger(j, 1, kMaxModelJoints, "nv")); }
 
 Json FromNormalizer(const Normalizer& n) {
   return {{"shift", FromVector(n.shift)}, {"scale", FromVector(n.scale)}};

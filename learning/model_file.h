@@ -55,9 +55,9 @@ Json FromMatrix(const Eigen::MatrixXd& m);  ///< rows
 Eigen::VectorXd ToVector(const Json& j, int size, const std::string& what);
 Eigen::MatrixXd ToMatrix(const Json& j, int rows, int cols, const std::string& what);
 
-/// An integer in [lo, hi] (an integral JSON number), checked before any conversion; otherwise
-/// ModelFileError("WHAT = V must be an integer in [lo, hi]").
-int ToBoundedInt(const Json& j, int lo, int hi, const std::string& what);
+/// An integer in [lo, hi], checked before any conversion; otherwise ModelFileError("WHAT = V must
+/// be an integer in [lo, hi]") (a fraction, 1e300 or a string is not one).
+long long ToInteger(const Json& j, long long lo, long long hi, const std::string& what);
 
 /// The optional "robot_files": {"urdf_hash", "actuators_hash"} of a payload (empty when absent).
 Json FromRobotFiles(const RobotFileHashes& files);

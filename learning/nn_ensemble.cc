@@ -3,6 +3,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <thread>
 
@@ -16,6 +17,7 @@ namespace {
 using Json = model_file::Json;
 using model_file::FromNormalizer;
 using model_file::FromVector;
+using model_file::ToInteger;
 using model_file::ToNormalizer;
 using model_file::ToNv;
 using model_file::ToTargetKind;
@@ -116,6 +118,7 @@ NnEnsemble LoadEnsemble(const std::string& path) {
     const int nv = ToNv(m.at("nv"));
     // Every size is bounded, and the members' parameter counts checked against the
     // architecture, before a network is allocated.
+    constexpr long long kIntMax = std::numeric_limits<int>::max();
     const Json& hidden_json = m.at("hidden");
     if (!hidden_json.is_array() || hidden_json.size() > static_cast<size_t>(kMaxHiddenLayers)) {
       throw ModelFileError("hidden must be an array of at most " +
@@ -123,7 +126,7 @@ NnEnsemble LoadEnsemble(const std::string& path) {
     }
     std::vector<int> hidden;
     for (const Json& h : hidden_json) {
-      hidden.push_back(model_file::ToBoundedInt(h, 1, kMaxHiddenUnits, "hidden layer size"));
+      hidden.push_back(static_cast<int>(ToInteger(h, 1, kMaxHiddenUnits, "hidden layer size")));
     }
     const Json& members = m.at("members");
     if (!members.is_array() || members.empty()) throw ModelFileError("no member");
@@ -149,17 +152,20 @@ NnEnsemble LoadEnsemble(const std::string& path) {
     e.robot = m.at("robot");
     e.robot_files = model_file::ToRobotFiles(m);
     e.data_hash = m.at("data_hash");
-    e.training.weight_decay = m.at("training").at("weight_decay");
-    e.training.max_iterations = m.at("training").at("max_iterations");
-    e.training.patience = m.at("training").at("patience");
-    e.training.seed = m.at("training").at("seed");
+    const Json& training = m.at("training");
+    e.training.weight_decay = training.at("weight_decay");
+    e.training.max_iterations =
+        static_cast<int>(ToInteger(training.at("max_iterations"), 0, kIntMax, "max_iterations"));
+    e.training.patience =
+        static_cast<int>(ToInteger(training.at("patience"), 0, kIntMax, "patience"));
+    e.training.seed = static_cast<unsigned>(
+        ToInteger(training.at("seed"), 0, std::numeric_limits<unsigned>::max(), "seed"));
     // Absent from files written before they existed: every row was used, every iteration tested.
-    e.training.max_samples_per_trajectory = m.at("training").value("max_samples_per_trajectory", 0);
-    e.training.test_interval = m.at("training").value("test_interval", 1);
-    if (e.training.max_samples_per_trajectory < 0 || e.training.test_interval < 1) {
-      throw ModelFileError(
-          "training.max_samples_per_trajectory must be >= 0 and training.test_interval >= 1");
-    }
+    e.training.max_samples_per_trajectory =
+        static_cast<int>(ToInteger(training.value("max_samples_per_trajectory", Json(0)), 0,
+                                   kIntMax, "training.max_samples_per_trajectory"));
+    e.training.test_interval = static_cast<int>(
+        ToInteger(training.value("test_interval", Json(1)), 1, kIntMax, "training.test_interval"));
     ResidualNetwork proto(kind, nv, hidden);
     const int d = 2 * nv + 2;
     proto.input = ToNormalizer(m.at("input_normalizer"), d, "input");

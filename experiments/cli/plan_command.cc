@@ -23,45 +23,6 @@
 namespace ecotraj::cli {
 namespace {
 
-// Largest --refine budgets: iterations (the oracle's default budget is 500) and solver time.
-constexpr double kMaxRefineIterations = 100000;
-constexpr double kMaxRefineSeconds = 3600;
-
-// "--refine" budgets: "20it" (iterations), "5ms" or "0.01s" (solver time).
-learning::RefineOptions ParseBudget(const std::string& text) {
-  learning::RefineOptions r;
-  const auto fail = [&] {
-    throw InputError("--refine '" + text + "' is not a budget like 20it, 5ms or 0.01s");
-  };
-  size_t used = 0;
-  double value = 0.0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    fail();
-  }
-  const std::string unit = text.substr(used);
-  if (!(value > 0.0) || !std::isfinite(value)) fail();
-  if (unit == "it") {
-    if (value != std::floor(value)) fail();
-    if (value > kMaxRefineIterations) {
-      throw InputError("--refine '" + text + "': at most " + FormatExact(kMaxRefineIterations) +
-                       " iterations (it) are accepted");
-    }
-    r.oracle.max_iterations = static_cast<int>(value);
-  } else if (unit == "ms" || unit == "s") {
-    r.oracle.max_iterations = 1000;
-    r.oracle.max_solver_time_s = unit == "ms" ? value * 1e-3 : value;
-    if (r.oracle.max_solver_time_s > kMaxRefineSeconds) {
-      throw InputError("--refine '" + text + "': at most " + FormatExact(kMaxRefineSeconds) +
-                       " s of solver time are accepted");
-    }
-  } else {
-    fail();
-  }
-  return r;
-}
-
 class PlanCommand : public Command {
  public:
   explicit PlanCommand(CLI::App& root)
@@ -100,7 +61,7 @@ class PlanCommand : public Command {
   int Run(std::ostream& out, std::ostream& err) const override {
     // The budget is checked before anything is loaded or planned.
     const learning::RefineOptions budget =
-        refine_.empty() ? learning::RefineOptions{} : ParseBudget(refine_);
+        refine_.empty() ? learning::RefineOptions{} : ParseBudget(refine_, "--refine");
     const learning::AnyModel model = learning::LoadAnyModel(model_);
     const dynamics::Robot robot = robot_.Load(model.robot());
     const ocp::Task task = task_.Parse();

@@ -51,24 +51,46 @@ double ParseNumber(const Json& j, const std::string& where) {
     }
     double k = 1.0, d = 1.0;
     const size_t pi = s.find("pi");
+    // The whole of `t` as a number ("3x" is not one).
+    const auto whole = [](const std::string& t) {
+      size_t used = 0;
+      const double x = std::stod(t, &used);
+      if (used != t.size()) throw InvalidArgument("trailing characters");
+      return x;
+    };
     if (pi != std::string::npos) {
       try {
         if (pi > 0) {
           if (s[pi - 1] != '*') throw InvalidArgument("no *");
-          k = std::stod(s.substr(0, pi - 1));
+          k = whole(s.substr(0, pi - 1));
         }
         const std::string rest = s.substr(pi + 2);
         if (!rest.empty()) {
           if (rest[0] != '/') throw InvalidArgument("no /");
-          d = std::stod(rest.substr(1));
+          d = whole(rest.substr(1));
         }
         if (d == 0.0) throw InvalidArgument("zero");
-        return sign * k * M_PI / d;
+        // Not numbers: "nan*pi", "1e308*pi", "pi/1e-320".
+        const double x = sign * k * M_PI / d;
+        if (std::isfinite(x)) return x;
       } catch (const std::exception&) {
       }
     }
   }
   throw DatasetError(where + " must be a number or an expression like \"-3*pi/4\"");
+}
+
+// j[key] as a string, `fallback` when j has no `key`; another type throws naming it.
+std::string StringField(const Json& j, const char* key, const std::string& fallback,
+                        const std::string& where) {
+  if (!j.contains(key)) return fallback;
+  if (!j[key].is_string()) throw DatasetError(where + ": \"" + key + "\" must be a string");
+  return j[key].get<std::string>();
+}
+
+// Throws unless j is an object (checked before its keys are).
+void RequireObject(const Json& j, const std::string& where) {
+  if (!j.is_object()) throw DatasetError(where + " must be an object");
 }
 
 GridAxis ParseAxis(const Json& j, const std::string& where) {
@@ -94,6 +116,7 @@ GridAxis ParseAxis(const Json& j, const std::string& where) {
 }
 
 EvaluationSetConfig ParseEvaluation(const Json& j, const std::string& where, bool outside) {
+  RequireObject(j, where);
   CheckKeys<DatasetError>(j, {"count", "seed", "margin", "tf_margin_s"}, where);
   EvaluationSetConfig set;
   set.outside = outside;
@@ -173,10 +196,11 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
        "start", "goal", "ik_branch", "ur_geometry", "orientation_rpy", "requirements", "oracle",
        "max_terminal_position_error", "evaluation", "reference_configuration"},
       where);
-  if (j.value("format", "") != kFormat) {
+  if (!j.contains("format") || j["format"] != kFormat) {
     throw DatasetError(where + ": \"format\" must be \"" + kFormat + "\"");
   }
-  if (j.value("version", 0) != 1) throw DatasetError(where + ": unsupported \"version\" (reads 1)");
+  if (!j.contains("version") || j["version"] != 1)
+    throw DatasetError(where + ": unsupported \"version\" (reads 1)");
   DatasetConfig c;
   c.source = source;
   c.text = json_text;
@@ -198,7 +222,7 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
                        " Hz over tf = " + FormatExact(c.tf.hi) + " s gives more than " +
                        std::to_string(kMaxTrajectorySamples) + " samples per trajectory");
   }
-  const std::string space = j.value("space", "joint");
+  const std::string space = StringField(j, "space", "joint", where);
   if (space != "joint" && space != "cartesian") {
     throw DatasetError(where + ": \"space\" must be \"joint\" or \"cartesian\"");
   }
@@ -236,7 +260,7 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
       throw DatasetError(where + ": unknown IK branch '" + c.ik_branch +
                          "' (e.g. right-down-noflip, righty-below-noflip)");
     }
-    c.ur_geometry = j.value("ur_geometry", "ur5e");
+    c.ur_geometry = StringField(j, "ur_geometry", "ur5e", where);
     if (j.contains("orientation_rpy")) {
       const Json& r = j["orientation_rpy"];
       if (!r.is_array() || r.size() != 3)
@@ -264,7 +288,8 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
                                                "increase", "min_l1_delta"};
   for (const Json& r : j.value("requirements", Json::array())) {
     const std::string rw = where + ": requirement " + r.dump();
-    if (!r.is_object() || !r.contains("type") || !kTypes.count(r["type"].get<std::string>())) {
+    if (!r.is_object() || !r.contains("type") || !r["type"].is_string() ||
+        !kTypes.count(r["type"].get<std::string>())) {
       throw DatasetError(rw +
                          " has no known \"type\" (abs_goal_greater, min_abs_delta, "
                          "not_equal, increase, min_l1_delta)");
@@ -281,6 +306,7 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
   }
   if (j.contains("oracle")) {
     const Json& o = j["oracle"];
+    RequireObject(o, where + ".oracle");
     CheckKeys<DatasetError>(
         o, {"degree", "segments", "knot_grading", "max_iterations", "function_tolerance"},
         where + ".oracle");
@@ -316,6 +342,7 @@ DatasetConfig ParseDatasetConfig(const std::string& json_text, const std::string
   }
   if (j.contains("evaluation")) {
     const Json& e = j["evaluation"];
+    RequireObject(e, where + ".evaluation");
     CheckKeys<DatasetError>(e, {"inside", "outside"}, where + ".evaluation");
     if (e.contains("inside"))
       c.inside = ParseEvaluation(e["inside"], where + ".evaluation.inside", false);

@@ -87,16 +87,28 @@ TEST(SamplesFile, RowsReadBackToTheSameBits) {
 TEST(SamplesFile, MalformedRowsNameTheSourceAndLine) {
   const std::string text = FormatSampleRows(Awkward());
   const std::string second = text.substr(text.find('\n') + 1);
-  for (const auto& [bad, line] : {std::pair{text + "1,2,3\n", 3},
-                                  std::pair{second + second.substr(0, second.rfind(',')) + "\n", 2},
-                                  std::pair{"x" + text, 1}, std::pair{text + "nan" + second, 3},
-                                  std::pair{text.substr(0, text.size() - 1) + ",1\n", 2}}) {
+  for (const auto& [bad_text, bad_line] :
+       {std::pair{text + "1,2,3\n", 3},
+        std::pair{second + second.substr(0, second.rfind(',')) + "\n", 2}, std::pair{"x" + text, 1},
+        std::pair{text + "nan" + second, 3},
+        std::pair{text.substr(0, text.size() - 1) + ",1\n", 2}}) {
+    // Copies: clang 14 does not capture structured bindings in lambdas.
+    const std::string bad = bad_text;
+    const int line = bad_line;
     SCOPED_TRACE(bad);
     ExpectDatasetError([&] { ParseSampleRows(bad, 2, "some.csv"); },
                        {"'some.csv' line " + std::to_string(line), "not a finite number"});
     ExpectDatasetError([&] { ParseSampleRows(bad, 2, "some.csv", 10); },
                        {"'some.csv' line " + std::to_string(line + 9)});
   }
+  // The trajectory id is a task index, an integer in [0, INT_MAX]: 1e300 once converted out of
+  // range.
+  for (const std::string id : {"1e300", "2147483648", "2.5", "-1e10", "-7"}) {
+    ExpectDatasetError([&] { ParseSampleRows(id + second.substr(second.find(',')), 2, "id.csv"); },
+                       {"'id.csv' line 1", "column 1 (traj) is not an integer in [0, 2147483647]"});
+  }
+  EXPECT_EQ(ParseSampleRows("2147483647" + second.substr(second.find(',')), 2, "id.csv").traj[0],
+            2147483647);
   // Rows of 2 joints are not rows of 1 or 3.
   ExpectDatasetError([&] { ParseSampleRows(text, 1, "some.csv"); }, {"line 1"});
   ExpectDatasetError([&] { ParseSampleRows(text, 3, "some.csv"); }, {"line 1"});
