@@ -22,6 +22,7 @@ add_library(ecotraj_reproduce STATIC
   reproduce/boundary_stage.cc
   reproduce/timing_stage.cc
   reproduce/refine_stage.cc
+  reproduce/limits_stage.cc
   reproduce/active_learning_stage.cc
   reproduce/examples_stage.cc)
 add_library(ecotraj::reproduce ALIAS ecotraj_reproduce)

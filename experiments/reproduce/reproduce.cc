@@ -24,6 +24,7 @@ int Reproduce(const std::string& system, const ReproduceOptions& options, std::o
   if (!reproduce::BoundaryStage(context)) passed = false;
   reproduce::TimingStage(context);
   reproduce::RefineStage(context);
+  reproduce::LimitsStage(context);
   if (options.al_k > 0) reproduce::ActiveLearningStage(context);
   reproduce::ExamplesStage(context);
   log << system << ": done in " << std::fixed << std::setprecision(1)

@@ -1,0 +1,168 @@
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "ecotraj/experiments/reproduce/planning.h"
+#include "ecotraj/experiments/reproduce/progress.h"
+#include "ecotraj/experiments/reproduce/stages.h"
+#include "ecotraj/experiments/reproduce/statistics.h"
+#include "ecotraj/learning/planner/plan_limits.h"
+#include "ecotraj/learning/planner/refine.h"
+#include "ecotraj/ocp/dataset/evaluation_set.h"
+#include "ecotraj/ocp/limits.h"
+#include "ecotraj/ocp/min_energy_problem.h"
+
+namespace ecotraj::experiments::reproduce {
+namespace {
+
+// The stage's tasks: start and goal drawn as an inside evaluation set (the training box, the
+// shortest joint paths of a Cartesian grid), tf uniform in [kTfMin, kTfMax] s, all seeded.
+constexpr unsigned kTaskSeed = 401, kTfSeed = 402;
+constexpr double kTfMin = 0.5, kTfMax = 1.5;
+
+std::vector<ocp::Task> LimitsTasks(const Context& context, int count) {
+  ocp::EvaluationSetConfig set;
+  set.count = count;
+  set.seed = kTaskSeed;
+  const ocp::GridExpansion drawn = ocp::DrawEvaluationSet(context.config, context.robot, set);
+  std::mt19937 rng(kTfSeed);
+  std::uniform_real_distribution<double> tf(kTfMin, kTfMax);
+  std::vector<ocp::Task> tasks;
+  for (const ocp::GridTask& t : drawn.tasks) {
+    tasks.push_back(t.task);
+    tasks.back().tf = tf(rng);
+  }
+  return tasks;
+}
+
+double Share(int part, int whole) { return whole > 0 ? static_cast<double>(part) / whole : 0.0; }
+
+}  // namespace
+
+void LimitsStage(const Context& context) {
+  if (!ocp::HasLimits(context.robot.model)) {
+    context.log << "  " << context.system << " limits: the robot has no joint limits, skipped\n";
+    return;
+  }
+  const int count = context.options.quick ? 20 : 200;
+  const std::vector<ocp::Task> tasks = LimitsTasks(context, count);
+
+  ocp::OracleOptions free_options = context.config.oracle, limited_options = context.config.oracle;
+  free_options.verify = limited_options.verify = false;
+  free_options.limits = false;
+  limited_options.limits = true;
+  const ocp::MinEnergyOracle free(context.robot, free_options),
+      limited(context.robot, limited_options);
+  // Refine's default budget (10 iterations per solve) on the constrained oracle.
+  learning::RefineOptions refine;
+  refine.oracle = limited_options;
+  refine.oracle.max_iterations = learning::RefineOptions().oracle.max_iterations;
+  const learning::Planner nn = PlannerOn(context, kResidualNn);
+  learning::PlannerWorkspace ws(nn);
+
+  int free_converged = 0, free_violating = 0, by_kind[3] = {0, 0, 0};
+  double peak_torque = 0.0, peak_velocity = 0.0;  // the largest ratios of the unconstrained optima
+  int converged = 0, infeasible = 0, other = 0;
+  std::vector<double> cost;  // 100 E_constrained / E_unconstrained, %
+  int planned = 0, plan_violating = 0, repaired = 0;
+  std::vector<double> repair_ms;
+  Progress progress(context.log, "  " + context.system + " limits", "tasks");
+  const int total = static_cast<int>(tasks.size());
+  for (int k = 0; k < total; ++k) {
+    const ocp::Task& task = tasks[k];
+    const ocp::OracleSolution u = free.Solve(task);
+    bool free_violates = false;
+    if (u.converged()) {
+      ++free_converged;
+      const ocp::LimitsReport r = ocp::CheckLimits(context.robot.model, *u.trajectory);
+      free_violates = !r.feasible;
+      peak_torque = std::max(peak_torque, r.max_torque_ratio);
+      peak_velocity = std::max(peak_velocity, r.max_velocity_ratio);
+      if (free_violates) {
+        ++free_violating;
+        bool kind_violated[3] = {false, false, false};
+        for (const ocp::ActiveLimit& a : r.active)
+          if (a.violated) kind_violated[static_cast<int>(a.kind)] = true;
+        for (int i = 0; i < 3; ++i) by_kind[i] += kind_violated[i];
+      }
+    }
+    const ocp::OracleSolution c = limited.Solve(task);
+    if (c.converged()) {
+      ++converged;
+    } else if (c.status == ocp::SolveStatus::kInfeasible) {
+      ++infeasible;
+    } else {
+      ++other;
+    }
+    if (free_violates && c.converged() && u.energy.energy_j != 0.0)
+      cost.push_back(100.0 * c.energy.energy_j / u.energy.energy_j);
+
+    nn.Plan(task, &ws);
+    if (learning::CheckPlanLimits(nn, &ws) == learning::PlanStatus::kLimitsViolated) {
+      ++planned;
+      ++plan_violating;
+      const auto start = Clock::now();
+      const ocp::OracleSolution s = learning::Refine(context.robot, nn, &ws, refine);
+      repair_ms.push_back(1e3 * SecondsSince(start));
+      if (s.trajectory && s.limits.checked && s.limits.feasible) ++repaired;
+    } else if (ws.result.status == learning::PlanStatus::kOk) {
+      ++planned;
+    }
+    progress(k + 1, total);
+  }
+
+  Table table({"tasks",
+               "unconstrained_converged",
+               {"violating_share", "%.3f"},
+               {"torque_share", "%.3f"},
+               {"velocity_share", "%.3f"},
+               {"position_share", "%.3f"},
+               {"peak_torque_ratio", "%.3f"},
+               {"peak_velocity_ratio", "%.3f"},
+               "constrained_converged",
+               "constrained_infeasible",
+               "constrained_other",
+               "cost_tasks",
+               {"cost_median_%", "%.2f"},
+               {"cost_mean_%", "%.2f"},
+               "planned",
+               "plan_violating",
+               {"plan_violation_rate", "%.3f"},
+               "repaired",
+               {"repair_rate", "%.3f"},
+               {"repair_median_ms", "%.3g"},
+               {"repair_p95_ms", "%.3g"}},
+              context.system + ": joint limits on " + std::to_string(total) +
+                  " seeded tasks in the training box, tf in [0.5, 1.5] s; shares of the "
+                  "converged unconstrained optima, peak = their largest |u|/effort and "
+                  "|v|/velocity, cost = constrained / unconstrained energy "
+                  "where the unconstrained optimum exceeds a limit, NN plans refined with the "
+                  "constrained oracle");
+  auto or_empty = [](double x) { return std::isnan(x) ? Cell() : Cell(x); };
+  table.AddRow({total,
+                free_converged,
+                Share(free_violating, free_converged),
+                Share(by_kind[0], free_converged),
+                Share(by_kind[1], free_converged),
+                Share(by_kind[2], free_converged),
+                peak_torque,
+                peak_velocity,
+                converged,
+                infeasible,
+                other,
+                static_cast<int>(cost.size()),
+                or_empty(Quantile(cost, 0.5)),
+                or_empty(Mean(cost)),
+                planned,
+                plan_violating,
+                Share(plan_violating, planned),
+                repaired,
+                Share(repaired, plan_violating),
+                or_empty(Quantile(repair_ms, 0.5)),
+                or_empty(Quantile(repair_ms, 0.95))});
+  context.PrintTable(table, "limits");
+}
+
+}  // namespace ecotraj::experiments::reproduce
