@@ -17,6 +17,9 @@
 //     timing          plan time per model (at the dataset's sample rate) vs the oracle on the
 //                     same tasks and the real-time limit tf/10; timing.png
 //     refine          share of the OCP's saving vs refine budget (iterations); refine.png
+//     limits          robots with joint limits: 200 seeded tasks at tf in [0.5, 1.5] s, share of
+//                     unconstrained optima over a limit (by kind), constrained outcomes, the
+//                     energy cost of feasibility, NN plans over a limit and their repair by refine
 //     active_learning Table IV: the `al_k` most uncertain outside tasks added, savings before and
 //                     after, against the OCP (GP warm-started refit with 5 inducing points
 //                     added per task, NN members fine-tuned from their weights)
