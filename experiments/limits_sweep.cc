@@ -3,9 +3,9 @@
 // converged while a limit is exceeded (the rule of ocp/min_energy_problem.h: never).
 //
 // Tasks (seeded): each joint within +-0.6 rad of the training home (0, -1.57, 1.57, -1.57,
-// -1.57, 0) as in experiments/common/task_sampler.h, tf uniform in [0.2, 1.5] s. Each task is
-// solved with OracleOptions::limits off and on (default resolution, no simulation); every
-// converged constrained solution is checked again independently of the oracle's own check, at
+// -1.57, 0), tf uniform in [0.2, 1.5] s, drawn by DrawNearHome (experiments/common/task_sampler.h).
+// Each task is solved with OracleOptions::limits off and on (default resolution, no simulation);
+// every converged constrained solution is checked again independently of the oracle's own check, at
 // 4x its density (256 samples per spline interval). Times are the thread CPU time of the whole
 // MinEnergyOracle::Solve call.
 //
@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/experiments/common/task_sampler.h"
 #include "ecotraj/ocp/limits.h"
 #include "ecotraj/ocp/min_energy_problem.h"
 
@@ -69,10 +70,7 @@ int main(int argc, char** argv) {
   fine.min_samples = 4000;
 
   std::mt19937 rng(seed);
-  auto uniform = [&](double lo, double hi) {
-    return std::uniform_real_distribution<double>(lo, hi)(rng);
-  };
-  const double home[6] = {0.0, -1.57, 1.57, -1.57, -1.57, 0.0};
+  const Eigen::VectorXd home = experiments::HomeConfiguration(robot);
   int free_converged = 0, free_violating = 0, free_violating_torque = 0,
       free_violating_velocity = 0, free_violating_position = 0;
   int converged_violating = 0, converged_with_active = 0, skipped_outer = 0;
@@ -82,11 +80,7 @@ int main(int argc, char** argv) {
   std::vector<double> active_free, active_limited, active_ratio;
   double worst_converged_excess = 0.0;
   for (int k = 0; k < tasks; ++k) {
-    ocp::Task task{Eigen::VectorXd(6), Eigen::VectorXd(6), uniform(0.2, 1.5)};
-    for (int i = 0; i < 6; ++i) {
-      task.q0(i) = home[i] + uniform(-0.6, 0.6);
-      task.qf(i) = home[i] + uniform(-0.6, 0.6);
-    }
+    const ocp::Task task = experiments::DrawNearHome(home, 0.2, 1.5, rng);
     const double t0 = ThreadCpuSeconds();
     const ocp::OracleSolution u = free.Solve(task);
     const double t1 = ThreadCpuSeconds();
