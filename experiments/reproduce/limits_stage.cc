@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "ecotraj/experiments/common/task_sampler.h"
 #include "ecotraj/experiments/reproduce/planning.h"
 #include "ecotraj/experiments/reproduce/progress.h"
 #include "ecotraj/experiments/reproduce/stages.h"
@@ -17,12 +18,15 @@
 namespace ecotraj::experiments::reproduce {
 namespace {
 
-// The stage's tasks: start and goal drawn as an inside evaluation set (the training box, the
-// shortest joint paths of a Cartesian grid), tf uniform in [kTfMin, kTfMax] s, all seeded.
-constexpr unsigned kTaskSeed = 401, kTfSeed = 402;
+// The stage's two task sets, tf uniform in [kTfMin, kTfMax] s, all seeded:
+//   box:  start and goal drawn as an inside evaluation set (the training box, the shortest joint
+//         paths of a Cartesian grid);
+//   wide: as limits_sweep draws them, each joint within +-0.6 rad of the robot's home
+//         configuration (DrawNearHome, experiments/common/task_sampler.h).
+constexpr unsigned kTaskSeed = 401, kTfSeed = 402, kWideSeed = 403;
 constexpr double kTfMin = 0.5, kTfMax = 1.5;
 
-std::vector<ocp::Task> LimitsTasks(const Context& context, int count) {
+std::vector<ocp::Task> BoxTasks(const Context& context, int count) {
   ocp::EvaluationSetConfig set;
   set.count = count;
   set.seed = kTaskSeed;
@@ -37,42 +41,39 @@ std::vector<ocp::Task> LimitsTasks(const Context& context, int count) {
   return tasks;
 }
 
+std::vector<ocp::Task> WideTasks(const Context& context, int count) {
+  const Eigen::VectorXd home = HomeConfiguration(context.robot);
+  std::mt19937 rng(kWideSeed);
+  std::vector<ocp::Task> tasks;
+  for (int k = 0; k < count; ++k) tasks.push_back(DrawNearHome(home, kTfMin, kTfMax, rng));
+  return tasks;
+}
+
 double Share(int part, int whole) { return whole > 0 ? static_cast<double>(part) / whole : 0.0; }
 
-}  // namespace
+// The solvers and the planner every task of the stage is measured with.
+struct Solvers {
+  const ocp::MinEnergyOracle& free;     // limits off
+  const ocp::MinEnergyOracle& limited;  // limits on
+  const learning::RefineOptions& refine;
+  const learning::Planner& nn;
+};
 
-void LimitsStage(const Context& context) {
-  if (!ocp::HasLimits(context.robot.model)) {
-    context.log << "  " << context.system << " limits: the robot has no joint limits, skipped\n";
-    return;
-  }
-  const int count = context.options.quick ? 20 : 200;
-  const std::vector<ocp::Task> tasks = LimitsTasks(context, count);
-
-  ocp::OracleOptions free_options = context.config.oracle, limited_options = context.config.oracle;
-  free_options.verify = limited_options.verify = false;
-  free_options.limits = false;
-  limited_options.limits = true;
-  const ocp::MinEnergyOracle free(context.robot, free_options),
-      limited(context.robot, limited_options);
-  // Refine's default budget (10 iterations per solve) on the constrained oracle.
-  learning::RefineOptions refine;
-  refine.oracle = limited_options;
-  refine.oracle.max_iterations = learning::RefineOptions().oracle.max_iterations;
-  const learning::Planner nn = PlannerOn(context, kResidualNn);
-  learning::PlannerWorkspace ws(nn);
-
+// One row of the table: `tasks` (set `set`) solved without and with the limits, and planned.
+std::vector<Cell> MeasureSet(const Context& context, const Solvers& solvers, const std::string& set,
+                             const std::vector<ocp::Task>& tasks) {
+  learning::PlannerWorkspace ws(solvers.nn);
   int free_converged = 0, free_violating = 0, by_kind[3] = {0, 0, 0};
   double peak_torque = 0.0, peak_velocity = 0.0;  // the largest ratios of the unconstrained optima
   int converged = 0, infeasible = 0, other = 0;
-  std::vector<double> cost;  // 100 E_constrained / E_unconstrained, %
+  std::vector<double> cost;  // 100 (E_constrained / E_unconstrained - 1), % extra energy
   int planned = 0, plan_violating = 0, repaired = 0;
   std::vector<double> repair_ms;
-  Progress progress(context.log, "  " + context.system + " limits", "tasks");
+  Progress progress(context.log, "  " + context.system + " limits (" + set + ")", "tasks");
   const int total = static_cast<int>(tasks.size());
   for (int k = 0; k < total; ++k) {
     const ocp::Task& task = tasks[k];
-    const ocp::OracleSolution u = free.Solve(task);
+    const ocp::OracleSolution u = solvers.free.Solve(task);
     bool free_violates = false;
     if (u.converged()) {
       ++free_converged;
@@ -88,7 +89,7 @@ void LimitsStage(const Context& context) {
         for (int i = 0; i < 3; ++i) by_kind[i] += kind_violated[i];
       }
     }
-    const ocp::OracleSolution c = limited.Solve(task);
+    const ocp::OracleSolution c = solvers.limited.Solve(task);
     if (c.converged()) {
       ++converged;
     } else if (c.status == ocp::SolveStatus::kInfeasible) {
@@ -97,14 +98,15 @@ void LimitsStage(const Context& context) {
       ++other;
     }
     if (free_violates && c.converged() && u.energy.energy_j != 0.0)
-      cost.push_back(100.0 * c.energy.energy_j / u.energy.energy_j);
+      cost.push_back(100.0 * (c.energy.energy_j / u.energy.energy_j - 1.0));
 
-    nn.Plan(task, &ws);
-    if (learning::CheckPlanLimits(nn, &ws) == learning::PlanStatus::kLimitsViolated) {
+    solvers.nn.Plan(task, &ws);
+    if (learning::CheckPlanLimits(solvers.nn, &ws) == learning::PlanStatus::kLimitsViolated) {
       ++planned;
       ++plan_violating;
       const auto start = Clock::now();
-      const ocp::OracleSolution s = learning::Refine(context.robot, nn, &ws, refine);
+      const ocp::OracleSolution s =
+          learning::Refine(context.robot, solvers.nn, &ws, solvers.refine);
       repair_ms.push_back(1e3 * SecondsSince(start));
       if (s.trajectory && s.limits.checked && s.limits.feasible) ++repaired;
     } else if (ws.result.status == learning::PlanStatus::kOk) {
@@ -113,7 +115,55 @@ void LimitsStage(const Context& context) {
     progress(k + 1, total);
   }
 
-  Table table({"tasks",
+  auto or_empty = [](double x) { return std::isnan(x) ? Cell() : Cell(x); };
+  return {set,
+          total,
+          free_converged,
+          Share(free_violating, free_converged),
+          Share(by_kind[0], free_converged),
+          Share(by_kind[1], free_converged),
+          Share(by_kind[2], free_converged),
+          peak_torque,
+          peak_velocity,
+          converged,
+          infeasible,
+          other,
+          static_cast<int>(cost.size()),
+          or_empty(Quantile(cost, 0.5)),
+          or_empty(Mean(cost)),
+          planned,
+          plan_violating,
+          Share(plan_violating, planned),
+          repaired,
+          Share(repaired, plan_violating),
+          or_empty(Quantile(repair_ms, 0.5)),
+          or_empty(Quantile(repair_ms, 0.95))};
+}
+
+}  // namespace
+
+void LimitsStage(const Context& context) {
+  if (!ocp::HasLimits(context.robot.model)) {
+    context.log << "  " << context.system << " limits: the robot has no joint limits, skipped\n";
+    return;
+  }
+  const int count = context.options.quick ? 20 : 200;
+
+  ocp::OracleOptions free_options = context.config.oracle, limited_options = context.config.oracle;
+  free_options.verify = limited_options.verify = false;
+  free_options.limits = false;
+  limited_options.limits = true;
+  const ocp::MinEnergyOracle free(context.robot, free_options),
+      limited(context.robot, limited_options);
+  // Refine's default budget (10 iterations per solve) on the constrained oracle.
+  learning::RefineOptions refine;
+  refine.oracle = limited_options;
+  refine.oracle.max_iterations = learning::RefineOptions().oracle.max_iterations;
+  const learning::Planner nn = PlannerOn(context, kResidualNn);
+  const Solvers solvers{free, limited, refine, nn};
+
+  Table table({"set",
+               "tasks",
                "unconstrained_converged",
                {"violating_share", "%.3f"},
                {"torque_share", "%.3f"},
@@ -134,34 +184,15 @@ void LimitsStage(const Context& context) {
                {"repair_rate", "%.3f"},
                {"repair_median_ms", "%.3g"},
                {"repair_p95_ms", "%.3g"}},
-              context.system + ": joint limits on " + std::to_string(total) +
-                  " seeded tasks in the training box, tf in [0.5, 1.5] s; shares of the "
-                  "converged unconstrained optima, peak = their largest |u|/effort and "
-                  "|v|/velocity, cost = constrained / unconstrained energy "
-                  "where the unconstrained optimum exceeds a limit, NN plans refined with the "
-                  "constrained oracle");
-  auto or_empty = [](double x) { return std::isnan(x) ? Cell() : Cell(x); };
-  table.AddRow({total,
-                free_converged,
-                Share(free_violating, free_converged),
-                Share(by_kind[0], free_converged),
-                Share(by_kind[1], free_converged),
-                Share(by_kind[2], free_converged),
-                peak_torque,
-                peak_velocity,
-                converged,
-                infeasible,
-                other,
-                static_cast<int>(cost.size()),
-                or_empty(Quantile(cost, 0.5)),
-                or_empty(Mean(cost)),
-                planned,
-                plan_violating,
-                Share(plan_violating, planned),
-                repaired,
-                Share(repaired, plan_violating),
-                or_empty(Quantile(repair_ms, 0.5)),
-                or_empty(Quantile(repair_ms, 0.95))});
+              context.system + ": joint limits on " + std::to_string(count) +
+                  " seeded tasks per set, tf in [0.5, 1.5] s; box = the training box, wide = "
+                  "each joint within +-0.6 rad of a home configuration (outside the NN's "
+                  "training data); shares of the converged unconstrained optima, peak = their "
+                  "largest |u|/effort and |v|/velocity, cost = % extra energy of the "
+                  "constrained optimum over the unconstrained one where the latter exceeds a "
+                  "limit, NN plans refined with the constrained oracle");
+  table.AddRow(MeasureSet(context, solvers, "box", BoxTasks(context, count)));
+  table.AddRow(MeasureSet(context, solvers, "wide", WideTasks(context, count)));
   context.PrintTable(table, "limits");
 }
 

@@ -1,9 +1,10 @@
 // The limits stage of `ecotraj reproduce` (stages.h) on a tiny pendulum chain with --quick, on a
 // pendulum whose effort limit the stage's fast tasks exceed: the
 // dataset and training stages make the NN model, then the stage writes results/limits.{csv,md}
-// with its columns and one row, prints the same table, and its counts and rates agree with
-// each other (rates in [0, 1] and equal to their counts' ratios, the constrained outcomes add up
-// to the tasks, repairs only of violating plans) and with the quick task count.
+// with its columns and two rows (sets "box" and "wide"), prints the same table, and on each row
+// its counts and rates agree with each other (rates in [0, 1] and equal to their counts' ratios,
+// the constrained outcomes add up to the tasks, repairs only of violating plans) and with the
+// quick task count.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -68,53 +69,10 @@ void ExpectShare(double share, double part, double whole, const std::string& wha
   EXPECT_NEAR(share, whole > 0 ? part / whole : 0.0, 1e-12) << what;
 }
 
-TEST(LimitsStage, TinyPendulumTableHoldsTogether) {
-  const test::TempDir dir("limits_stage_test");
-  fs::create_directories(dir.path() / "configs");
-  test::WriteBytes(dir.path() / "configs" / "pendulum.json", kConfig);
-  test::WriteBytes(dir.path() / "configs" / "pendulum30.urdf", kUrdf);
-  test::WriteBytes(dir.path() / "configs" / "pendulum30.actuators.json", kActuators);
-  ReproduceOptions options;
-  options.out = (dir.path() / "out").string();
-  options.config_dir = (dir.path() / "configs").string();
-  options.quick = true;
-  std::ostringstream out, log;
-  Context context("pendulum", options, out, log);
-  ASSERT_TRUE(DatasetStage(context)) << log.str();
-  TrainingStage(&context);
-  context.ReadEvaluationTasks();
-  LimitsStage(context);
-
-  const fs::path results = dir.path() / "out" / "pendulum" / "results";
-  const test::TextTable t = test::ReadCsvFile(results / "limits.csv");
-  const std::vector<std::string> columns = {"tasks",
-                                            "unconstrained_converged",
-                                            "violating_share",
-                                            "torque_share",
-                                            "velocity_share",
-                                            "position_share",
-                                            "peak_torque_ratio",
-                                            "peak_velocity_ratio",
-                                            "constrained_converged",
-                                            "constrained_infeasible",
-                                            "constrained_other",
-                                            "cost_tasks",
-                                            "cost_median_%",
-                                            "cost_mean_%",
-                                            "planned",
-                                            "plan_violating",
-                                            "plan_violation_rate",
-                                            "repaired",
-                                            "repair_rate",
-                                            "repair_median_ms",
-                                            "repair_p95_ms"};
-  ASSERT_EQ(t.header, columns);
-  ASSERT_EQ(t.num_rows(), 1u);
-  const std::string md = test::ReadBytes(results / "limits.md");
-  EXPECT_EQ(test::ParseMarkdownTable(md).header, columns);
-  EXPECT_NE(out.str().find(md), std::string::npos) << "limits.md was not printed";
-
-  auto n = [&](const std::string& column) { return t.Number(0, column); };
+// The counts and rates of row `row` of the limits table agree with each other and with the quick
+// task count.
+void ExpectRowHoldsTogether(const test::TextTable& t, size_t row) {
+  auto n = [&](const std::string& column) { return t.Number(row, column); };
   const double tasks = n("tasks"), free_converged = n("unconstrained_converged");
   EXPECT_EQ(tasks, kQuickTasks);
   EXPECT_GE(free_converged, 0);
@@ -156,9 +114,9 @@ TEST(LimitsStage, TinyPendulumTableHoldsTogether) {
   for (const std::string column : {"cost_median_%", "cost_mean_%"}) {
     if (cost_tasks > 0) {
       EXPECT_TRUE(std::isfinite(n(column))) << column;
-      EXPECT_GT(n(column), 0.0) << column;
+      EXPECT_GE(n(column), 0.0) << column;  // % extra energy: the limits only add to it
     } else {
-      EXPECT_EQ(t.Cell(0, column), "") << column;
+      EXPECT_EQ(t.Cell(row, column), "") << column;
     }
   }
 
@@ -174,19 +132,79 @@ TEST(LimitsStage, TinyPendulumTableHoldsTogether) {
     EXPECT_GT(n("repair_median_ms"), 0.0);
     EXPECT_GE(n("repair_p95_ms"), n("repair_median_ms"));
   } else {
-    EXPECT_EQ(t.Cell(0, "repair_median_ms"), "");
-    EXPECT_EQ(t.Cell(0, "repair_p95_ms"), "");
+    EXPECT_EQ(t.Cell(row, "repair_median_ms"), "");
+    EXPECT_EQ(t.Cell(row, "repair_p95_ms"), "");
+  }
+}
+
+TEST(LimitsStage, TinyPendulumTableHoldsTogether) {
+  const test::TempDir dir("limits_stage_test");
+  fs::create_directories(dir.path() / "configs");
+  test::WriteBytes(dir.path() / "configs" / "pendulum.json", kConfig);
+  test::WriteBytes(dir.path() / "configs" / "pendulum30.urdf", kUrdf);
+  test::WriteBytes(dir.path() / "configs" / "pendulum30.actuators.json", kActuators);
+  ReproduceOptions options;
+  options.out = (dir.path() / "out").string();
+  options.config_dir = (dir.path() / "configs").string();
+  options.quick = true;
+  std::ostringstream out, log;
+  Context context("pendulum", options, out, log);
+  ASSERT_TRUE(DatasetStage(context)) << log.str();
+  TrainingStage(&context);
+  context.ReadEvaluationTasks();
+  LimitsStage(context);
+
+  const fs::path results = dir.path() / "out" / "pendulum" / "results";
+  const test::TextTable t = test::ReadCsvFile(results / "limits.csv");
+  const std::vector<std::string> columns = {"set",
+                                            "tasks",
+                                            "unconstrained_converged",
+                                            "violating_share",
+                                            "torque_share",
+                                            "velocity_share",
+                                            "position_share",
+                                            "peak_torque_ratio",
+                                            "peak_velocity_ratio",
+                                            "constrained_converged",
+                                            "constrained_infeasible",
+                                            "constrained_other",
+                                            "cost_tasks",
+                                            "cost_median_%",
+                                            "cost_mean_%",
+                                            "planned",
+                                            "plan_violating",
+                                            "plan_violation_rate",
+                                            "repaired",
+                                            "repair_rate",
+                                            "repair_median_ms",
+                                            "repair_p95_ms"};
+  ASSERT_EQ(t.header, columns);
+  ASSERT_EQ(t.num_rows(), 2u);
+  EXPECT_EQ(t.Cell(0, "set"), "box");
+  EXPECT_EQ(t.Cell(1, "set"), "wide");
+  const std::string md = test::ReadBytes(results / "limits.md");
+  EXPECT_EQ(test::ParseMarkdownTable(md).header, columns);
+  EXPECT_NE(out.str().find(md), std::string::npos) << "limits.md was not printed";
+  // The pendulum's effort limit binds on some task of the two sets, so feasibility's cost is
+  // measured somewhere.
+  EXPECT_GT(t.Number(0, "cost_tasks") + t.Number(1, "cost_tasks"), 0);
+
+  for (size_t row = 0; row < t.num_rows(); ++row) {
+    SCOPED_TRACE("set " + t.Cell(row, "set"));
+    ExpectRowHoldsTogether(t, row);
   }
 
-  // Its progress ends at the task count.
+  // Each set's progress ends at the task count.
   const std::string text = log.str();
-  const size_t last = text.rfind("pendulum limits");
-  ASSERT_NE(last, std::string::npos) << text;
-  std::smatch count;
-  const std::string rest = text.substr(last);
-  ASSERT_TRUE(std::regex_search(rest, count, std::regex("(\\d+)/(\\d+)"))) << rest;
-  EXPECT_EQ(count[1], std::to_string(kQuickTasks));
-  EXPECT_EQ(count[2], std::to_string(kQuickTasks));
+  for (const std::string set : {"box", "wide"}) {
+    const size_t last = text.rfind("pendulum limits (" + set + ")");
+    ASSERT_NE(last, std::string::npos) << text;
+    std::smatch count;
+    const std::string rest = text.substr(last);
+    ASSERT_TRUE(std::regex_search(rest, count, std::regex("(\\d+)/(\\d+)"))) << rest;
+    EXPECT_EQ(count[1], std::to_string(kQuickTasks)) << set;
+    EXPECT_EQ(count[2], std::to_string(kQuickTasks)) << set;
+  }
 }
 
 }  // namespace
