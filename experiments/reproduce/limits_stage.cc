@@ -18,13 +18,15 @@
 namespace ecotraj::experiments::reproduce {
 namespace {
 
-// The stage's two task sets, tf uniform in [kTfMin, kTfMax] s, all seeded:
+// The stage's three task sets, all seeded:
 //   box:  start and goal drawn as an inside evaluation set (the training box, the shortest joint
-//         paths of a Cartesian grid);
+//         paths of a Cartesian grid), tf uniform in [kTfMin, kTfMax] s;
 //   wide: as limits_sweep draws them, each joint within +-0.6 rad of the robot's home
-//         configuration (DrawNearHome, experiments/common/task_sampler.h).
-constexpr unsigned kTaskSeed = 401, kTfSeed = 402, kWideSeed = 403;
-constexpr double kTfMin = 0.5, kTfMax = 1.5;
+//         configuration (DrawNearHome, experiments/common/task_sampler.h), tf as for box;
+//   fast: drawn as wide, tf uniform in [kFastTfMin, kTfMin] s, where the limits bind (the cost
+//         of feasibility is measured there).
+constexpr unsigned kTaskSeed = 401, kTfSeed = 402, kWideSeed = 403, kFastSeed = 404;
+constexpr double kTfMin = 0.5, kTfMax = 1.5, kFastTfMin = 0.2;
 
 std::vector<ocp::Task> BoxTasks(const Context& context, int count) {
   ocp::EvaluationSetConfig set;
@@ -41,11 +43,12 @@ std::vector<ocp::Task> BoxTasks(const Context& context, int count) {
   return tasks;
 }
 
-std::vector<ocp::Task> WideTasks(const Context& context, int count) {
+std::vector<ocp::Task> NearHomeTasks(const Context& context, int count, unsigned seed,
+                                     double tf_min, double tf_max) {
   const Eigen::VectorXd home = HomeConfiguration(context.robot);
-  std::mt19937 rng(kWideSeed);
+  std::mt19937 rng(seed);
   std::vector<ocp::Task> tasks;
-  for (int k = 0; k < count; ++k) tasks.push_back(DrawNearHome(home, kTfMin, kTfMax, rng));
+  for (int k = 0; k < count; ++k) tasks.push_back(DrawNearHome(home, tf_min, tf_max, rng));
   return tasks;
 }
 
@@ -185,14 +188,18 @@ void LimitsStage(const Context& context) {
                {"repair_median_ms", "%.3g"},
                {"repair_p95_ms", "%.3g"}},
               context.system + ": joint limits on " + std::to_string(count) +
-                  " seeded tasks per set, tf in [0.5, 1.5] s; box = the training box, wide = "
-                  "each joint within +-0.6 rad of a home configuration (outside the NN's "
-                  "training data); shares of the converged unconstrained optima, peak = their "
+                  " seeded tasks per set; box = the training box, wide = each joint within "
+                  "+-0.6 rad of a home configuration (outside the NN's training data), both "
+                  "with tf in [0.5, 1.5] s, fast = as wide with tf in [0.2, 0.5] s; shares of the "
+                  "converged unconstrained optima, peak = their "
                   "largest |u|/effort and |v|/velocity, cost = % extra energy of the "
                   "constrained optimum over the unconstrained one where the latter exceeds a "
-                  "limit, NN plans refined with the constrained oracle");
+                  "limit and both converged, NN plans refined with the constrained oracle");
   table.AddRow(MeasureSet(context, solvers, "box", BoxTasks(context, count)));
-  table.AddRow(MeasureSet(context, solvers, "wide", WideTasks(context, count)));
+  table.AddRow(MeasureSet(context, solvers, "wide",
+                          NearHomeTasks(context, count, kWideSeed, kTfMin, kTfMax)));
+  table.AddRow(MeasureSet(context, solvers, "fast",
+                          NearHomeTasks(context, count, kFastSeed, kFastTfMin, kTfMin)));
   context.PrintTable(table, "limits");
 }
 

@@ -1,10 +1,9 @@
 // The limits stage of `ecotraj reproduce` (stages.h) on a tiny pendulum chain with --quick, on a
-// pendulum whose effort limit the stage's fast tasks exceed: the
-// dataset and training stages make the NN model, then the stage writes results/limits.{csv,md}
-// with its columns and two rows (sets "box" and "wide"), prints the same table, and on each row
-// its counts and rates agree with each other (rates in [0, 1] and equal to their counts' ratios,
-// the constrained outcomes add up to the tasks, repairs only of violating plans) and with the
-// quick task count.
+// pendulum with a tighter velocity limit: the dataset and training stages make the NN model, then the stage writes results/limits.{csv,md}
+// with its columns and three rows (sets "box", "wide" and "fast"), prints the same table, and on
+// each row its counts and rates agree with each other (rates in [0, 1] and equal to their counts'
+// ratios, the constrained outcomes add up to the tasks, repairs only of violating plans) and with
+// the quick task count.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -179,15 +178,16 @@ TEST(LimitsStage, TinyPendulumTableHoldsTogether) {
                                             "repair_median_ms",
                                             "repair_p95_ms"};
   ASSERT_EQ(t.header, columns);
-  ASSERT_EQ(t.num_rows(), 2u);
+  ASSERT_EQ(t.num_rows(), 3u);
   EXPECT_EQ(t.Cell(0, "set"), "box");
   EXPECT_EQ(t.Cell(1, "set"), "wide");
+  EXPECT_EQ(t.Cell(2, "set"), "fast");
   const std::string md = test::ReadBytes(results / "limits.md");
   EXPECT_EQ(test::ParseMarkdownTable(md).header, columns);
   EXPECT_NE(out.str().find(md), std::string::npos) << "limits.md was not printed";
-  // The pendulum's effort limit binds on some task of the two sets, so feasibility's cost is
+  // The pendulum's effort limit binds on some task of the sets, so feasibility's cost is
   // measured somewhere.
-  EXPECT_GT(t.Number(0, "cost_tasks") + t.Number(1, "cost_tasks"), 0);
+  EXPECT_GT(t.Number(0, "cost_tasks") + t.Number(1, "cost_tasks") + t.Number(2, "cost_tasks"), 0);
 
   for (size_t row = 0; row < t.num_rows(); ++row) {
     SCOPED_TRACE("set " + t.Cell(row, "set"));
@@ -196,7 +196,7 @@ TEST(LimitsStage, TinyPendulumTableHoldsTogether) {
 
   // Each set's progress ends at the task count.
   const std::string text = log.str();
-  for (const std::string set : {"box", "wide"}) {
+  for (const std::string set : {"box", "wide", "fast"}) {
     const size_t last = text.rfind("pendulum limits (" + set + ")");
     ASSERT_NE(last, std::string::npos) << text;
     std::smatch count;
