@@ -39,6 +39,9 @@ class CoordinateMap {
   /// not a 6-joint arm of its ur_geometry, with an unknown IK branch, or with a
   /// reference_configuration that does not have one finite angle per joint.
   CoordinateMap(const DatasetConfig& config, const dynamics::Robot& robot);
+  /// Both are kept by reference: temporaries would dangle.
+  CoordinateMap(DatasetConfig&&, const dynamics::Robot&) = delete;
+  CoordinateMap(const DatasetConfig&, dynamics::Robot&&) = delete;
 
   /// The joint configuration `q` (nv entries) for grid coordinates; for a Cartesian grid each
   /// joint's 2pi-equivalent within its limits nearest the reference (file comment). Returns false

@@ -132,7 +132,8 @@ TEST(CoordinateMap, StartsAreNearestTheReferenceWithinTheLimits) {
         Replace(base, R"("space": "cartesian",)", R"("space": "cartesian",)" + ref),
         "ur5e-ref.json");
     const CoordinateMap map(config, robot);
-    const CoordinateMap raw_map(ParseDatasetConfig(base, "ur5e.json"), robot);
+    const DatasetConfig raw_config = ParseDatasetConfig(base, "ur5e.json");
+    const CoordinateMap raw_map(raw_config, robot);
     for (double x : {0.3, 0.5}) {
       for (double y : {-0.5, -0.2, 0.0}) {
         for (double z : {0.0, 0.5}) {
@@ -154,7 +155,8 @@ TEST(CoordinateMap, StartsAreNearestTheReferenceWithinTheLimits) {
 
 TEST(CoordinateMap, GoalsTakeTheShortWayFromTheirStart) {
   const dynamics::Robot& robot = RobotNamed("ur5e");
-  const CoordinateMap map(ParseDatasetConfig(Ur5eConfigText(), "ur5e-map.json"), robot);
+  const DatasetConfig config = ParseDatasetConfig(Ur5eConfigText(), "ur5e-map.json");
+  const CoordinateMap map(config, robot);
   Eigen::VectorXd q0(6), qf(6);
   q0 << 3.0, -1.0, 3.0, -6.0, 0.5, 0.0;
   qf << -3.0, -1.2, -3.0, 0.1, 0.5, 0.2;
@@ -167,8 +169,8 @@ TEST(CoordinateMap, GoalsTakeTheShortWayFromTheirStart) {
   expected << -3.0 + 2 * kPi, -1.2, -3.0, 0.1 - 2 * kPi, 0.5, 0.2;
   for (int i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(t.qf(i), expected(i)) << i;
   // A joint grid's task is taken as given.
-  const CoordinateMap joints(ParseDatasetConfig(PendulumConfigText(), "p.json"),
-                             RobotNamed("pendulum"));
+  const DatasetConfig joint_config = ParseDatasetConfig(PendulumConfigText(), "p.json");
+  const CoordinateMap joints(joint_config, RobotNamed("pendulum"));
   const Task p =
       joints.MakeTask(Eigen::VectorXd::Constant(1, -3.0), Eigen::VectorXd::Constant(1, 3.0), 1.0);
   EXPECT_EQ(p.qf(0), 3.0);

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "ecotraj/dynamics/base/hash.h"
+#include "tests/common/sanitizers.h"
 #include "tests/ocp/dataset/dataset_test_util.h"
 
 namespace ecotraj::ocp {
@@ -181,7 +182,7 @@ TEST(SamplesFile, TrajectoryIdsOutOfRangeAreRefused) {
 // a million empty lines reads as no rows without allocating a million rows of 64 joints (2.5 GB;
 // the child process reading it has 1 GB of address space).
 TEST(SamplesFile, CapacityIsBoundedByTheText) {
-#if defined(__SANITIZE_ADDRESS__)
+#if ECOTRAJ_TEST_UNDER_ASAN
   GTEST_SKIP() << "AddressSanitizer reserves more address space than the limit";
 #else
   TempDir dir("samples_lines");
