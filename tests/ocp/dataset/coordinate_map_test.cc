@@ -106,15 +106,13 @@ TEST(CoordinateMap, DefaultReferenceIsTheBranchAtTheCentreOfTheStarts) {
   EXPECT_GT(std::abs(map.reference()(0)), 2.0);
   // Start x in [0.4, 2.0] m: the centre (x = 1.2 m) is out of reach, so the middle of the
   // limits, q = 0 (every UR5e limit is symmetric).
-  const CoordinateMap far(
-      ParseDatasetConfig(Ur5eConfigText(R"({"range": [0.4, 2.0], "samples": 2})"), "far.json"),
-      robot);
+  const DatasetConfig far_config =
+      ParseDatasetConfig(Ur5eConfigText(R"({"range": [0.4, 2.0], "samples": 2})"), "far.json");
+  const CoordinateMap far(far_config, robot);
   EXPECT_EQ(far.reference(), Eigen::VectorXd::Zero(6));
   // A joint grid has none.
-  EXPECT_EQ(CoordinateMap(ParseDatasetConfig(kScaraDatasetConfig, "s.json"), RobotNamed("scara"))
-                .reference()
-                .size(),
-            0);
+  const DatasetConfig scara = ParseDatasetConfig(kScaraDatasetConfig, "s.json");
+  EXPECT_EQ(CoordinateMap(scara, RobotNamed("scara")).reference().size(), 0);
 }
 
 TEST(CoordinateMap, StartsAreNearestTheReferenceWithinTheLimits) {
