@@ -41,11 +41,11 @@ void RefineStage(const Context& context);
 /// Joint limits on three seeded task sets (20 tasks each with options.quick, else 200): "box",
 /// drawn as an inside evaluation set (the training box; a Cartesian grid's shortest joint
 /// paths), and "wide", near the robot's home configuration, both with tf uniform in
-/// [0.5, 1.5] s, and "fast", as wide with tf in [0.2, 0.5] s: how often the unconstrained optimum (limits off) exceeds a limit, by kind; how
-/// the constrained solve (limits on) ends and what feasibility costs in energy; how often the NN
-/// planner's plan exceeds a limit (CheckPlanLimits) and whether Refine on the constrained oracle
-/// (10 iterations per solve) repairs it, in how long. Table "limits"; skipped (a log line) for a
-/// robot without limits.
+/// [0.5, 1.5] s, and "fast", as wide with tf in [0.2, 0.5] s: how often the unconstrained optimum
+/// (limits off) exceeds a limit, by kind; how the constrained solve (limits on) ends and what
+/// feasibility costs in energy; how often the NN planner's plan exceeds a limit (CheckPlanLimits)
+/// and whether Refine on the constrained oracle (10 iterations per solve) repairs it, in how long.
+/// Table "limits"; skipped (a log line) for a robot without limits.
 void LimitsStage(const Context& context);
 
 /// Table IV: the options.al_k most uncertain outside tasks added; table "active_learning".

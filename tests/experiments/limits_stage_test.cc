@@ -1,9 +1,9 @@
 // The limits stage of `ecotraj reproduce` (stages.h) on a tiny pendulum chain with --quick, on a
-// pendulum with a tighter velocity limit: the dataset and training stages make the NN model, then the stage writes results/limits.{csv,md}
-// with its columns and three rows (sets "box", "wide" and "fast"), prints the same table, and on
-// each row its counts and rates agree with each other (rates in [0, 1] and equal to their counts'
-// ratios, the constrained outcomes add up to the tasks, repairs only of violating plans) and with
-// the quick task count.
+// pendulum with a tighter velocity limit: the dataset and training stages make the NN model, then
+// the stage writes results/limits.{csv,md} with its columns and three rows (sets "box", "wide" and
+// "fast"), prints the same table, and on each row its counts and rates agree with each other (rates
+// in [0, 1] and equal to their counts' ratios, the constrained outcomes add up to the tasks,
+// repairs only of violating plans) and with the quick task count.
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+#include <string>
+
 #include "ecotraj/experiments/cli/parse.h"
 #include "ecotraj/learning/planner/refine.h"
 #include "tests/experiments/cli/run_cli.h"
@@ -54,40 +57,36 @@ TEST(ParseBudget, IterationsOrSolverTime) {
   EXPECT_EQ(ms.oracle.max_iterations, 1000);
   EXPECT_EQ(ParseBudget("0.01s", "--refine").oracle.max_solver_time_s, 0.01);
   EXPECT_EQ(ParseBudget("3600s", "--refine").oracle.max_solver_time_s, 3600);
+  // `text` is refused with the message `expected(text)`.
+  const auto refused = [](const std::string& text,
+                          const std::function<std::string(const std::string&)>& expected) {
+    SCOPED_TRACE(text);
+    try {
+      ParseBudget(text, "--refine");
+      ADD_FAILURE() << "accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()), expected(text));
+    }
+  };
   // Refused: no unit, another unit, a fraction of an iteration, zero, negative, NaN and
   // overflowing values.
   for (const std::string text :
        {"20", "5min", "2.5it", "0it", "-1ms", "nanms", "1e400s", "", "it"}) {
-    SCOPED_TRACE(text);
-    try {
-      ParseBudget(text, "--refine");
-      ADD_FAILURE() << "accepted";
-    } catch (const InputError& e) {
-      EXPECT_EQ(std::string(e.what()),
-                "--refine '" + text + "' is not a budget like 20it, 5ms or 0.01s");
-    }
+    refused(text, [](const std::string& t) {
+      return "--refine '" + t + "' is not a budget like 20it, 5ms or 0.01s";
+    });
   }
   // Beyond the bounds, checked before any conversion (3e9it once converted out of an int's
   // range): the message names the bound.
   for (const std::string text : {"100001it", "2147483648it", "3e9it", "99999999999it"}) {
-    SCOPED_TRACE(text);
-    try {
-      ParseBudget(text, "--refine");
-      ADD_FAILURE() << "accepted";
-    } catch (const InputError& e) {
-      EXPECT_EQ(std::string(e.what()),
-                "--refine '" + text + "': at most 100000 iterations (it) are accepted");
-    }
+    refused(text, [](const std::string& t) {
+      return "--refine '" + t + "': at most 100000 iterations (it) are accepted";
+    });
   }
   for (const std::string text : {"3601s", "3600001ms"}) {
-    SCOPED_TRACE(text);
-    try {
-      ParseBudget(text, "--refine");
-      ADD_FAILURE() << "accepted";
-    } catch (const InputError& e) {
-      EXPECT_EQ(std::string(e.what()),
-                "--refine '" + text + "': at most 3600 s of solver time are accepted");
-    }
+    refused(text, [](const std::string& t) {
+      return "--refine '" + t + "': at most 3600 s of solver time are accepted";
+    });
   }
 }
 
