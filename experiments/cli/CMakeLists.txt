@@ -15,7 +15,8 @@ add_library(ecotraj_cli STATIC
 add_library(ecotraj::cli ALIAS ecotraj_cli)
 target_include_directories(ecotraj_cli PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
 target_link_libraries(ecotraj_cli
-  PUBLIC ecotraj::dynamics ecotraj::ocp ecotraj::dataset ecotraj::learning ecotraj::planner
+  PUBLIC ecotraj::dynamics ecotraj::ocp ecotraj::dataset ecotraj::dataset_mpi ecotraj::learning
+         ecotraj::planner
          ecotraj::reproduce
   PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json ecotraj::warnings)
 target_compile_definitions(ecotraj_cli PRIVATE ECOTRAJ_VERSION="${PROJECT_VERSION}")

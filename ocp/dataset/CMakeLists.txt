@@ -20,3 +20,5 @@ ecotraj_add_library(dataset
   PUBLIC ecotraj::ocp
   PRIVATE nlohmann_json::nlohmann_json)
 target_compile_definitions(ecotraj_dataset PRIVATE ECOTRAJ_VERSION_STRING="${PROJECT_VERSION}")
+
+add_subdirectory(mpi)

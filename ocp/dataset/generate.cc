@@ -24,14 +24,30 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A finished task: its record and, when it succeeded, its rows as samples.csv text.
-struct Finished {
-  TrajectoryRecord record;
-  std::string rows;
+using Finished = FinishedTrajectory;
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+// This process's threads.
+class ThreadFarm : public TaskFarm {
+ public:
+  explicit ThreadFarm(int threads) : threads_(threads) {}
+  void Run(const std::vector<int>& todo, const std::function<FinishedTrajectory(int)>& solve_here,
+           const std::function<void(FinishedTrajectory&&)>& finished) override {
+    ParallelFor(static_cast<int>(todo.size()), threads_,
+                [&](int k) { finished(solve_here(todo[k])); });
+  }
+
+ private:
+  int threads_;
 };
 
-Finished SolveOne(const DatasetConfig& config, const MinEnergyOracle& oracle,
-                  const GridTask& grid_task) {
+}  // namespace
+
+FinishedTrajectory SolveDatasetTask(const DatasetConfig& config, const MinEnergyOracle& oracle,
+                                    const GridTask& grid_task) {
   Finished out;
   TrajectoryRecord& r = out.record;
   r.traj = grid_task.index;
@@ -69,12 +85,6 @@ Finished SolveOne(const DatasetConfig& config, const MinEnergyOracle& oracle,
   r.samples = rows.size();
   return out;
 }
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
-
-}  // namespace
 
 bool GenerateOptions::IsValid(std::string* error) const {
   std::ostringstream os;
@@ -149,18 +159,25 @@ DatasetSummary GenerateDataset(const DatasetConfig& config, const dynamics::Robo
   std::atomic<int> done{0};
   std::mutex progress_mutex;
   const int count = static_cast<int>(todo.size());
-  ParallelFor(count, options.threads, [&](int k) {
-    const int index = todo[k];
-    Finished f = SolveOne(config, oracle, tasks.tasks[index]);
-    store.Write(f.record, f.rows);
-    finished[index] = std::move(f);
-    have[index] = 1;  // distinct indices per thread; read after the join
-    const int d = ++done;
-    if (options.progress) {
-      std::lock_guard<std::mutex> lock(progress_mutex);
-      options.progress(d, count);
-    }
-  });
+  ThreadFarm threads(options.threads);
+  TaskFarm& farm = options.farm ? *options.farm : threads;
+  farm.Run(
+      todo, [&](int index) { return SolveDatasetTask(config, oracle, tasks.tasks[index]); },
+      [&](Finished&& f) {
+        const int index = f.record.traj;
+        if (index < 0 || index >= total || have[index]) {
+          throw DatasetError("task farm returned task " + std::to_string(index) +
+                             ", which is not one left to solve");
+        }
+        store.Write(f.record, f.rows);
+        finished[index] = std::move(f);
+        have[index] = 1;  // distinct indices per call; read after Run returns
+        const int d = ++done;
+        if (options.progress) {
+          std::lock_guard<std::mutex> lock(progress_mutex);
+          options.progress(d, count);
+        }
+      });
 
   DatasetSummary summary;
   summary.computed = count;

@@ -10,16 +10,49 @@
 // samples.csv and meta.json are written once every task is finished, in one directory or after
 // merging shard directories into one (merge.h). A directory holding another dataset is refused,
 // never overwritten.
+//
+// Where the tasks are solved is a TaskFarm: this process's threads by default, or the ranks of
+// an MPI job (ocp/dataset/mpi/mpi_generate.h); the files are the same either way.
 #pragma once
 
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/ocp/dataset/config.h"
 #include "ecotraj/ocp/dataset/grid.h"
+#include "ecotraj/ocp/dataset/meta_file.h"
 
 namespace ecotraj::ocp {
+
+class MinEnergyOracle;
+
+/// A finished task: its record and, when it succeeded, its rows (FormatSampleRows).
+struct FinishedTrajectory {
+  TrajectoryRecord record;
+  std::string rows;
+};
+
+/// Solves one task of a dataset: the oracle, the verification, the terminal-error check and the
+/// sampling. Never throws for a task the oracle refuses or fails (the record says why); throws
+/// only for what is not the task's fault (e.g. std::bad_alloc).
+FinishedTrajectory SolveDatasetTask(const DatasetConfig& config, const MinEnergyOracle& oracle,
+                                    const GridTask& task);
+
+/// Where the tasks left to solve are solved.
+class TaskFarm {
+ public:
+  virtual ~TaskFarm() = default;
+  /// Solves the tasks `todo` (indices into the expansion's tasks): for each, obtains its result,
+  /// locally through `solve_here` (thread-safe) or elsewhere, and passes it to `finished`
+  /// (thread-safe; it stores the trajectory), once per task. When a task cannot be finished
+  /// (an exception, a failed worker), throws once the work under way has stopped; what was
+  /// passed to `finished` before is kept.
+  virtual void Run(const std::vector<int>& todo,
+                   const std::function<FinishedTrajectory(int)>& solve_here,
+                   const std::function<void(FinishedTrajectory&&)>& finished) = 0;
+};
 
 struct GenerateOptions {
   int threads = 1;      ///< oracle solves in parallel; >= 1
@@ -28,6 +61,8 @@ struct GenerateOptions {
   /// Called after every finished trajectory with (done, total) of this run's share, from one
   /// thread at a time.
   std::function<void(int, int)> progress;
+  /// Where the tasks are solved; nullptr: `threads` threads of this process. Not owned.
+  TaskFarm* farm = nullptr;
 
   /// Checks threads and the shard. On failure returns false and writes the problem.
   bool IsValid(std::string* error) const;

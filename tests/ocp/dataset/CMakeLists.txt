@@ -4,3 +4,12 @@ foreach(name config coordinate_map evaluation_set generate grid identity merge m
   ecotraj_add_test(dataset_${name}_test SOURCES ${name}_test.cc
                    LIBS ecotraj::dataset ecotraj::ocp ecotraj::dynamics nlohmann_json::nlohmann_json)
 endforeach()
+
+# Dataset generation on MPI ranks, end to end through `mpirun -n 3 ecotraj dataset`.
+if(ECOTRAJ_WITH_MPI AND TARGET ecotraj AND MPIEXEC_EXECUTABLE)
+  add_test(NAME DatasetOnMpiRanks
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_dataset_test.sh $<TARGET_FILE:ecotraj>
+                   ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/mpi
+                   ${CMAKE_CURRENT_BINARY_DIR}/mpi_work)
+  set_tests_properties(DatasetOnMpiRanks PROPERTIES TIMEOUT 600)
+endif()

@@ -198,6 +198,104 @@ TEST(GenerateDataset, ResumesAfterAnInterruption) {
   ExpectSameFiles(ReadFiles(dir.str()), PendulumReference());
 }
 
+// ---- task farms ---------------------------------------------------------------------------
+
+// A farm that solves the tasks in reverse order, through a copy of each result (as a farm of
+// other processes returns them), and can fail after `fail_after` tasks or return a wrong index.
+class ReverseFarm : public TaskFarm {
+ public:
+  int fail_after = -1;
+  int wrong_index = -1;
+  std::vector<int> seen;
+  void Run(const std::vector<int>& todo, const std::function<FinishedTrajectory(int)>& solve_here,
+           const std::function<void(FinishedTrajectory&&)>& finished) override {
+    seen = todo;
+    for (int k = static_cast<int>(todo.size()) - 1, done = 0; k >= 0; --k, ++done) {
+      if (done == fail_after) throw DatasetError("worker lost");
+      FinishedTrajectory f = solve_here(todo[k]);
+      if (done == 0 && wrong_index >= 0) f.record.traj = wrong_index;
+      finished(FinishedTrajectory(f));
+    }
+  }
+};
+
+TEST(GenerateDataset, AnyFarmOrderGivesTheSameBytes) {
+  const DatasetConfig config = ParseDatasetConfig(PendulumConfigText(), "pendulum-test.json");
+  TempDir dir("farm");
+  ReverseFarm farm;
+  GenerateOptions options;
+  options.farm = &farm;
+  int progress_calls = 0;
+  options.progress = [&](int done, int total) {
+    ++progress_calls;
+    EXPECT_EQ(done, progress_calls);
+    EXPECT_EQ(total, 8);
+  };
+  const dynamics::Robot& robot = RobotNamed("pendulum");
+  const DatasetSummary s =
+      GenerateDataset(config, robot, ExpandGrid(config, robot), dir.str(), options);
+  EXPECT_TRUE(s.complete);
+  EXPECT_EQ(s.computed, 8);
+  EXPECT_EQ(progress_calls, 8);
+  EXPECT_EQ(farm.seen, (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7}));
+  ExpectSameFiles(ReadFiles(dir.str()), PendulumReference());
+}
+
+TEST(GenerateDataset, AFailingFarmKeepsWhatItFinishedAndTheNextRunCompletes) {
+  const DatasetConfig config = ParseDatasetConfig(PendulumConfigText(), "pendulum-test.json");
+  const dynamics::Robot& robot = RobotNamed("pendulum");
+  TempDir dir("farm_fail");
+  ReverseFarm farm;
+  farm.fail_after = 3;
+  GenerateOptions options;
+  options.farm = &farm;
+  ExpectDatasetError(
+      [&] { GenerateDataset(config, robot, ExpandGrid(config, robot), dir.str(), options); },
+      {"worker lost"});
+  EXPECT_FALSE(fs::exists(dir / "samples.csv"));
+  EXPECT_FALSE(fs::exists(dir / "meta.json"));
+  EXPECT_EQ(PartialFiles(dir.str(), ".json"),
+            (std::vector<std::string>{"traj_000005.json", "traj_000006.json", "traj_000007.json"}));
+  ReverseFarm rest;
+  options.farm = &rest;
+  const DatasetSummary s =
+      GenerateDataset(config, robot, ExpandGrid(config, robot), dir.str(), options);
+  EXPECT_EQ(rest.seen, (std::vector<int>{0, 1, 2, 3, 4}));
+  EXPECT_EQ(s.computed, 5);
+  ExpectSameFiles(ReadFiles(dir.str()), PendulumReference());
+}
+
+TEST(GenerateDataset, AFarmReturningATaskNotLeftToSolveIsAnError) {
+  const DatasetConfig config = ParseDatasetConfig(PendulumConfigText(), "pendulum-test.json");
+  const dynamics::Robot& robot = RobotNamed("pendulum");
+  for (int wrong : {8, 100}) {
+    TempDir dir("farm_wrong");
+    ReverseFarm farm;
+    farm.wrong_index = wrong;
+    GenerateOptions options;
+    options.farm = &farm;
+    ExpectDatasetError(
+        [&] { GenerateDataset(config, robot, ExpandGrid(config, robot), dir.str(), options); },
+        {"task farm returned task " + std::to_string(wrong)});
+    EXPECT_FALSE(fs::exists(dir / "meta.json"));
+  }
+  // A task returned twice.
+  class TwiceFarm : public TaskFarm {
+    void Run(const std::vector<int>& todo, const std::function<FinishedTrajectory(int)>& solve_here,
+             const std::function<void(FinishedTrajectory&&)>& finished) override {
+      FinishedTrajectory f = solve_here(todo[0]);
+      finished(FinishedTrajectory(f));
+      finished(std::move(f));
+    }
+  } twice;
+  TempDir dir("farm_twice");
+  GenerateOptions options;
+  options.farm = &twice;
+  ExpectDatasetError(
+      [&] { GenerateDataset(config, robot, ExpandGrid(config, robot), dir.str(), options); },
+      {"task farm returned task 0"});
+}
+
 // ---- bad input ----------------------------------------------------------------------------
 
 TEST(GenerateDataset, InvalidOptionsAndUnwritableDirectoriesAreRefused) {
