@@ -12,6 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
   clang libclang-rt-14-dev  # the sanitizer and fuzzing build (.ci/run's build-asan)
+  libopenmpi-dev openmpi-bin  # dataset generation on MPI ranks (optional at build time)
 )
 
 missing=()

@@ -13,6 +13,7 @@
 
 #include "tests/common/files.h"
 #include "tests/common/json.h"
+#include "tests/common/scoped_env.h"
 #include "tests/common/tables.h"
 #include "tests/experiments/cli/run_cli.h"
 
@@ -173,6 +174,40 @@ TEST_F(CliDataset, ThreadsAndMergedShardsGiveTheSameFiles) {
   ASSERT_EQ(m.code, 0) << m.err;
   EXPECT_NE(m.out.find("0 solved in this run"), std::string::npos) << m.out;
   EXPECT_EQ(files(merged), files(one));
+}
+
+TEST_F(CliDataset, SlurmArrayShardsMatchTheExplicitOnes) {
+  // Array tasks 5 and 6 of --array=5-6 are shards 0/2 and 1/2.
+  test::ScopedEnv min("SLURM_ARRAY_TASK_MIN", "5"), count("SLURM_ARRAY_TASK_COUNT", "2");
+  test::ScopedEnv id("SLURM_ARRAY_TASK_ID");
+  for (int shard = 0; shard < 2; ++shard) {
+    ::setenv("SLURM_ARRAY_TASK_ID", std::to_string(5 + shard).c_str(), 1);
+    const std::string slurm = dir_ / ("slurm" + std::to_string(shard));
+    const std::string explicit_dir = dir_ / ("explicit" + std::to_string(shard));
+    const Result a = RunCli({"dataset", "--robot", "pendulum", "--config", Config(), "--out", slurm,
+                             "--sets", "grid", "--shard", "slurm"});
+    const Result b = RunCli({"dataset", "--robot", "pendulum", "--config", Config(), "--out",
+                             explicit_dir, "--sets", "grid", "--shard",
+                             std::to_string(shard) + "/2"});
+    ASSERT_EQ(a.code, 0) << a.err;
+    ASSERT_EQ(b.code, 0) << b.err;
+    EXPECT_NE(a.out.find("partial (shard)"), std::string::npos) << a.out;
+    const std::string entry = "traj_00000" + std::to_string(shard) + ".json";
+    EXPECT_EQ(test::ReadBytes(fs::path(slurm) / ".partial" / entry),
+              test::ReadBytes(fs::path(explicit_dir) / ".partial" / entry));
+  }
+  auto refused = [&](const char* value, const std::string& message) {
+    ::setenv("SLURM_ARRAY_TASK_ID", value, 1);
+    EXPECT_TRUE(testing::Refused(RunCli({"dataset", "--robot", "pendulum", "--config", Config(),
+                                         "--out", dir_ / "refused", "--shard", "slurm"}),
+                                 1, message));
+    EXPECT_FALSE(fs::exists(dir_.path() / "refused"));
+  };
+  refused("7", "SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN = 2 is not in [0, "
+               "SLURM_ARRAY_TASK_COUNT = 2)");
+  refused("4", "SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN = -1 is not in [0,");
+  refused("5x", "SLURM_ARRAY_TASK_ID = '5x' is not an integer in [0, 1000000]");
+  refused("", "SLURM_ARRAY_TASK_ID is not set (run inside a Slurm job array");
 }
 
 TEST_F(CliDataset, RefusesBadInput) {
