@@ -2,10 +2,15 @@
 //   worker -> 0, tag kRequest:  'Q'                 the first request of a worker thread
 //                               'R' entry \n rows   a finished task (the partial store's JSON
 //                                                   entry and rows), and a request for the next
-//                               'F' message         a solve failed on that rank (last message)
+//                               'F' why             that rank cannot go on (its last message):
+//                                                   "failed on task 7: ..." or "has another
+//                                                   dataset than rank 0 ..."
 //   0 -> worker, tag kAssign:   int                 the next task index, or -1: no more
-// Around the farm, two broadcasts from rank 0: whether tasks are to be served (the directory
-// is usable and not already complete), and afterwards whether the generation succeeded. Every
+// Around the farm, broadcasts from rank 0: whether tasks are to be served (the directory is
+// usable and not already complete), then its dataset identity (identity.h), which every rank
+// checks against its own (ranks started with other files or options would solve other tasks
+// under the same indices: such a rank fails instead), and at the end whether the generation
+// succeeded. Every
 // worker thread sends until it is told -1, so rank 0 serves until it has told each of them.
 // Only rank 0's main thread calls MPI there (its solver threads do not); on the other ranks the
 // solver threads call it one at a time (MPI_THREAD_SERIALIZED).
@@ -74,10 +79,25 @@ int BroadcastFlag(int flag) {
   return flag;
 }
 
+// Rank 0's `text` on every rank.
+std::string BroadcastText(std::string text) {
+  int size = static_cast<int>(text.size());
+  Check(MPI_Bcast(&size, 1, MPI_INT, 0, MPI_COMM_WORLD), "MPI_Bcast");
+  text.resize(size);
+  Check(MPI_Bcast(text.data(), size, MPI_CHAR, 0, MPI_COMM_WORLD), "MPI_Bcast");
+  return text;
+}
+
+std::string IdentityText(const DatasetConfig& config, const dynamics::Robot& robot,
+                         const GridExpansion& tasks) {
+  return ToJson(IdentityOf(config, robot, tasks)).dump();
+}
+
 // Rank 0's farm: its own threads take tasks from the same counter as the other ranks' requests.
 class RootFarm : public TaskFarm {
  public:
-  RootFarm(int threads, int phase) : threads_(threads), phase_(phase) {}
+  RootFarm(int threads, int phase, std::string identity)
+      : threads_(threads), phase_(phase), identity_(std::move(identity)) {}
 
   bool started() const { return started_; }
 
@@ -85,6 +105,7 @@ class RootFarm : public TaskFarm {
            const std::function<void(FinishedTrajectory&&)>& finished) override {
     started_ = true;
     BroadcastFlag(1);
+    BroadcastText(identity_);
     int mine = 0, remote_threads = 0;
     Check(MPI_Reduce(&mine, &remote_threads, 1, MPI_INT, MPI_SUM, 0, MPI_COMM_WORLD), "MPI_Reduce");
     const int count = static_cast<int>(todo.size());
@@ -143,7 +164,7 @@ class RootFarm : public TaskFarm {
           fail("the result rank " + std::to_string(source) + " sent cannot be stored: " + e.what());
         }
       } else if (kind == 'F') {
-        fail("rank " + std::to_string(source) + " failed on " + message.substr(2));
+        fail("rank " + std::to_string(source) + " " + message.substr(2));
       } else if (kind != 'Q') {
         fail("rank " + std::to_string(source) + " sent a message of unknown kind");
       }
@@ -155,6 +176,7 @@ class RootFarm : public TaskFarm {
  private:
   int threads_;
   int phase_;
+  std::string identity_;
   bool started_ = false;
 };
 
@@ -162,7 +184,17 @@ class RootFarm : public TaskFarm {
 // tasks it solved.
 int ServeAsWorker(const DatasetConfig& config, const dynamics::Robot& robot,
                   const GridExpansion& tasks, int threads, int phase) {
+  const std::string root_identity = BroadcastText("");
   Check(MPI_Reduce(&threads, nullptr, 1, MPI_INT, MPI_SUM, 0, MPI_COMM_WORLD), "MPI_Reduce");
+  std::string refusal;
+  try {
+    if (IdentityText(config, robot, tasks) != root_identity) {
+      refusal = "F has another dataset than rank 0 (another config, robot files or grid): " +
+                std::string("every rank must be started with the same files and options");
+    }
+  } catch (const std::exception& e) {
+    refusal = std::string("F its dataset cannot be identified: ") + e.what();
+  }
   const MinEnergyOracle oracle(robot, config.oracle);
   std::mutex mpi_mutex;
   std::atomic<int> solved{0};
@@ -177,7 +209,7 @@ int ServeAsWorker(const DatasetConfig& config, const dynamics::Robot& robot,
   };
   ParallelFor(threads, threads, [&](int) {
     const int total = static_cast<int>(tasks.tasks.size());
-    for (int index = ask("Q"); index >= 0;) {
+    for (int index = ask(refusal.empty() ? "Q" : refusal); index >= 0;) {
       std::string message;
       if (index >= total) {
         message = "F task " + std::to_string(index) +
@@ -187,7 +219,7 @@ int ServeAsWorker(const DatasetConfig& config, const dynamics::Robot& robot,
           message = Encode(SolveDatasetTask(config, oracle, tasks.tasks[index]));
           ++solved;
         } catch (const std::exception& e) {
-          message = "F task " + std::to_string(index) + ": " + e.what();
+          message = "F failed on task " + std::to_string(index) + ": " + e.what();
         }
       }
       index = ask(message);
@@ -237,7 +269,7 @@ DatasetSummary GenerateDatasetOnRanks(Session& session, const DatasetConfig& con
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return summary;
   }
-  RootFarm farm(options.threads, phase);
+  RootFarm farm(options.threads, phase, IdentityText(config, robot, tasks));
   GenerateOptions root_options = options;
   root_options.farm = &farm;
   DatasetSummary summary;

@@ -4,7 +4,8 @@
 #   2. a rank killed (SIGKILL) mid-run: the job fails, writes no dataset files, keeps the
 #      trajectories finished so far; the next mpirun solves only the rest, and the files are
 #      byte-identical to the single-process run;
-#   3. --shard under mpirun is refused on every rank.
+#   3. a rank started with another config fails, named by rank 0, and nothing is written as data;
+#   4. --shard under mpirun is refused on every rank.
 # Usage: mpi_dataset_test.sh ECOTRAJ MPIEXEC CONFIG_DIR WORK_DIR
 set -euo pipefail
 ecotraj=$1 mpiexec=$2 configs=$3 work=$4
@@ -67,6 +68,17 @@ solved=$(sed -n 's/.*; \([0-9]*\) solved in this run.*/\1/p' resumed.txt)
 same reference resumed
 [ ! -e resumed/.partial ] || fail "the partial store is left after completion"
 echo "ok: killed rank 1 after $kept of $total; the resumed run solved $solved; byte-identical"
+
+# A rank with another dataset (an MPMD launch: rank 1 reads another config).
+if "$mpiexec" --oversubscribe \
+     -n 2 "$ecotraj" dataset --robot scara --config "$configs/scara_grid.json" --sets grid --out mixed : \
+     -n 1 "$ecotraj" dataset --robot scara --config "$configs/scara_resume.json" --sets grid --out mixed \
+     > mixed.txt 2>&1; then
+  fail "a job whose ranks have different datasets exited 0"
+fi
+grep -q "rank 2 has another dataset than rank 0" mixed.txt || { cat mixed.txt; fail "message"; }
+[ ! -e mixed/samples.csv ] && [ ! -e mixed/meta.json ] || fail "a failed job wrote dataset files"
+echo "ok: a rank with another dataset is refused by name"
 
 # --shard is for separate runs.
 if ranks "$ecotraj" dataset --robot scara --config "$configs/scara_grid.json" --sets grid \
