@@ -23,6 +23,7 @@
 #include <chrono>
 #include <climits>
 #include <exception>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -195,10 +196,16 @@ int ServeAsWorker(const DatasetConfig& config, const dynamics::Robot& robot,
   } catch (const std::exception& e) {
     refusal = std::string("F its dataset cannot be identified: ") + e.what();
   }
-  const MinEnergyOracle oracle(robot, config.oracle);
+  std::unique_ptr<MinEnergyOracle> oracle;
+  if (refusal.empty()) {
+    try {
+      oracle = std::make_unique<MinEnergyOracle>(robot, config.oracle);
+    } catch (const std::exception& e) {
+      refusal = std::string("F cannot make its oracle: ") + e.what();
+    }
+  }
   std::mutex mpi_mutex;
   std::atomic<int> solved{0};
-  std::exception_ptr error;
   auto ask = [&](const std::string& message) {
     std::lock_guard<std::mutex> lock(mpi_mutex);
     SendText(message, 0, RequestTag(phase));
@@ -212,11 +219,10 @@ int ServeAsWorker(const DatasetConfig& config, const dynamics::Robot& robot,
     for (int index = ask(refusal.empty() ? "Q" : refusal); index >= 0;) {
       std::string message;
       if (index >= total) {
-        message = "F task " + std::to_string(index) +
-                  ": outside this rank's grid (the ranks disagree on the grid)";
+        message = "F failed on task " + std::to_string(index) + ": outside its grid";
       } else {
         try {
-          message = Encode(SolveDatasetTask(config, oracle, tasks.tasks[index]));
+          message = Encode(SolveDatasetTask(config, *oracle, tasks.tasks[index]));
           ++solved;
         } catch (const std::exception& e) {
           message = "F failed on task " + std::to_string(index) + ": " + e.what();
