@@ -184,3 +184,16 @@ if(ECOTRAJ_BUILD_TESTS)
   endfunction()
   add_subdirectory(tests)
 endif()
+
+# The Python module (python/): on by default when pybind11 and Python 3's development files are
+# found; never in a sanitizer or fuzzing build (such a module cannot load into a plain
+# interpreter).
+include(python/detect.cmake)
+option(ECOTRAJ_PYTHON "Build the Python module (python/)" ${ECOTRAJ_PYTHON_DEFAULT})
+if(ECOTRAJ_PYTHON AND (ECOTRAJ_SANITIZE OR ECOTRAJ_FUZZ))
+  message(STATUS "ecotraj: the Python module is off in a sanitizer or fuzzing build")
+  set(ECOTRAJ_PYTHON OFF CACHE BOOL "Build the Python module (python/)" FORCE)
+endif()
+if(ECOTRAJ_PYTHON)
+  add_subdirectory(python)
+endif()
