@@ -11,6 +11,8 @@ packages=(
   nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
+  pybind11-dev python3-dev python3-numpy python3-pytest  # the Python module (python/)
+  python3-matplotlib  # examples/plan_ur5e.py
   clang libclang-rt-14-dev  # the sanitizer and fuzzing build (.ci/run's build-asan)
 )
 
