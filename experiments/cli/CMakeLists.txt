@@ -6,6 +6,7 @@ add_library(ecotraj_cli STATIC
   dynamics_command.cc
   limits_json.cc
   parse.cc
+  plan_batch.cc
   plan_command.cc
   reproduce_command.cc
   solve_command.cc

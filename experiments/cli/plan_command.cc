@@ -1,5 +1,8 @@
-// ecotraj plan: the learned real-time planner for one task, optionally refined by the oracle.
+// ecotraj plan: the learned real-time planner for one task, optionally refined by the oracle, or
+// for a file of tasks on several threads (--tasks, plan_batch.h).
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <iomanip>
 #include <nlohmann/json.hpp>
@@ -12,6 +15,7 @@
 #include "ecotraj/experiments/cli/commands.h"
 #include "ecotraj/experiments/cli/limits_json.h"
 #include "ecotraj/experiments/cli/parse.h"
+#include "ecotraj/experiments/cli/plan_batch.h"
 #include "ecotraj/experiments/cli/trajectory_csv.h"
 #include "ecotraj/learning/planner/candidate_trajectory.h"
 #include "ecotraj/learning/planner/model_loading.h"
@@ -30,6 +34,8 @@ class PlanCommand : public Command {
     app_->add_option("--model", model_, "model file (ecotraj train)")->required();
     robot_.AddOptional(app_, "robot name or URDF (default: the model's robot)");
     task_.Add(app_);
+    // Either one task (--q0, --qf, --tf) or a file of them (--tasks): checked in Run.
+    for (const char* name : {"--q0", "--qf", "--tf"}) app_->get_option(name)->required(false);
     app_->add_option("--rate", rate_hz_, "output sample rate (Hz)")->capture_default_str();
     app_->add_option("--samples", options_.samples, "GP posterior samples")->capture_default_str();
     app_->add_option("--seed", options_.seed, "seed of the GP samples")->capture_default_str();
@@ -56,9 +62,34 @@ class PlanCommand : public Command {
         ->capture_default_str();
     app_->add_option("--out", out_csv_, "write the trajectory as CSV (columns of ecotraj solve)");
     app_->add_flag("--json", json_, "print JSON");
+    app_->add_option("--tasks", tasks_,
+                     "plan every task of this CSV file instead of --q0/--qf/--tf: a header "
+                     "q0_1,...,q0_n,qf_1,...,qf_n,tf (n joints; rad, s), then one task per line; "
+                     "writes one JSON line per task to --out-dir/plans.jsonl");
+    app_->add_option("--out-dir", out_dir_, "with --tasks: the output folder");
+    app_->add_option("--threads", threads_,
+                     "with --tasks: planning threads, one workspace each (the output does not "
+                     "depend on it)")
+        ->capture_default_str();
+    app_->add_flag("--trajectories", trajectories_,
+                   "with --tasks: also write each task's trajectory to --out-dir/traj_NNNNNN.csv "
+                   "(the CSV of --out)");
   }
 
   int Run(std::ostream& out, std::ostream& err) const override {
+    if (!tasks_.empty()) return RunBatch(out, err);
+    for (const char* name : {"--out-dir", "--threads", "--trajectories"}) {
+      if (app_->count(name) > 0) {
+        err << "error: " << name << " is an option of --tasks (a file of tasks)\n";
+        return 2;
+      }
+    }
+    for (const char* name : {"--q0", "--qf", "--tf"}) {
+      if (app_->count(name) == 0) {
+        err << "error: " << name << " is required (or --tasks, a file of tasks)\n";
+        return 2;
+      }
+    }
     // The budget is checked before anything is loaded or planned.
     const learning::RefineOptions budget =
         refine_.empty() ? learning::RefineOptions{} : ParseBudget(refine_, "--refine");
@@ -144,25 +175,12 @@ class PlanCommand : public Command {
     if (json_) {
       nlohmann::ordered_json j;
       j["robot"] = robot.name;
-      j["status"] = plan_status;
       j["model"] = model.kind;
       // null when unknown (the model file records no robot files, or a robot without files).
       j["robot_matches_model"] = matches ? nlohmann::ordered_json(*matches) : nullptr;
       j["target"] = learning::TargetKindName(model.target());
-      j["energy_j"] = energy;
-      j["prior_energy_j"] = prior;
-      j["saving"] = saving;
-      j["uncertainty"] = r.uncertainty;
-      j["plan_time_s"] = r.plan_time_s;
-      j["best"] = planner.ReturnedName(r);
-      j["candidate_energy_j"] = r.candidate_energy_j;
-      nlohmann::ordered_json candidates = nlohmann::ordered_json::array();
-      for (int c = 0; c < planner.num_candidates(); ++c) {
-        candidates.push_back({{"name", planner.CandidateName(c)}, {"energy_j", r.energies(c)}});
-      }
-      j["candidates"] = candidates;
-      j["boundary_error"] = r.boundary_error;
-      if (limits) j["limits"] = LimitsJson(returned_limits);
+      j.update(PlanJson(planner, r,
+                        {plan_status, energy, prior, limits ? &returned_limits : nullptr}, true));
       if (!refine_.empty()) j["refine"] = refine_json;
       out << j.dump(2) << "\n";
     } else {
@@ -192,6 +210,130 @@ class PlanCommand : public Command {
     return 0;
   }
 
+  // ecotraj plan --tasks FILE --out-dir D (plan_batch.h).
+  int RunBatch(std::ostream& out, std::ostream& err) const {
+    for (const char* name : {"--q0", "--qf", "--tf", "--out"}) {
+      if (app_->count(name) > 0) {
+        err << "error: --tasks plans the tasks of a file; it does not take " << name
+            << " (give either --tasks or --q0, --qf, --tf)\n";
+        return 2;
+      }
+    }
+    if (out_dir_.empty()) {
+      err << "error: --tasks needs --out-dir (the folder of plans.jsonl)\n";
+      return 2;
+    }
+    if (!refine_.empty()) {
+      throw InputError(
+          "--refine is not available with --tasks (a solver-time budget would make the output "
+          "depend on the machine); refine a task of interest with plan --q0 --qf --tf --refine");
+    }
+    if (threads_ < 1) throw InputError("--threads must be >= 1");
+    CsvRows(0.0, rate_hz_, "--rate");  // a finite rate > 0
+    const auto start = std::chrono::steady_clock::now();
+    const learning::AnyModel model = learning::LoadAnyModel(model_);
+    const dynamics::Robot robot = robot_.Load(model.robot());
+    const std::vector<ocp::Task> tasks = ReadTasksFile(tasks_, robot.model.nv());
+    // The output capacity: the longest valid task, as far as the output's samples are bounded
+    // (solve's --out rows); a longer task is the planner's to refuse (invalid_task).
+    double longest = 0.0;
+    for (const ocp::Task& t : tasks) {
+      if (std::isfinite(t.tf) && t.tf > 0.0) longest = std::max(longest, t.tf);
+    }
+    learning::PlannerOptions options = options_;
+    options.output_rate_hz = rate_hz_;
+    options.max_duration_s = longest > 0.0 ? std::min(longest, (kMaxCsvRows - 2) / rate_hz_) : 1.0;
+    const learning::Planner planner = learning::MakePlanner(robot.model, model, options);
+    std::string differs;
+    const std::optional<bool> matches = learning::RobotMatchesModel(model, robot, &differs);
+    if (matches == false) {
+      err << "warning: the robot " << robot.name
+          << " is not the one the model was trained for: " << differs
+          << "; the plans may be far from optimal\n";
+    }
+    CheckBatchOutput(out_dir_, static_cast<int>(tasks.size()), trajectories_);
+    const std::string plans_path = out_dir_ + "/plans.jsonl";
+    CheckWritable(plans_path);
+    const double load_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+    BatchOptions batch;
+    batch.threads = threads_;
+    batch.limits = limits_ == "on";
+    batch.rate_hz = rate_hz_;
+    if (trajectories_) batch.trajectory_dir = out_dir_;
+    BatchResult r = PlanTasks(planner, robot, tasks, batch);
+    const auto write_start = std::chrono::steady_clock::now();
+    size_t bytes = 0;
+    for (const std::string& line : r.lines) bytes += line.size() + 1;
+    std::string content;
+    content.reserve(bytes);
+    for (std::string& line : r.lines) {
+      content += line;
+      content += '\n';
+      std::string().swap(line);
+    }
+    WriteFileAtomically(plans_path, content);
+    const double write_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
+
+    const long n = static_cast<long>(tasks.size());
+    const int threads = std::max(1, std::min<int>(threads_, static_cast<int>(n)));
+    const double rate = n / r.wall_time_s;
+    const long not_ok = n - r.counts[0];
+    if (r.long_way_round > 0) {
+      err << "warning: " << r.long_way_round
+          << (r.long_way_round == 1 ? " task has" : " tasks have")
+          << " a goal the long way round, planned as given (" << r.first_long_way_round << ")\n";
+    }
+    const int planned = static_cast<int>(r.counts[0] + r.counts[1]);
+    const auto per_plan_us = [&](double s) { return planned > 0 ? 1e6 * s / planned : 0.0; };
+    if (json_) {
+      nlohmann::ordered_json j;
+      j["robot"] = robot.name;
+      j["model"] = model.kind;
+      j["robot_matches_model"] = matches ? nlohmann::ordered_json(*matches) : nullptr;
+      j["target"] = learning::TargetKindName(model.target());
+      j["tasks"] = n;
+      nlohmann::ordered_json counts;
+      for (size_t s = 0; s < kBatchStatuses.size(); ++s) counts[kBatchStatuses[s]] = r.counts[s];
+      j["status_counts"] = counts;
+      j["threads"] = threads;
+      j["load_time_s"] = load_s;
+      j["planning_time_s"] = r.wall_time_s;
+      j["plans_per_s"] = rate;
+      j["plans_per_s_per_thread"] = rate / threads;
+      j["plan_us"] = per_plan_us(r.plan_time_s);
+      j["limits_us"] = per_plan_us(r.limits_time_s);
+      j["trajectory_us"] = per_plan_us(r.trajectory_time_s);
+      j["write_time_s"] = write_s;
+      j["plans"] = plans_path;
+      out << j.dump(2) << "\n";
+    } else {
+      out << std::setprecision(4);
+      out << robot.name << " (" << model.kind << ", " << learning::TargetKindName(model.target())
+          << "): " << n << " tasks from " << tasks_ << " on " << threads
+          << (threads == 1 ? " thread" : " threads") << "\n  ";
+      for (size_t s = 0; s < kBatchStatuses.size(); ++s) {
+        out << (s ? ", " : "") << kBatchStatuses[s] << " " << r.counts[s];
+      }
+      out << "\n  loading (model, robot, tasks, output check) " << load_s << " s\n"
+          << "  planning " << r.wall_time_s << " s: " << rate << " plans/s, " << rate / threads
+          << " plans/s per thread" << (trajectories_ ? " (with the trajectory files)" : "")
+          << "\n  per planned task (thread time): plan " << per_plan_us(r.plan_time_s)
+          << " us, limit check " << per_plan_us(r.limits_time_s) << " us";
+      if (trajectories_) out << ", trajectory file " << per_plan_us(r.trajectory_time_s) << " us";
+      out << "\n  written to " << plans_path << " in " << write_s << " s"
+          << (trajectories_ ? " (and a traj_NNNNNN.csv per planned task)" : "") << "\n";
+    }
+    if (not_ok > 0) {
+      err << "error: " << not_ok << " of " << n << (n == 1 ? " task" : " tasks")
+          << (not_ok == 1 ? " is" : " are") << " not ok (their status in " << plans_path << ")\n";
+      return 3;
+    }
+    return 0;
+  }
+
  private:
   RobotOptions robot_;
   TaskOptions task_;
@@ -200,6 +342,9 @@ class PlanCommand : public Command {
   double rate_hz_ = 100.0;
   learning::PlannerOptions options_;
   bool json_ = false;
+  std::string tasks_, out_dir_;
+  int threads_ = 1;
+  bool trajectories_ = false;
 };
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "ecotraj/dynamics/robot_loader.h"
 #include "tests/common/files.h"
 #include "tests/common/json.h"
+#include "tests/experiments/cli/plan_models.h"
 #include "tests/experiments/cli/run_cli.h"
 #include "tests/experiments/cli/trajectory_csv_contract.h"
 
@@ -26,33 +27,7 @@ class CliPlan : public ::testing::Test {
   static void SetUpTestSuite() {
     tmp_ = new test::TempDir("cli_plan");
     dir_ = new std::filesystem::path(tmp_->path());
-    test::WriteBytes(*dir_ / "tiny.json", R"({
-      "format": "ecotraj-dataset-config", "version": 1, "system": "pendulum", "robot": "pendulum",
-      "sample_rate_hz": 20, "tf_s": {"range": [1.0, 1.5], "samples": 2}, "space": "joint",
-      "start": [{"range": ["-pi/4", "pi/4"], "samples": 3}],
-      "goal": [{"range": ["-pi/4", "pi/4"], "samples": 3}],
-      "requirements": [{"type": "not_equal", "index": 0}],
-      "evaluation": {"inside": {"count": 1, "seed": 1},
-                     "outside": {"count": 1, "seed": 2, "margin": 0.3}}})");
-    const std::string data = (*dir_ / "data").string();
-    ASSERT_EQ(RunCli({"dataset", "--robot", "pendulum", "--config", (*dir_ / "tiny.json").string(),
-                      "--out", data, "--sets", "grid"})
-                  .code,
-              0);
-    ASSERT_EQ(RunCli({"train", "--robot", "pendulum", "--data", data, "--model", "nn", "--out",
-                      (*dir_ / "nn.json").string(), "--members", "3", "--hidden", "8,8",
-                      "--max-iterations", "60"})
-                  .code,
-              0);
-    ASSERT_EQ(RunCli({"train", "--robot", "pendulum", "--data", data, "--model", "gp", "--out",
-                      (*dir_ / "gp.json").string(), "--inducing", "20"})
-                  .code,
-              0);
-    ASSERT_EQ(RunCli({"train", "--robot", "pendulum", "--data", data, "--model", "naive-nn",
-                      "--out", (*dir_ / "naive-nn.json").string(), "--members", "2", "--hidden",
-                      "8,8", "--max-iterations", "30"})
-                  .code,
-              0);
+    testing::TrainPendulumPlanModels(*dir_);
   }
   static void TearDownTestSuite() {
     delete dir_;
