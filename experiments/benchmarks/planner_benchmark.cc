@@ -11,62 +11,16 @@
 #include <benchmark/benchmark.h>
 
 #include <map>
-#include <random>
 
-#include "ecotraj/experiments/common/task_sampler.h"
+#include "ecotraj/experiments/benchmarks/benchmark_models.h"
 #include "ecotraj/learning/planner/planner.h"
 #include "ecotraj/ocp/min_energy_problem.h"
 
 namespace {
 
 using namespace ecotraj;
-
-struct Setup {
-  dynamics::Robot robot;
-  std::vector<ocp::Task> tasks;
-  double rate_hz;
-  learning::NnEnsemble ensemble;
-  learning::GpRegressor gp;
-};
-
-Setup MakeSetup(const char* name) {
-  Setup s{dynamics::LoadRobot(name), {}, 0.0, {}, {}};
-  experiments::TaskSampler sampler(s.robot, 42);
-  for (int k = 0; k < 16; ++k) s.tasks.push_back(sampler.Next());
-  const int n = s.robot.model.nv();
-  const bool ur = s.robot.name == "ur5e";
-  s.rate_hz = ur ? 50.0 : 100.0;
-  s.ensemble.robot = s.robot.name;
-  for (int m = 0; m < (ur ? 6 : 10); ++m) {
-    learning::ResidualNetwork net(learning::TargetKind::kResidual, n,
-                                  ur ? std::vector<int>{100, 100} : std::vector<int>{50, 50});
-    net.parameters = net.mlp().InitialParameters(m + 1);
-    s.ensemble.members.push_back(net);
-  }
-  // 400 synthetic rows over the tasks' inputs.
-  learning::ResidualDataset d;
-  d.nv = n;
-  d.system = d.robot = s.robot.name;
-  d.hash = "0";
-  d.inputs.resize(400, 2 * n + 2);
-  d.residual.resize(400, n);
-  d.q.resize(400, n);
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  for (int r = 0; r < 400; ++r) {
-    const ocp::Task& t = s.tasks[r % s.tasks.size()];
-    const double xi = u(rng);
-    d.inputs.row(r) << xi, t.q0.transpose(), t.qf.transpose(), t.tf;
-    d.residual.row(r).setConstant(xi * xi * (1 - xi) * (1 - xi) * u(rng));
-    d.q.row(r) = d.residual.row(r);
-    d.trajectory.push_back(r % 16);
-  }
-  learning::GpTrainOptions o;
-  o.inducing = 100;
-  o.max_iterations = 0;
-  learning::TrainGp(&s.gp, learning::TargetKind::kResidual, d, d.Subset({0}), o);
-  return s;
-}
+using benchmarks::MakeSetup;
+using benchmarks::Setup;
 
 const Setup& Get(const char* name) {
   static std::map<std::string, Setup>* setups = new std::map<std::string, Setup>;
