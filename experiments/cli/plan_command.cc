@@ -228,11 +228,20 @@ class PlanCommand : public Command {
           "--refine is not available with --tasks (a solver-time budget would make the output "
           "depend on the machine); refine a task of interest with plan --q0 --qf --tf --refine");
     }
-    if (threads_ < 1) throw InputError("--threads must be >= 1");
+    // Each thread has a workspace, whose output buffers hold the longest task's samples.
+    if (threads_ < 1 || threads_ > kMaxThreads) {
+      throw InputError("--threads must be in [1, " + std::to_string(kMaxThreads) + "]");
+    }
     CsvRows(0.0, rate_hz_, "--rate");  // a finite rate > 0
     const auto start = std::chrono::steady_clock::now();
     const learning::AnyModel model = learning::LoadAnyModel(model_);
     const dynamics::Robot robot = robot_.Load(model.robot());
+    learning::PlannerOptions options = options_;
+    options.output_rate_hz = rate_hz_;
+    options.max_duration_s = 1.0;
+    // A robot the model is not for, or bad planner options, are refused before the tasks file
+    // is read (its header is the robot's).
+    learning::MakePlanner(robot.model, model, options);
     const std::vector<ocp::Task> tasks = ReadTasksFile(tasks_, robot.model.nv());
     // The output capacity: the longest valid task, as far as the output's samples are bounded
     // (solve's --out rows); a longer task is the planner's to refuse (invalid_task).
@@ -240,8 +249,6 @@ class PlanCommand : public Command {
     for (const ocp::Task& t : tasks) {
       if (std::isfinite(t.tf) && t.tf > 0.0) longest = std::max(longest, t.tf);
     }
-    learning::PlannerOptions options = options_;
-    options.output_rate_hz = rate_hz_;
     options.max_duration_s = longest > 0.0 ? std::min(longest, (kMaxCsvRows - 2) / rate_hz_) : 1.0;
     const learning::Planner planner = learning::MakePlanner(robot.model, model, options);
     std::string differs;
@@ -343,6 +350,7 @@ class PlanCommand : public Command {
   learning::PlannerOptions options_;
   bool json_ = false;
   std::string tasks_, out_dir_;
+  static constexpr int kMaxThreads = 256;
   int threads_ = 1;
   bool trajectories_ = false;
 };

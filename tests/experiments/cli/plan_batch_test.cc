@@ -285,7 +285,10 @@ TEST_F(CliPlanBatch, TasksExcludeTheSingleTasksOptions) {
   }
   EXPECT_TRUE(Refused(with({"--out", Path("x.csv")}), 2, "it does not take --out"));
   EXPECT_TRUE(Refused(with({"--refine", "20it"}), 1, "--refine is not available with --tasks"));
-  EXPECT_TRUE(Refused(with({"--threads", "0"}), 1, "--threads must be >= 1"));
+  EXPECT_TRUE(Refused(with({"--threads", "0"}), 1, "--threads must be in [1, 256]"));
+  EXPECT_TRUE(Refused(with({"--threads", "257"}), 1, "--threads must be in [1, 256]"));
+  EXPECT_TRUE(Refused(with({"--robot", "scara"}), 1, "trained for the pendulum"));
+  EXPECT_TRUE(Refused(with({"--samples=-1"}), 1, "samples = -1 must be in [0, 10000]"));
   EXPECT_TRUE(Refused(with({"--rate", "0"}), 1, "--rate must be a finite rate > 0"));
   EXPECT_TRUE(Refused(RunCli({"plan", "--model", nn, "--tasks", tasks}), 2,
                       "error: --tasks needs --out-dir"));
