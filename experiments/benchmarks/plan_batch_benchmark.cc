@@ -3,7 +3,9 @@
 // N seeded tasks inside the training box (TaskSampler), with 1 and 2 threads, the limit check on
 // (the command's default) and off, and the command's other defaults (100 Hz output, one polish
 // step). Prints the command's own figures: plans/s of the planning loop (loading excluded), per
-// thread, and the thread time per plan of Planner::Plan and of the limit check; checks that
+// thread, per CPU second (the loop's CPU time over its threads: the cost of a plan on a machine
+// shared with other work), and the wall time per plan of Planner::Plan and of the limit check in
+// its thread; checks that
 // plans.jsonl is the same for both thread counts.
 //
 //   ./build/experiments/benchmarks/plan_batch_benchmark [--tasks N] [--seed S]
@@ -98,8 +100,8 @@ int main(int argc, char** argv) {
 
   std::printf("ur5e, %d tasks (TaskSampler seed %u), ecotraj plan --tasks, %d hardware threads\n",
               count, seed, HardwareThreads());
-  std::printf("%-6s %-6s %7s %10s %16s %10s %12s %8s\n", "model", "limits", "threads", "plans/s",
-              "plans/s/thread", "plan us", "limits us", "load s");
+  std::printf("%-6s %-6s %7s %9s %15s %13s %9s %10s %7s\n", "model", "limits", "threads", "plans/s",
+              "plans/s/thread", "plans/cpu-s", "plan us", "limits us", "load s");
   int code = 0;
   for (const char* model : {"nn", "gp"}) {
     for (const char* limits : {"on", "off"}) {
@@ -118,11 +120,12 @@ int main(int argc, char** argv) {
         }
         const nlohmann::json j = nlohmann::json::parse(so.str());
         std::printf(
-            "%-6s %-6s %7d %10.0f %16.0f %10.1f %12.1f %8.3f   (%ld ok, %ld limits_violated)\n",
+            "%-6s %-6s %7d %9.0f %15.0f %13.0f %9.1f %10.1f %7.3f   (%ld ok, %ld "
+            "limits_violated)\n",
             model, limits, threads, j["plans_per_s"].get<double>(),
-            j["plans_per_s_per_thread"].get<double>(), j["plan_us"].get<double>(),
-            j["limits_us"].get<double>(), j["load_time_s"].get<double>(),
-            j["status_counts"]["ok"].get<long>(),
+            j["plans_per_s_per_thread"].get<double>(), j["plans_per_cpu_s"].get<double>(),
+            j["plan_us"].get<double>(), j["limits_us"].get<double>(),
+            j["load_time_s"].get<double>(), j["status_counts"]["ok"].get<long>(),
             j["status_counts"]["limits_violated"].get<long>());
         const std::string plans = ReadAll(out + "/plans.jsonl");
         if (first.empty()) {

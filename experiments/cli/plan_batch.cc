@@ -1,6 +1,7 @@
 #include "ecotraj/experiments/cli/plan_batch.h"
 
 #include <sys/stat.h>
+#include <time.h>
 
 #include <atomic>
 #include <cerrno>
@@ -119,6 +120,13 @@ int StatusIndex(learning::PlanStatus status) {
       break;
   }
   throw std::logic_error("a plan on a workspace of another planner");
+}
+
+// CPU time of the calling thread, s.
+double ThreadCpuSeconds() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 double Seconds(std::chrono::steady_clock::time_point since) {
@@ -252,7 +260,7 @@ BatchResult PlanTasks(const learning::Planner& planner, const dynamics::Robot& r
     long long_way_round = 0;
     int first_long_way_round = std::numeric_limits<int>::max();
     std::string first_warning;
-    double plan_time_s = 0.0, limits_time_s = 0.0, trajectory_time_s = 0.0;
+    double plan_time_s = 0.0, limits_time_s = 0.0, trajectory_time_s = 0.0, cpu_time_s = 0.0;
   };
   std::vector<std::unique_ptr<learning::PlannerWorkspace>> workspaces;
   for (int t = 0; t < threads; ++t) {
@@ -268,6 +276,7 @@ BatchResult PlanTasks(const learning::Planner& planner, const dynamics::Robot& r
   ParallelFor(threads, threads, [&](int t) {
     learning::PlannerWorkspace& ws = *workspaces[t];
     Totals& total = totals[t];
+    const double cpu_start = ThreadCpuSeconds();
     for (int i = next++; i < count; i = next++) {
       const ocp::Task& task = tasks[i];
       learning::PlanStatus status = planner.Plan(task, &ws);
@@ -320,6 +329,7 @@ BatchResult PlanTasks(const learning::Planner& planner, const dynamics::Robot& r
       }
       result.lines[i] = j.dump();
     }
+    total.cpu_time_s += ThreadCpuSeconds() - cpu_start;
   });
   result.wall_time_s = Seconds(start);
   int first = std::numeric_limits<int>::max();
@@ -333,6 +343,7 @@ BatchResult PlanTasks(const learning::Planner& planner, const dynamics::Robot& r
     result.plan_time_s += total.plan_time_s;
     result.limits_time_s += total.limits_time_s;
     result.trajectory_time_s += total.trajectory_time_s;
+    result.cpu_time_s += total.cpu_time_s;
   }
   return result;
 }

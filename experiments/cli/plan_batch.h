@@ -85,6 +85,9 @@ struct BatchResult {
   long long_way_round = 0;           ///< tasks with a goal the long way round (ShorterGoalWarning)
   std::string first_long_way_round;  ///< the warning of the first of them
   double wall_time_s = 0.0;          ///< of the planning loop
+  /// CPU time of the planning loop, summed over its threads (what the plans cost on a machine
+  /// shared with other work, where the wall time also counts waiting for a core).
+  double cpu_time_s = 0.0;
   /// Summed over the tasks (thread time): Planner::Plan, CheckPlanLimits, and writing the
   /// trajectory files.
   double plan_time_s = 0.0, limits_time_s = 0.0, trajectory_time_s = 0.0;

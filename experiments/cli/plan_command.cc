@@ -310,6 +310,8 @@ class PlanCommand : public Command {
       j["planning_time_s"] = r.wall_time_s;
       j["plans_per_s"] = rate;
       j["plans_per_s_per_thread"] = rate / threads;
+      j["planning_cpu_time_s"] = r.cpu_time_s;
+      j["plans_per_cpu_s"] = n / r.cpu_time_s;
       j["plan_us"] = per_plan_us(r.plan_time_s);
       j["limits_us"] = per_plan_us(r.limits_time_s);
       j["trajectory_us"] = per_plan_us(r.trajectory_time_s);
@@ -327,7 +329,9 @@ class PlanCommand : public Command {
       out << "\n  loading (model, robot, tasks, output check) " << load_s << " s\n"
           << "  planning " << r.wall_time_s << " s: " << rate << " plans/s, " << rate / threads
           << " plans/s per thread" << (trajectories_ ? " (with the trajectory files)" : "")
-          << "\n  per planned task (thread time): plan " << per_plan_us(r.plan_time_s)
+          << "\n  planning CPU time " << r.cpu_time_s << " s (all threads): " << n / r.cpu_time_s
+          << " plans per CPU second"
+          << "\n  per planned task (wall time in its thread): plan " << per_plan_us(r.plan_time_s)
           << " us, limit check " << per_plan_us(r.limits_time_s) << " us";
       if (trajectories_) out << ", trajectory file " << per_plan_us(r.trajectory_time_s) << " us";
       out << "\n  written to " << plans_path << " in " << write_s << " s"

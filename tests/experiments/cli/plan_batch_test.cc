@@ -115,6 +115,9 @@ TEST_F(CliPlanBatch, TheOutputIsTheSameForAnyNumberOfThreads) {
     EXPECT_EQ(summary["status_counts"]["invalid_task"], 0);
     EXPECT_EQ(summary["threads"], 1);
     EXPECT_GT(summary["plans_per_s"].get<double>(), 0.0);
+    EXPECT_GT(summary["plans_per_cpu_s"].get<double>(), 0.0);
+    EXPECT_TRUE(test::HasKeys(summary, {"load_time_s", "planning_time_s", "planning_cpu_time_s",
+                                        "plans_per_s_per_thread", "plan_us", "limits_us"}));
     EXPECT_EQ(summary["plans"], one + "/plans.jsonl");
     EXPECT_NE(r2.out.find("26 tasks from " + Path("tasks.csv") + " on 2 threads"),
               std::string::npos)
