@@ -30,7 +30,9 @@ namespace {
 class PlanCommand : public Command {
  public:
   explicit PlanCommand(CLI::App& root)
-      : Command(root, "plan", "Near-minimum-energy trajectory from a learned model") {
+      : Command(root, "plan",
+                "Near-minimum-energy trajectory from a learned model, for one task or a file "
+                "of them (--tasks)") {
     app_->add_option("--model", model_, "model file (ecotraj train)")->required();
     robot_.AddOptional(app_, "robot name or URDF (default: the model's robot)");
     task_.Add(app_);
