@@ -3,13 +3,15 @@
 //   ecotraj dynamics --robot NAME|PATH [--actuators FILE] --q a,b,... [--v ...] [--a ...] [--json]
 //   ecotraj solve --robot NAME|PATH --q0 ... --qf ... --tf T [--json] [--out traj.csv] [--rate HZ]
 //                 [--segments N] [--degree D] [--knot-grading G] [--max-iterations K]
-//   ecotraj dataset --robot NAME|PATH [--config FILE] --out DIR [--threads K] [--shard i/N]
-//                   [--merge DIR,...] [--sets grid,inside,outside]
+//   ecotraj dataset --robot NAME|PATH [--config FILE] --out DIR [--threads K]
+//                   [--shard i/N|slurm] [--merge DIR,...] [--sets grid,inside,outside]
+//   mpirun -n N ecotraj dataset ...   (the same, on N MPI ranks)
 //   ecotraj train --robot NAME --data DIR --model nn|naive-nn|gp|naive-gp --out FILE [--members M]
 //                 [--hidden 50,50] [--weight-decay W] [--split sample|trajectory] [--threads K]
 //                 [--curves FILE]
 //   ecotraj plan --model FILE --q0 ... --qf ... --tf T [--robot NAME|PATH] [--rate HZ]
 //                [--samples N] [--refine 20it|5ms] [--json] [--out traj.csv]
+//   ecotraj plan --model FILE --tasks tasks.csv --out-dir DIR [--threads K] [--trajectories]
 //   ecotraj reproduce pendulum|scara|ur5e|all --out DIR [--threads K] [--bc-tasks N] [--al-k K]
 //                     [--quick]
 //
