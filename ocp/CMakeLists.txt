@@ -10,3 +10,4 @@ ecotraj_add_library(ocp
 ecotraj_install_headers(ocp EXCLUDE collocation_cost.h meta_json.h read_text.h)
 
 add_subdirectory(dataset)
+add_subdirectory(ipopt)

@@ -6,4 +6,5 @@ ecotraj_add_test(min_energy_problem_test SOURCES min_energy_problem_test.cc LIBS
 ecotraj_add_test(task_test SOURCES task_test.cc LIBS ${_libs})
 ecotraj_add_test(energy_test SOURCES energy_test.cc LIBS ${_libs})
 ecotraj_add_test(limits_test SOURCES limits_test.cc LIBS ${_libs})
+ecotraj_add_test(ipopt_oracle_test SOURCES ipopt_oracle_test.cc LIBS ecotraj::ocp_ipopt ${_libs})
 add_subdirectory(dataset)

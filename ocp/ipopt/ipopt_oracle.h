@@ -1,0 +1,136 @@
+// A peer of the oracle: the same fixed-time, rest-to-rest minimum-energy OCP as
+// min_energy_problem.h, posed the way a direct-transcription user would pose it (the kind of
+// solver used with Rockit/CasADi) and solved by IPOPT with MUMPS. It returns the same
+// OracleSolution, scored by the same energy evaluator, limits check and CVODES verifier, so its
+// answers and times can be set beside the oracle's.
+//
+// Transcription (N intervals of h = tf / N, nodes t_k = k h, k = 0..N). Variables per node:
+// q_k, v_k, a_k and the full joint torque u_k (friction included), 4 n per node.
+//   dynamics    u_k - ID(q_k, v_k, a_k) = 0 at every node (inverse-dynamics form: RNEA +
+//               friction, dynamics/rnea.h; Jacobian dtau/dq, dtau/dv, M from
+//               dynamics/rnea_derivatives.h)
+//   integration per interval, with a linear in t between nodes (first-order hold):
+//                 (v_{k+1} - v_k) / h - (a_k + a_{k+1}) / 2 = 0
+//                 (q_{k+1} - q_k) / h - (v_k + v_{k+1}) / 2 - h (a_k - a_{k+1}) / 12 = 0
+//               i.e. trapezoidal collocation of v' = a, and of q' = v with the trapezoid's
+//               end correction, both exact for a linear a.
+//   objective   the trapezoid rule at the nodes of the electrical energy E = int sum_i r_i u_i^2
+//               + v_i u_i dt, with its mechanical part by the work identity the oracle uses
+//               (rest to rest: int v.u dt = V(qf) - V(q0) + int v.tau_friction dt), so
+//                 f = V(qf) - V(q0) + sum_k w_k sum_i (r_i u_{k,i}^2 + v_{k,i} tau_f,i(v_{k,i})),
+//               w = h (1/2, 1, ..., 1, 1/2) (IpoptOptions::Objective::kWorkIdentity). The
+//               literal trapezoid of P, sum_k w_k sum_i (r_i u^2 + v u) (kNodePower), is there
+//               for comparison and is not to be trusted: its kinetic part sum_k w_k v_k.M a_k
+//               does not telescope, and where r is small (the SCARA's 1.33e-3) IPOPT lowers it
+//               by oscillating at the node spacing, to true energies far above the optimum
+//               (ocp/README.md, "IPOPT peer").
+//   boundary    q_0 = q0, q_N = qf, v_0 = v_N = 0 as fixed variables
+//   limits      (IpoptOptions::limits, the semantics of OracleOptions::limits) as variable bounds
+//               at the nodes: |u_k,i| <= effort_i, |v_k,i| <= velocity_i, lower_i <= q_k,i <=
+//               upper_i.
+// Why trapezoidal and this form rather than Hermite-Simpson: the two integration rows make the
+// nodes (q_k, v_k, a_k) exactly the knots of a C2 cubic spline q(t), so the solution IS a
+// trajectory of the oracle's family (a ResidualSplineTrajectory of degree 3 on N uniform
+// segments: the cubic prior plus a cubic B-spline residual), not an interpolation of it. The
+// torque the verifier and the evaluator apply, ID along that spline, is then the transcription's
+// own u between the nodes as well, so no dynamics defect is hidden between nodes, and the
+// returned trajectory can warm-start the Ceres oracle. Hermite-Simpson would add a midpoint per
+// interval and give a C1 trajectory (a jump in a at every node) that the spline cannot hold.
+// The price: the trapezoid objective is O(h^2) accurate, which moves the optimum by O(h^2) and
+// the true energy of the returned trajectory by a second-order amount (at N = 100 well below
+// the 0.1 % the cross-check asks, see ocp/README.md).
+//
+// Hessian of the Lagrangian (IpoptOptions::hessian):
+//   kLimitedMemory  IPOPT's L-BFGS approximation (hessian_approximation = limited-memory).
+//   kExact          the objective's analytic Hessian (2 w r_i on u_i u_i, w on u_i v_i) plus,
+//                   for the dynamics rows, central finite differences over q_k and v_k of the
+//                   analytic gradient lambda_k^T [dtau/dq, dtau/dv, M] (the integration rows are
+//                   linear; ID is linear in a, so the a-a block is zero and the a-(q, v) blocks
+//                   come from the differenced M^T lambda_k). 4 n RNEA-derivative calls per node;
+//                   "exact" up to the O(delta^2) differencing error, never a quasi-Newton model.
+//
+// Status (the house rule: a status tells the truth): kConverged only when IPOPT reports
+// Solve_Succeeded AND the dense limits check passes (when limits are on) AND, with verification
+// on, the CVODES replay passes. kInfeasible when IPOPT detects local infeasibility or IPOPT
+// succeeded while the dense check finds a limit exceeded between the nodes (beyond 0.1 %);
+// kNoConvergence on the iteration or time budget (also "solved to acceptable level" only);
+// kVerificationFailed as for the oracle; kFailed otherwise (restoration failure, invalid
+// numbers, ...).
+//
+// IPOPT is optional at build time (ECOTRAJ_IPOPT). Without it IpoptAvailable() is false and the
+// IpoptOracle constructor throws ecotraj::Error saying so. Sequential MUMPS is not thread safe:
+// do not run two solves at once in one process.
+#pragma once
+
+#include <string>
+
+#include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/ocp/energy.h"
+#include "ecotraj/ocp/limits.h"
+#include "ecotraj/ocp/min_energy_problem.h"
+#include "ecotraj/ocp/task.h"
+#include "ecotraj/ocp/trajectory.h"
+#include "ecotraj/ocp/verifier.h"
+
+namespace ecotraj::ocp {
+
+struct IpoptOptions {
+  static constexpr int kMaxIntervals = 1000;
+  enum class Hessian { kExact, kLimitedMemory };
+  enum class Objective { kWorkIdentity, kNodePower };
+
+  int intervals = 100;                             ///< N, in [2, kMaxIntervals]
+  Hessian hessian = Hessian::kExact;               ///< see the file comment
+  Objective objective = Objective::kWorkIdentity;  ///< see the file comment
+  double tolerance = 1e-8;                         ///< IPOPT's tol (scaled NLP error)
+  double constraint_tolerance = 1e-8;              ///< IPOPT's constr_viol_tol (absolute)
+  int max_iterations = 3000;                       ///< IPOPT's max_iter
+  double max_solver_time_s = 1e6;                  ///< wall time, checked every IPOPT iteration
+  /// Relative step of the exact Hessian's central differences: delta = step * max(1, |x|).
+  double hessian_step = 1e-5;
+  int print_level = 0;  ///< IPOPT's print_level (0 = silent, 5 = IPOPT's default)
+  EnergyOptions energy;
+  bool verify = true;  ///< re-simulate every solution with CVODES (verifier.h)
+  VerificationOptions verification;
+  bool limits = true;  ///< hold the robot's joint limits (as OracleOptions::limits)
+  LimitCheckOptions limit_check;
+
+  /// False (with a message naming the field) for an out-of-range value.
+  bool IsValid(std::string* error) const;
+};
+
+/// "exact", "limited-memory".
+const char* ToString(IpoptOptions::Hessian hessian);
+
+/// True when this ecotraj was built with IPOPT (ECOTRAJ_IPOPT).
+bool IpoptAvailable();
+
+/// The IPOPT version this ecotraj was built with ("3.11.9"), or "" without IPOPT.
+std::string IpoptVersion();
+
+class IpoptOracle {
+ public:
+  /// Throws InvalidArgument when !options.IsValid(), and ecotraj::Error when built without
+  /// IPOPT.
+  IpoptOracle(const dynamics::Robot& robot, const IpoptOptions& options = {});
+
+  /// Solves from the cubic prior sampled at the nodes. Throws InvalidArgument for a task that
+  /// fails CheckTask; numerical trouble is reported in the status. The solution's trajectory is
+  /// the C2 cubic spline through the nodes (degree 3, `intervals` uniform segments, no grading);
+  /// iterations are IPOPT's; initial_cost and final_cost are the transcription's objective (the
+  /// trapezoid energy, J) at the start and at the end.
+  OracleSolution Solve(const Task& task) const;
+
+  /// Solves from a warm start: any trajectory of the same task, sampled at the nodes (q, v, a;
+  /// u = ID(q, v, a)).
+  OracleSolution Solve(const Task& task, const Trajectory& warm_start) const;
+
+  const IpoptOptions& options() const { return options_; }
+  const dynamics::Robot& robot() const { return robot_; }
+
+ private:
+  const dynamics::Robot& robot_;
+  IpoptOptions options_;
+};
+
+}  // namespace ecotraj::ocp
