@@ -15,7 +15,7 @@ add_library(ecotraj_cli STATIC
 add_library(ecotraj::cli ALIAS ecotraj_cli)
 target_include_directories(ecotraj_cli PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
 target_link_libraries(ecotraj_cli
-  PUBLIC ecotraj::dynamics ecotraj::ocp ecotraj::dataset ecotraj::dataset_mpi ecotraj::learning
+  PUBLIC ecotraj::dynamics ecotraj::ocp ecotraj::ocp_ipopt ecotraj::dataset ecotraj::dataset_mpi ecotraj::learning
          ecotraj::planner
          ecotraj::reproduce
   PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json ecotraj::warnings)

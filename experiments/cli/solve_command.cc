@@ -12,6 +12,7 @@
 #include "ecotraj/experiments/cli/limits_json.h"
 #include "ecotraj/experiments/cli/parse.h"
 #include "ecotraj/experiments/cli/trajectory_csv.h"
+#include "ecotraj/ocp/ipopt/ipopt_oracle.h"
 #include "ecotraj/ocp/min_energy_problem.h"
 #include "ecotraj/ocp/task.h"
 #include "ecotraj/ocp/verifier.h"
@@ -26,6 +27,18 @@ class SolveCommand : public Command {
                 "Minimum-energy trajectory for one task (the oracle), verified by simulation") {
     robot_.Add(app_);
     task_.Add(app_);
+    app_->add_option("--solver", solver_,
+                     "ceres: the oracle (B-spline least squares); ipopt: its IPOPT peer, a "
+                     "direct collocation (ocp/ipopt/ipopt_oracle.h)")
+        ->check(CLI::IsMember({"ceres", "ipopt"}))
+        ->capture_default_str();
+    app_->add_option("--ipopt-intervals", ipopt_.intervals,
+                     "--solver ipopt: collocation intervals N")
+        ->capture_default_str();
+    app_->add_option("--ipopt-hessian", ipopt_hessian_,
+                     "--solver ipopt: exact (differenced constraint part) or limited-memory")
+        ->check(CLI::IsMember({"exact", "limited-memory"}))
+        ->capture_default_str();
     app_->add_option("--segments", options_.segments, "B-spline segments (resolution)")
         ->capture_default_str();
     app_->add_option("--degree", options_.degree, "B-spline degree")->capture_default_str();
@@ -52,12 +65,26 @@ class SolveCommand : public Command {
     ocp::OracleOptions options = options_;
     options.limits = limits_ == "on";
     if (!options.IsValid(&why)) throw InputError(why);
+    const bool ipopt = solver_ == "ipopt";
+    ocp::IpoptOptions ipopt_options = ipopt_;
+    ipopt_options.limits = options.limits;
+    ipopt_options.max_iterations = options.max_iterations;
+    ipopt_options.hessian = ipopt_hessian_ == "exact" ? ocp::IpoptOptions::Hessian::kExact
+                                                      : ocp::IpoptOptions::Hessian::kLimitedMemory;
+    if (ipopt) {
+      if (!ocp::IpoptAvailable()) {
+        throw InputError(
+            "--solver ipopt: this ecotraj was built without IPOPT (configure with "
+            "coinor-libipopt-dev installed and -DECOTRAJ_IPOPT=ON)");
+      }
+      if (!ipopt_options.IsValid(&why)) throw InputError(why);
+    }
     if (!out_csv_.empty()) CsvRows(task.tf, rate_hz_, "--rate");  // before solving
     if (const std::string w = ocp::ShorterGoalWarning(robot.model, task); !w.empty())
       err << w << "\n";
 
-    const ocp::MinEnergyOracle oracle(robot, options);
-    const ocp::OracleSolution s = oracle.Solve(task);
+    const ocp::OracleSolution s = ipopt ? ocp::IpoptOracle(robot, ipopt_options).Solve(task)
+                                        : ocp::MinEnergyOracle(robot, options).Solve(task);
     const ocp::Verification& ver = s.verification;
     if (!out_csv_.empty()) {
       const std::string note = !s.converged() ? std::string("not an optimum: ") +
@@ -69,6 +96,7 @@ class SolveCommand : public Command {
     if (json_) {
       nlohmann::ordered_json j;
       j["robot"] = robot.name;
+      j["solver"] = solver_;
       j["energy_j"] = s.energy.energy_j;
       j["prior_energy_j"] = s.prior_energy.energy_j;
       j["saving"] = s.saving();
@@ -80,9 +108,15 @@ class SolveCommand : public Command {
       j["energy_parts_j"] = {{"joule", s.energy.joule_j},
                              {"mechanical", s.energy.mechanical_j},
                              {"friction", s.energy.friction_j}};
-      j["resolution"] = {{"degree", options_.degree},
-                         {"segments", options_.segments},
-                         {"knot_grading", options_.knot_grading}};
+      if (ipopt) {
+        j["resolution"] = {{"intervals", ipopt_options.intervals},
+                           {"hessian", ocp::ToString(ipopt_options.hessian)},
+                           {"ipopt", ocp::IpoptVersion()}};
+      } else {
+        j["resolution"] = {{"degree", options_.degree},
+                           {"segments", options_.segments},
+                           {"knot_grading", options_.knot_grading}};
+      }
       j["verification"] = {{"passed", ver.passed},
                            {"windows", ver.windows},
                            {"window_position_error", ver.window_position_error},
@@ -99,8 +133,8 @@ class SolveCommand : public Command {
       out << j.dump(2) << "\n";
     } else {
       out << std::setprecision(6);
-      out << robot.name << ": " << ocp::ToString(s.status) << " after " << s.iterations
-          << " iterations in " << s.solve_time_s * 1e3 << " ms\n"
+      out << robot.name << (ipopt ? " (IPOPT)" : "") << ": " << ocp::ToString(s.status) << " after "
+          << s.iterations << " iterations in " << s.solve_time_s * 1e3 << " ms\n"
           << "  energy " << s.energy.energy_j << " J, cubic prior " << s.prior_energy.energy_j
           << " J, saving " << 100.0 * s.saving() << " %\n"
           << "  verification " << (ver.passed ? "passed" : "FAILED") << " (" << ver.windows
@@ -131,6 +165,9 @@ class SolveCommand : public Command {
   std::string out_csv_;
   double rate_hz_ = 100.0;
   ocp::OracleOptions options_;
+  std::string solver_ = "ceres";
+  ocp::IpoptOptions ipopt_;
+  std::string ipopt_hessian_ = "exact";
   std::string limits_ = "on";
   bool json_ = false;
 };
