@@ -14,16 +14,20 @@
 //                 (q_{k+1} - q_k) / h - (v_k + v_{k+1}) / 2 - h (a_k - a_{k+1}) / 12 = 0
 //               i.e. trapezoidal collocation of v' = a, and of q' = v with the trapezoid's
 //               end correction, both exact for a linear a.
-//   objective   the trapezoid rule at the nodes of the electrical energy E = int sum_i r_i u_i^2
-//               + v_i u_i dt, with its mechanical part by the work identity the oracle uses
-//               (rest to rest: int v.u dt = V(qf) - V(q0) + int v.tau_friction dt), so
-//                 f = V(qf) - V(q0) + sum_k w_k sum_i (r_i u_{k,i}^2 + v_{k,i} tau_f,i(v_{k,i})),
-//               w = h (1/2, 1, ..., 1, 1/2) (IpoptOptions::Objective::kWorkIdentity). The
-//               literal trapezoid of P, sum_k w_k sum_i (r_i u^2 + v u) (kNodePower), is there
-//               for comparison and is not to be trusted: its kinetic part sum_k w_k v_k.M a_k
-//               does not telescope, and where r is small (the SCARA's 1.33e-3) IPOPT lowers it
-//               by oscillating at the node spacing, to true energies far above the optimum
-//               (ocp/README.md, "IPOPT peer").
+//   objective   the electrical energy E = int sum_i r_i u_i^2 + v_i u_i dt with its mechanical
+//               part by the work identity the oracle uses (rest to rest: int v.u dt =
+//               V(qf) - V(q0) + int v.tau_friction dt):
+//                 f = V(qf) - V(q0) + sum_k w_k sum_i r_i u_{k,i}^2
+//                     + sum_k (h / 6) sum_i [phi_i(v_k) + 4 phi_i(v_{k+1/2}) + phi_i(v_{k+1})],
+//               phi_i(v) = v tau_f,i(v), w = h (1/2, 1, ..., 1, 1/2) (trapezoid), the friction
+//               work by Simpson's rule with v_{k+1/2} = (v_k + v_{k+1}) / 2 + h (a_k - a_{k+1}) / 8
+//               the cubic's own midpoint velocity (IpoptOptions::Objective::kWorkIdentity). Why
+//               not the trapezoid of P at the nodes (kNodePower, kept for comparison): its
+//               kinetic part sum_k w_k v_k.M a_k does not telescope, and where r is small (the
+//               SCARA's 1.33e-3) IPOPT lowers it by oscillating at the node spacing; and
+//               friction seen at the nodes only is dodged the same way (the UR5e's wrists move
+//               with v_k = 0 at every node and a_k alternating: 25.9 J for a -7.47 J optimum).
+//               The midpoint term sees that motion.
 //   boundary    q_0 = q0, q_N = qf, v_0 = v_N = 0 as fixed variables
 //   limits      (IpoptOptions::limits, the semantics of OracleOptions::limits) as variable bounds
 //               at the nodes: |u_k,i| <= effort_i, |v_k,i| <= velocity_i, lower_i <= q_k,i <=
@@ -36,9 +40,10 @@
 // own u between the nodes as well, so no dynamics defect is hidden between nodes, and the
 // returned trajectory can warm-start the Ceres oracle. Hermite-Simpson would add a midpoint per
 // interval and give a C1 trajectory (a jump in a at every node) that the spline cannot hold.
-// The price: the trapezoid objective is O(h^2) accurate, which moves the optimum by O(h^2) and
-// the true energy of the returned trajectory by a second-order amount (at N = 100 well below
-// the 0.1 % the cross-check asks, see ocp/README.md).
+// The price: the node quadrature of the Joule term is O(h^2) accurate; the discrete optimum is
+// O(h^2) from the continuous one in q, and its true energy falls about 8x per halving of h (the
+// known answers in tests/ocp/ipopt_oracle_test.cc: 8.5e-7 relative for the pure inertia and
+// 6.7e-6 with viscous friction at N = 100).
 //
 // Hessian of the Lagrangian (IpoptOptions::hessian):
 //   kLimitedMemory  IPOPT's L-BFGS approximation (hessian_approximation = limited-memory).

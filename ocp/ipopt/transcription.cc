@@ -24,6 +24,11 @@ double FrictionWorkCurvature(const dynamics::Actuator& act, double v) {
   return c;
 }
 
+// d/dv of v tau_f(v).
+double FrictionWorkSlope(const dynamics::Actuator& act, double v) {
+  return act.FrictionTorque(v) + v * act.FrictionTorqueDerivative(v);
+}
+
 }  // namespace
 
 Transcription::Transcription(const dynamics::Model& model, const Task& task, int intervals,
@@ -91,6 +96,16 @@ Transcription::Transcription(const dynamics::Model& model, const Task& task, int
       hess_rows_.push_back(U(k, i)), hess_cols_.push_back(U(k, i));
     }
   }
+  // Simpson's midpoint friction terms couple (v_k, a_k, v_k+1, a_k+1) of one joint (duplicate
+  // entries are summed).
+  for (int k = 0; k < intervals_; ++k) {
+    for (int i = 0; i < n; ++i) {
+      const int idx[4] = {V(k, i), A(k, i), V(k + 1, i), A(k + 1, i)};  // increasing
+      for (int r = 0; r < 4; ++r) {
+        for (int q = 0; q <= r; ++q) hess_rows_.push_back(idx[r]), hess_cols_.push_back(idx[q]);
+      }
+    }
+  }
 }
 
 void Transcription::Bounds(double* xl, double* xu, double* gl, double* gu) const {
@@ -124,13 +139,20 @@ bool Transcription::Objective(const double* x, double* f) const {
   for (int k = 0; k <= intervals_; ++k) {
     const Eigen::Map<const Eigen::VectorXd> v(x + V(k, 0), n_), u(x + U(k, 0), n_);
     const dynamics::Power p = dynamics::ElectricalPower<double>(model_, v, u);
-    if (!work_identity_) {
-      sum += Weight(k) * p.total();
-      continue;
+    sum += Weight(k) * (work_identity_ ? p.joule : p.total());
+  }
+  if (work_identity_) {
+    // Friction work v.tau_f(v) by Simpson's rule, v(t_k + h/2) from the cubic in closed form.
+    for (int k = 0; k < intervals_; ++k) {
+      for (int i = 0; i < n_; ++i) {
+        const dynamics::Actuator& act = model_.actuators[i];
+        const double v0 = x[V(k, i)], v1 = x[V(k + 1, i)];
+        const double vm = MidVelocity(v0, v1, x[A(k, i)], x[A(k + 1, i)]);
+        sum += h_ / 6.0 *
+               (v0 * act.FrictionTorque(v0) + 4.0 * vm * act.FrictionTorque(vm) +
+                v1 * act.FrictionTorque(v1));
+      }
     }
-    double friction_work = 0.0;  // v . tau_friction(v)
-    for (int i = 0; i < n_; ++i) friction_work += v(i) * model_.actuators[i].FrictionTorque(v(i));
-    sum += Weight(k) * (p.joule + friction_work);
   }
   *f = sum;
   return std::isfinite(sum);
@@ -142,16 +164,26 @@ void Transcription::Gradient(const double* x, double* grad) const {
     const double w = Weight(k);
     for (int i = 0; i < n_; ++i) {
       // dP/du = 2 r u + v, dP/dv = u.
-      // Work identity: d/du = 2 r u, d/dv = tau_f(v) + v tau_f'(v).
       const double v = x[V(k, i)], u = x[U(k, i)];
       const dynamics::Actuator& act = model_.actuators[i];
       if (work_identity_) {
         grad[U(k, i)] = w * 2.0 * act.r * u;
-        grad[V(k, i)] = w * (act.FrictionTorque(v) + v * act.FrictionTorqueDerivative(v));
+        grad[V(k, i)] = SimpsonNodeWeight(k) * FrictionWorkSlope(act, v);
       } else {
         grad[U(k, i)] = w * (2.0 * act.r * u + v);
         grad[V(k, i)] = w * u;
       }
+    }
+  }
+  if (!work_identity_) return;
+  for (int k = 0; k < intervals_; ++k) {
+    for (int i = 0; i < n_; ++i) {
+      const double vm = MidVelocity(x[V(k, i)], x[V(k + 1, i)], x[A(k, i)], x[A(k + 1, i)]);
+      const double g = 4.0 * h_ / 6.0 * FrictionWorkSlope(model_.actuators[i], vm);
+      grad[V(k, i)] += 0.5 * g;
+      grad[V(k + 1, i)] += 0.5 * g;
+      grad[A(k, i)] += h_ / 8.0 * g;
+      grad[A(k + 1, i)] -= h_ / 8.0 * g;
     }
   }
 }
@@ -238,7 +270,8 @@ bool Transcription::HessianValues(const double* x, double sigma, const double* l
         for (int c = 0; c <= r; ++c) {
           double value = -0.5 * (g_fd_(r, c) + g_fd_(c, r));
           if (work_identity_ && r == c && r >= n) {
-            value += w * FrictionWorkCurvature(model_.actuators[r - n], x[V(k, r - n)]);
+            value += sigma * SimpsonNodeWeight(k) *
+                     FrictionWorkCurvature(model_.actuators[r - n], x[V(k, r - n)]);
           }
           values[e++] = value;
         }
@@ -249,6 +282,19 @@ bool Transcription::HessianValues(const double* x, double sigma, const double* l
     for (int i = 0; i < n; ++i) {
       values[e++] = work_identity_ ? 0.0 : w;         // d2 f / du dv
       values[e++] = 2.0 * w * model_.actuators[i].r;  // d2 f / du2
+    }
+  }
+  // Simpson's midpoint terms: 4 h / 6 phi''(v_mid) c c^T over (v_k, a_k, v_k+1, a_k+1).
+  for (int k = 0; k < intervals_; ++k) {
+    for (int i = 0; i < n; ++i) {
+      const double vm = MidVelocity(x[V(k, i)], x[V(k + 1, i)], x[A(k, i)], x[A(k + 1, i)]);
+      const double s = work_identity_
+                           ? sigma * 4.0 * h_ / 6.0 * FrictionWorkCurvature(model_.actuators[i], vm)
+                           : 0.0;
+      const double c[4] = {0.5, h_ / 8.0, 0.5, -h_ / 8.0};
+      for (int r = 0; r < 4; ++r) {
+        for (int q = 0; q <= r; ++q) values[e++] = s * c[r] * c[q];
+      }
     }
   }
   for (int d = 0; d < e; ++d) {

@@ -44,6 +44,15 @@ class Transcription {
   /// Trapezoid weight of node k.
   double Weight(int k) const { return (k == 0 || k == intervals_) ? 0.5 * h_ : h_; }
 
+  /// Simpson weight of node k (h / 6 per adjacent interval).
+  double SimpsonNodeWeight(int k) const {
+    return (k == 0 || k == intervals_) ? h_ / 6.0 : h_ / 3.0;
+  }
+  /// v(t_k + h / 2) of the cubic between nodes k and k + 1.
+  double MidVelocity(double v0, double v1, double a0, double a1) const {
+    return 0.5 * (v0 + v1) + h_ * (a0 - a1) / 8.0;
+  }
+
   void Bounds(double* x_lower, double* x_upper, double* g_lower, double* g_upper) const;
 
   /// f(x) (J); false when it is not finite.
