@@ -13,6 +13,7 @@ packages=(
   gnuplot-nox
   clang libclang-rt-14-dev  # the sanitizer and fuzzing build (.ci/run's build-asan)
   libopenmpi-dev openmpi-bin  # dataset generation on MPI ranks (optional at build time)
+  coinor-libipopt-dev  # the IPOPT peer of the oracle, with MUMPS (optional at build time)
 )
 
 missing=()
