@@ -15,6 +15,7 @@ packages=(
   python3-matplotlib  # examples/plan_ur5e.py
   clang libclang-rt-14-dev  # the sanitizer and fuzzing build (.ci/run's build-asan)
   libopenmpi-dev openmpi-bin  # dataset generation on MPI ranks (optional at build time)
+  coinor-libipopt-dev  # the IPOPT peer of the oracle, with MUMPS (optional at build time)
 )
 
 missing=()
