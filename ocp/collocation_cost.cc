@@ -1,5 +1,6 @@
 #include "ecotraj/ocp/collocation_cost.h"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -65,58 +66,74 @@ void CoulombResidualPair(double v, double eps, double sigma, double residual[2],
 
 CollocationCost::CollocationCost(const dynamics::Model& model, const Task& task,
                                  const CollocationNode& node, const std::vector<int>& slots,
-                                 std::vector<LimitHinge> hinges, const double* mu, bool energy)
+                                 std::vector<LimitHinge> hinges, const double* mu, bool energy,
+                                 bool compressed)
     : model_(model),
       node_(node),
       slots_(slots),
       hinges_(std::move(hinges)),
       mu_(mu),
       energy_(energy),
+      compressed_(compressed),
       tf_(task.tf),
       data_(model) {
   const int n = model.nv();
-  const double w = node.weight * task.tf;
-  prior_q_.resize(n);
-  prior_v_.resize(n);
-  prior_a_.resize(n);
-  CubicPrior(task.q0, task.qf, task.tf).Evaluate(node.xi * task.tf, prior_q_, prior_v_, prior_a_);
-  sqrt_r_.resize(n);
-  for (int i = 0; i < n; ++i) {
-    const dynamics::Actuator& act = model.actuators[i];
-    sqrt_r_(i) = std::sqrt(w * act.r);
-    if (act.viscous_friction > 0.0) viscous_joints_.push_back(i);
-    if (act.coulomb_friction > 0.0) coulomb_joints_.push_back(i);
+  if (energy_) {
+    for (int i = 0; i < n; ++i) {
+      const dynamics::Actuator& act = model.actuators[i];
+      const bool viscous = act.viscous_friction > 0.0, coulomb = act.coulomb_friction > 0.0;
+      if (viscous) viscous_joints_.push_back(i);
+      if (coulomb) coulomb_joints_.push_back(i);
+      if (viscous || coulomb) {
+        friction_joints_.push_back(i);
+        viscous_of_.push_back(viscous ? static_cast<int>(viscous_joints_.size()) - 1 : -1);
+        coulomb_of_.push_back(coulomb ? static_cast<int>(coulomb_joints_.size()) - 1 : -1);
+      }
+    }
   }
-  sqrt_fv_.resize(viscous_joints_.size());
-  for (size_t k = 0; k < viscous_joints_.size(); ++k) {
-    sqrt_fv_(k) = std::sqrt(w * model.actuators[viscous_joints_[k]].viscous_friction);
-  }
-  sqrt_fc_.resize(coulomb_joints_.size());
-  coulomb_sigma_.resize(coulomb_joints_.size());
-  for (size_t k = 0; k < coulomb_joints_.size(); ++k) {
-    const int i = coulomb_joints_[k];
-    sqrt_fc_(k) = std::sqrt(w * model.actuators[i].coulomb_friction);
-    const double dq = task.qf(i) - task.q0(i);
-    coulomb_sigma_(k) = dq > 0.0 ? 1.0 : (dq < 0.0 ? -1.0 : 0.0);
-  }
+  const int nf = static_cast<int>(friction_joints_.size());
   if (!energy_) {
-    viscous_joints_.clear();
-    coulomb_joints_.clear();
-    sqrt_fv_.resize(0);
-    sqrt_fc_.resize(0);
-    coulomb_sigma_.resize(0);
+    energy_rows_ = 0;
+  } else if (compressed_) {
+    energy_rows_ = n + nf + (nf > 0 ? 1 : 0);
+  } else {
+    energy_rows_ = n + static_cast<int>(viscous_joints_.size() + 2 * coulomb_joints_.size());
   }
-  energy_rows_ =
-      energy_ ? n + static_cast<int>(viscous_joints_.size() + 2 * coulomb_joints_.size()) : 0;
   needs_torque_ = energy_;
   for (const LimitHinge& h : hinges_) needs_torque_ |= h.kind == LimitKind::kTorque;
   set_num_residuals(energy_rows_ + static_cast<int>(hinges_.size()));
   for (size_t b = 0; b < slots.size(); ++b) mutable_parameter_block_sizes()->push_back(n);
+  prior_q_.resize(n);
+  prior_v_.resize(n);
+  prior_a_.resize(n);
+  sqrt_r_.resize(n);
+  sqrt_fv_.resize(viscous_joints_.size());
+  sqrt_fc_.resize(coulomb_joints_.size());
+  coulomb_sigma_.resize(coulomb_joints_.size());
   q_.resize(n);
   v_.resize(n);
   a_.resize(n);
   du_.resize(n, n);
   dphi_.resize(2 * coulomb_joints_.size());
+  friction_gain_.resize(nf);
+  SetTask(task);
+}
+
+void CollocationCost::SetTask(const Task& task) {
+  const int n = model_.nv();
+  tf_ = task.tf;
+  const double w = node_.weight * task.tf;
+  CubicPrior(task.q0, task.qf, task.tf).Evaluate(node_.xi * task.tf, prior_q_, prior_v_, prior_a_);
+  for (int i = 0; i < n; ++i) sqrt_r_(i) = std::sqrt(w * model_.actuators[i].r);
+  for (size_t k = 0; k < viscous_joints_.size(); ++k) {
+    sqrt_fv_(k) = std::sqrt(w * model_.actuators[viscous_joints_[k]].viscous_friction);
+  }
+  for (size_t k = 0; k < coulomb_joints_.size(); ++k) {
+    const int i = coulomb_joints_[k];
+    sqrt_fc_(k) = std::sqrt(w * model_.actuators[i].coulomb_friction);
+    const double dq = task.qf(i) - task.q0(i);
+    coulomb_sigma_(k) = dq > 0.0 ? 1.0 : (dq < 0.0 ? -1.0 : 0.0);
+  }
 }
 
 bool CollocationCost::Evaluate(double const* const* parameters, double* residuals,
@@ -165,14 +182,18 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
     if (!jacobians) return true;
   } else {
     for (int i = 0; i < n; ++i) residuals[i] = sqrt_r_(i) * data_.tau(i);
-    for (int k = 0; k < nv_rows; ++k) residuals[n + k] = sqrt_fv_(k) * v_(viscous_joints_[k]);
-    for (int k = 0; k < nc_rows; ++k) {
-      const int i = coulomb_joints_[k];
-      double r[2];
-      CoulombResidualPair(v_(i), model_.actuators[i].coulomb_smoothing, coulomb_sigma_(k), r,
-                          &dphi_(2 * k));
-      residuals[n + nv_rows + 2 * k] = sqrt_fc_(k) * r[0];
-      residuals[n + nv_rows + 2 * k + 1] = sqrt_fc_(k) * r[1];
+    if (compressed_) {
+      EvaluateCompressedFriction(residuals + n);
+    } else {
+      for (int k = 0; k < nv_rows; ++k) residuals[n + k] = sqrt_fv_(k) * v_(viscous_joints_[k]);
+      for (int k = 0; k < nc_rows; ++k) {
+        const int i = coulomb_joints_[k];
+        double r[2];
+        CoulombResidualPair(v_(i), model_.actuators[i].coulomb_smoothing, coulomb_sigma_(k), r,
+                            &dphi_(2 * k));
+        residuals[n + nv_rows + 2 * k] = sqrt_fc_(k) * r[0];
+        residuals[n + nv_rows + 2 * k + 1] = sqrt_fc_(k) * r[1];
+      }
     }
     if (!jacobians) return true;
   }
@@ -192,10 +213,16 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
     if (energy_) {
       jac.topRows(n).noalias() = sqrt_r_.asDiagonal() * du_;
       jac.middleRows(n, energy_rows_ - n).setZero();
-      for (int r = 0; r < nv_rows; ++r) jac(n + r, viscous_joints_[r]) = sqrt_fv_(r) * dv;
-      for (int r = 0; r < nc_rows; ++r) {
-        jac(n + nv_rows + 2 * r, coulomb_joints_[r]) = sqrt_fc_(r) * dphi_(2 * r) * dv;
-        jac(n + nv_rows + 2 * r + 1, coulomb_joints_[r]) = sqrt_fc_(r) * dphi_(2 * r + 1) * dv;
+      if (compressed_) {
+        for (size_t f = 0; f < friction_joints_.size(); ++f) {
+          jac(n + static_cast<int>(f), friction_joints_[f]) = friction_gain_(f) * dv;
+        }
+      } else {
+        for (int r = 0; r < nv_rows; ++r) jac(n + r, viscous_joints_[r]) = sqrt_fv_(r) * dv;
+        for (int r = 0; r < nc_rows; ++r) {
+          jac(n + nv_rows + 2 * r, coulomb_joints_[r]) = sqrt_fc_(r) * dphi_(2 * r) * dv;
+          jac(n + nv_rows + 2 * r + 1, coulomb_joints_[r]) = sqrt_fc_(r) * dphi_(2 * r + 1) * dv;
+        }
       }
     }
     jac.bottomRows(nh).setZero();
@@ -217,6 +244,40 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
     }
   }
   return true;
+}
+
+void CollocationCost::EvaluateCompressedFriction(double* rows) const {
+  // Per friction joint: the rows r_l with d r_l / d v_i = d_l, folded into one row (rho, G).
+  double remainder2 = 0.0;
+  const int nf = static_cast<int>(friction_joints_.size());
+  for (int f = 0; f < nf; ++f) {
+    const int i = friction_joints_[f];
+    double r2 = 0.0, rd = 0.0, d2 = 0.0;
+    if (viscous_of_[f] >= 0) {
+      const double s = sqrt_fv_(viscous_of_[f]);
+      const double r = s * v_(i);
+      r2 += r * r;
+      rd += r * s;
+      d2 += s * s;
+    }
+    if (coulomb_of_[f] >= 0) {
+      const int k = coulomb_of_[f];
+      double r[2], d[2];
+      CoulombResidualPair(v_(i), model_.actuators[i].coulomb_smoothing, coulomb_sigma_(k), r, d);
+      const double s = sqrt_fc_(k);
+      for (int l = 0; l < 2; ++l) {
+        r2 += s * s * r[l] * r[l];
+        rd += s * s * r[l] * d[l];
+        d2 += s * s * d[l] * d[l];
+      }
+    }
+    const double g = std::sqrt(d2);
+    const double rho = g > 0.0 ? rd / g : 0.0;
+    friction_gain_(f) = g;
+    rows[f] = rho;
+    remainder2 += r2 - rho * rho;
+  }
+  if (nf > 0) rows[nf] = std::sqrt(std::max(0.0, remainder2));
 }
 
 }  // namespace ecotraj::ocp

@@ -82,13 +82,29 @@ constexpr int kMaxHingeRows = 6 * 64;
 /// Then one row per LimitHinge, sharing the torque derivatives du/dc of the torque rows.
 /// One cost for all rows: Ceres forms J^T J per residual block, and splitting
 /// the velocity-only rows into blocks of their own measured slower.
+///
+/// `compressed` (the oracle's layout): the friction rows of joint i (viscous, Coulomb pair) all
+/// depend on v_i alone, so their Jacobian rows are d_l dv_i/dc with scalars d_l, and together
+/// they contribute (sum_l d_l^2) a a^T to J^T J and (sum_l r_l d_l) a to J^T r (a = dv_i/dc).
+/// They are replaced by one row per friction joint, residual rho_i = sum_l r_l d_l / G_i and
+/// Jacobian G_i a (G_i = sqrt(sum_l d_l^2)), and one last row with the remainder
+/// sqrt(sum r_l^2 - sum rho_i^2) (>= 0 by Cauchy-Schwarz) and a zero Jacobian. The cost, the
+/// gradient J^T r and the Gauss-Newton matrix J^T J are those of the full layout, so
+/// Levenberg-Marquardt takes the same steps, with n + joints + 1 instead of n + joints + 2 x
+/// Coulomb joints rows per node (13 instead of 24 on the UR5e). The reported rows are a square
+/// root of the Gauss-Newton matrix, not the derivatives of the reported residuals: a
+/// GradientChecker does not apply to this layout (tests compare it with the full one).
 class CollocationCost : public ceres::CostFunction {
  public:
   CollocationCost(const dynamics::Model& model, const Task& task, const CollocationNode& node,
                   const std::vector<int>& slots, std::vector<LimitHinge> hinges = {},
-                  const double* mu = nullptr, bool energy = true);
+                  const double* mu = nullptr, bool energy = true, bool compressed = false);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
+
+  /// Re-targets the cost to another task of the same robot (prior, weights, signs): the row
+  /// layout stays the same, so a Ceres problem built on it can be solved again.
+  void SetTask(const Task& task);
 
  private:
   const dynamics::Model& model_;
@@ -97,6 +113,7 @@ class CollocationCost : public ceres::CostFunction {
   std::vector<LimitHinge> hinges_;
   const double* mu_;
   bool energy_;
+  bool compressed_;
   bool needs_torque_;
   int energy_rows_ = 0;
   double tf_;
@@ -105,10 +122,15 @@ class CollocationCost : public ceres::CostFunction {
   std::vector<int> viscous_joints_, coulomb_joints_;
   Eigen::VectorXd sqrt_fv_, sqrt_fc_;  // per listed joint
   Eigen::VectorXd coulomb_sigma_;      // sign(qf_i - q0_i) per Coulomb joint
+  std::vector<int> friction_joints_;   // joints with viscous or Coulomb rows (compressed layout)
+  std::vector<int> viscous_of_, coulomb_of_;  // per friction joint: its index in those lists, -1
   mutable dynamics::Data data_;
   mutable Eigen::VectorXd q_, v_, a_;
   mutable Eigen::MatrixXd du_;
   mutable Eigen::VectorXd dphi_;
+  mutable Eigen::VectorXd friction_gain_;  // G per friction joint (compressed layout)
+
+  void EvaluateCompressedFriction(double* rows) const;  // from v_: rho rows and the remainder
 };
 
 }  // namespace ecotraj::ocp

@@ -461,3 +461,95 @@ TEST(CoulombResidualPair, GaussNewtonCurvatureInTheTransition) {
 
 }  // namespace
 }  // namespace ecotraj::ocp
+
+namespace ecotraj::ocp {
+namespace {
+
+/// Residuals and row-major Jacobian (rows x (slots n)) of one cost at `free`.
+void EvaluateDense(const CollocationCost& cost, const CollocationNode& node,
+                   const std::vector<int>& slots, Eigen::MatrixXd& free, Eigen::VectorXd* r,
+                   Eigen::MatrixXd* jac) {
+  const int n = static_cast<int>(free.rows());
+  const int rows = cost.num_residuals();
+  std::vector<double*> blocks;
+  for (int k : slots) blocks.push_back(free.col(node.first + k - 2).data());
+  std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jb(
+      slots.size(),
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>(rows, n));
+  std::vector<double*> jp;
+  for (auto& m : jb) jp.push_back(m.data());
+  r->resize(rows);
+  ASSERT_TRUE(cost.Evaluate(blocks.data(), r->data(), jp.data()));
+  jac->resize(rows, n * slots.size());
+  for (size_t b = 0; b < slots.size(); ++b) jac->middleCols(b * n, n) = jb[b];
+  // The residual-only evaluation (RNEA instead of its derivatives) gives the same residuals.
+  Eigen::VectorXd r_only(rows);
+  ASSERT_TRUE(cost.Evaluate(blocks.data(), r_only.data(), nullptr));
+  EXPECT_LE((r_only - *r).norm(), 1e-12 * std::max(1.0, r->norm()));
+}
+
+// The compressed layout is a square root of the same Gauss-Newton system: equal cost, gradient
+// J^T r and matrix J^T J at every node, for every shipped robot (the UR5e with viscous and
+// Coulomb friction, sigma = +-1 and 0), with and without hinge rows; SetTask re-targets a cost
+// exactly as a new one.
+TEST(CollocationCost, CompressedLayoutHasTheSameGaussNewtonSystem) {
+  std::mt19937 rng(11);
+  for (const RobotCase& rc : Cases()) {
+    SCOPED_TRACE(rc.name);
+    const dynamics::Robot robot = dynamics::LoadRobot(rc.name);
+    const dynamics::Model& model = robot.model;
+    const int n = model.nv();
+    for (int trial = 0; trial < 3; ++trial) {
+      Task task = RandomTask(model, rc.centre, rc.radius, rc.tf_lo, rc.tf_hi, rng);
+      if (trial == 2) task.qf(0) = task.q0(0);  // sigma = 0 on joint 0
+      const Task other = RandomTask(model, rc.centre, rc.radius, rc.tf_lo, rc.tf_hi, rng);
+      ResidualSplineTrajectory trajectory(task, 5, 12);
+      const int num_free = trajectory.num_free();
+      Eigen::MatrixXd free = 0.3 * Eigen::MatrixXd::Random(n, num_free);
+      const CollocationGrid grid(trajectory.basis(), 4);
+      const double mu = 3.0, lambda = 0.2;
+      std::vector<LimitHinge> hinges(2);
+      hinges[0].kind = LimitKind::kTorque;
+      hinges[0].bound = 0.0;  // active
+      hinges[0].lambda = &lambda;
+      hinges[1].joint = n - 1;
+      hinges[1].kind = LimitKind::kVelocity;
+      hinges[1].sign = -1.0;
+      hinges[1].lambda = &lambda;
+      for (const CollocationNode& node : grid.nodes()) {
+        const std::vector<int> slots = SlotsOf(node, 5, num_free);
+        if (slots.empty()) continue;
+        for (bool with_hinges : {false, true}) {
+          const std::vector<LimitHinge> h = with_hinges ? hinges : std::vector<LimitHinge>{};
+          const CollocationCost full(model, task, node, slots, h, &mu, true, false);
+          CollocationCost compressed(model, other, node, slots, h, &mu, true, true);
+          compressed.SetTask(task);
+          Eigen::VectorXd rf, rc2;
+          Eigen::MatrixXd jf, jc;
+          EvaluateDense(full, node, slots, free, &rf, &jf);
+          EvaluateDense(compressed, node, slots, free, &rc2, &jc);
+          const double scale = std::max(1e-300, rf.squaredNorm());
+          EXPECT_NEAR(rc2.squaredNorm(), rf.squaredNorm(), 1e-12 * scale);
+          const Eigen::VectorXd gf = jf.transpose() * rf, gc = jc.transpose() * rc2;
+          EXPECT_LE((gf - gc).norm(), 1e-12 * std::max(1.0, gf.norm()));
+          const Eigen::MatrixXd hf = jf.transpose() * jf, hc = jc.transpose() * jc;
+          EXPECT_LE((hf - hc).norm(), 1e-12 * std::max(1.0, hf.norm()));
+          // Hinge rows are the same rows in both layouts.
+          if (with_hinges) {
+            EXPECT_EQ(rf.tail(2), rc2.tail(2));
+            EXPECT_EQ(jf.bottomRows(2), jc.bottomRows(2));
+          }
+          const int friction = static_cast<int>(std::count_if(
+              model.actuators.begin(), model.actuators.end(), [](const dynamics::Actuator& a) {
+                return a.viscous_friction > 0.0 || a.coulomb_friction > 0.0;
+              }));
+          EXPECT_EQ(compressed.num_residuals(),
+                    n + friction + (friction > 0 ? 1 : 0) + static_cast<int>(h.size()));
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace ecotraj::ocp
