@@ -271,6 +271,17 @@ void CollocationCost::EvaluateCompressedFriction(double* rows) const {
         d2 += s * s * d[l] * d[l];
       }
     }
+    if (coulomb_of_[f] >= 0) {
+      // The exact curvature of the joint's friction energy where it can be represented:
+      //     H = s_v^2 + s_c^2 f''(x) / (2 eps),   f(x) = x tanh x,
+      // but at least (sum r d)^2 / sum r^2 (so that rho^2 <= sum r^2).
+      const int k = coulomb_of_[f];
+      const double eps = model_.actuators[i].coulomb_smoothing;
+      const double x = v_(i) / eps, th = std::tanh(x), sech2 = 1.0 - th * th;
+      double h = sqrt_fc_(k) * sqrt_fc_(k) * sech2 * (1.0 - x * th) / eps;
+      if (viscous_of_[f] >= 0) h += sqrt_fv_(viscous_of_[f]) * sqrt_fv_(viscous_of_[f]);
+      d2 = std::max(h, r2 > 0.0 ? rd * rd / r2 : 0.0);
+    }
     const double g = std::sqrt(d2);
     const double rho = g > 0.0 ? rd / g : 0.0;
     friction_gain_(f) = g;

@@ -84,16 +84,24 @@ constexpr int kMaxHingeRows = 6 * 64;
 /// the velocity-only rows into blocks of their own measured slower.
 ///
 /// `compressed` (the oracle's layout): the friction rows of joint i (viscous, Coulomb pair) all
-/// depend on v_i alone, so their Jacobian rows are d_l dv_i/dc with scalars d_l, and together
-/// they contribute (sum_l d_l^2) a a^T to J^T J and (sum_l r_l d_l) a to J^T r (a = dv_i/dc).
-/// They are replaced by one row per friction joint, residual rho_i = sum_l r_l d_l / G_i and
-/// Jacobian G_i a (G_i = sqrt(sum_l d_l^2)), and one last row with the remainder
-/// sqrt(sum r_l^2 - sum rho_i^2) (>= 0 by Cauchy-Schwarz) and a zero Jacobian. The cost, the
-/// gradient J^T r and the Gauss-Newton matrix J^T J are those of the full layout, so
-/// Levenberg-Marquardt takes the same steps, with n + joints + 1 instead of n + joints + 2 x
-/// Coulomb joints rows per node (13 instead of 24 on the UR5e). The reported rows are a square
-/// root of the Gauss-Newton matrix, not the derivatives of the reported residuals: a
-/// GradientChecker does not apply to this layout (tests compare it with the full one).
+/// depend on v_i alone, so their Jacobian rows are d_l a with scalars d_l (a = dv_i/dc), and
+/// their energy c_i(v_i) = (1/2) sum_l r_l^2 has the gradient c_i' a = (sum_l r_l d_l) a. They
+/// are replaced by one row per friction joint, residual rho_i = c_i' / sqrt(H_i) and Jacobian
+/// sqrt(H_i) a, and one last row with the remainder sqrt(sum r_l^2 - sum rho_i^2) and a zero
+/// Jacobian. The cost and the gradient J^T r are exactly those of the full layout; the curvature
+/// H_i a a^T that J^T J gets is
+///     viscous only:  H_i = w f_v (the Gauss-Newton value, exact: the energy is quadratic),
+///     with Coulomb:  H_i = max(c_i'', c_i'^2 / (2 c_i)),
+///                    c_i'' = w f_v + w f_c f''(x) / (2 eps),  f(x) = x tanh x,  x = v / eps,
+/// the exact curvature of the friction energy wherever rows can carry it (the bound keeps
+/// rho_i^2 <= sum r_l^2, so the remainder is real). Gauss-Newton's own curvature of the Coulomb
+/// pair, sum_l d_l^2, overestimates c_i'' where the energy grows linearly in v (against the
+/// motion's direction, and past the transition), and Levenberg-Marquardt then converges
+/// linearly (accepted steps with a model ratio of ~1.75 on the UR5e): the exact curvature cuts
+/// the UR5e iterations from 18.8 to 12.7 on the benchmark tasks, to the same optima. The layout
+/// has n + joints with friction + 1 rows per node (13 instead of 24 on the UR5e). Its rows are
+/// a square root of that model, not the derivatives of its residuals: a GradientChecker does not
+/// apply (tests compare it with the full layout).
 class CollocationCost : public ceres::CostFunction {
  public:
   CollocationCost(const dynamics::Model& model, const Task& task, const CollocationNode& node,

@@ -488,11 +488,11 @@ void EvaluateDense(const CollocationCost& cost, const CollocationNode& node,
   EXPECT_LE((r_only - *r).norm(), 1e-12 * std::max(1.0, r->norm()));
 }
 
-// The compressed layout is a square root of the same Gauss-Newton system: equal cost, gradient
-// J^T r and matrix J^T J at every node, for every shipped robot (the UR5e with viscous and
-// Coulomb friction, sigma = +-1 and 0), with and without hinge rows; SetTask re-targets a cost
-// exactly as a new one.
-TEST(CollocationCost, CompressedLayoutHasTheSameGaussNewtonSystem) {
+// The compressed layout: the same cost and gradient J^T r as the full one at every node, and
+// J^T J with the friction energy's own curvature (collocation_cost.h), for every shipped robot
+// (the UR5e with viscous and Coulomb friction, sigma = +-1 and 0), with and without hinge rows;
+// SetTask re-targets a cost exactly as a new one.
+TEST(CollocationCost, CompressedLayoutHasTheSameCostGradientAndTheFrictionCurvature) {
   std::mt19937 rng(11);
   for (const RobotCase& rc : Cases()) {
     SCOPED_TRACE(rc.name);
@@ -532,8 +532,45 @@ TEST(CollocationCost, CompressedLayoutHasTheSameGaussNewtonSystem) {
           EXPECT_NEAR(rc2.squaredNorm(), rf.squaredNorm(), 1e-12 * scale);
           const Eigen::VectorXd gf = jf.transpose() * rf, gc = jc.transpose() * rc2;
           EXPECT_LE((gf - gc).norm(), 1e-12 * std::max(1.0, gf.norm()));
+          // J^T J: the torque (and hinge) rows' part, plus H_i a a^T per friction joint with
+          // H_i from the friction energy c_i(v) = (w/2) (f_v v^2 + f_c eps (x tanh x - sigma
+          // x + kappa)), x = v / eps, differentiated numerically here.
           const Eigen::MatrixXd hf = jf.transpose() * jf, hc = jc.transpose() * jc;
-          EXPECT_LE((hf - hc).norm(), 1e-12 * std::max(1.0, hf.norm()));
+          const int rows_full = full.num_residuals(), nh = static_cast<int>(h.size());
+          Eigen::MatrixXd expected = jf.topRows(n).transpose() * jf.topRows(n) +
+                                     jf.bottomRows(nh).transpose() * jf.bottomRows(nh);
+          EXPECT_EQ(rows_full - nh > n, true);
+          trajectory.SetFreeCoefficients(free);
+          Eigen::VectorXd q(n), v(n), a(n);
+          trajectory.Evaluate(node.xi * task.tf, q, v, a);
+          const double w = node.weight * task.tf;
+          for (int i = 0; i < n; ++i) {
+            const dynamics::Actuator& act = model.actuators[i];
+            if (!(act.viscous_friction > 0.0 || act.coulomb_friction > 0.0)) continue;
+            const double eps = act.coulomb_smoothing;
+            const double dq = task.qf(i) - task.q0(i);
+            const double sigma = dq > 0 ? 1.0 : (dq < 0 ? -1.0 : 0.0);
+            auto energy = [&](double vi) {
+              double c = 0.5 * w * act.viscous_friction * vi * vi;
+              if (act.coulomb_friction > 0.0) {
+                const double x = vi / eps;
+                c += 0.5 * w * act.coulomb_friction * eps *
+                     (x * std::tanh(x) - (sigma != 0.0 ? sigma * x - kCoulombPairShift : 0.0));
+              }
+              return c;
+            };
+            const double hstep = 1e-4 * (act.coulomb_friction > 0.0 ? eps : 1.0);
+            const double c0 = energy(v(i)), cp = energy(v(i) + hstep), cm = energy(v(i) - hstep);
+            const double c1 = (cp - cm) / (2 * hstep), c2 = (cp - 2 * c0 + cm) / (hstep * hstep);
+            const double curvature = act.coulomb_friction > 0.0 ? std::max(c2, c1 * c1 / (2 * c0))
+                                                                : w * act.viscous_friction;
+            Eigen::VectorXd dir = Eigen::VectorXd::Zero(n * slots.size());
+            for (size_t b = 0; b < slots.size(); ++b) {
+              dir(b * n + i) = node.n1[slots[b]] / task.tf;
+            }
+            expected += curvature * dir * dir.transpose();
+          }
+          EXPECT_LE((expected - hc).norm(), 1e-5 * std::max(1.0, hf.norm()));
           // Hinge rows are the same rows in both layouts.
           if (with_hinges) {
             EXPECT_EQ(rf.tail(2), rc2.tail(2));
