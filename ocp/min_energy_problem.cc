@@ -262,10 +262,13 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
 
   OracleSolution solution;
   solution.trajectory = trajectory;
-  {
+  if (options_.prior_energy) {
+    const auto energy_start = std::chrono::steady_clock::now();
     const ResidualSplineTrajectory prior(task, options_.degree, options_.segments,
                                          options_.knot_grading);
     solution.prior_energy = EvaluateEnergy(model, prior, options_.energy);
+    solution.energy_time_s +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - energy_start).count();
   }
 
   // Parameter block j is free column j of x (column-major, so contiguous).
@@ -500,8 +503,11 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
     solution.message =
         "limits exceeded on the dense check by " + std::to_string(solution.limits.max_violation());
   }
-  solution.energy = EvaluateEnergy(model, *trajectory, options_.energy);
   solution.solve_time_s = elapsed();
+  if (options_.solution_energy || options_.verify) {  // the verifier compares with it
+    solution.energy = EvaluateEnergy(model, *trajectory, options_.energy);
+    solution.energy_time_s += elapsed() - solution.solve_time_s;
+  }
   if (options_.verify) {
     solution.verification =
         VerifyBySimulation(robot_, *trajectory, options_.verification, solution.energy.energy_j);

@@ -81,7 +81,14 @@ struct OracleOptions {
   LinearSolver linear_solver = LinearSolver::kAuto;  ///< kAuto: dense up to 40 unknowns
   int num_threads = 1;
   EnergyOptions energy;  ///< for the reported energies
-  bool verify = true;    ///< re-simulate every solution with CVODES (verifier.h)
+  /// Compute the reported energies (EvaluateEnergy's adaptive quadratures, after the solve and
+  /// not part of it): of the solution (OracleSolution::energy) and of the cubic prior
+  /// (prior_energy, and so saving()). false leaves that report zero, for a caller that needs
+  /// only the trajectory or scores it itself (the refine path skips the prior's). The
+  /// solution's energy is computed anyway when `verify` is on (the check compares with it).
+  bool solution_energy = true;
+  bool prior_energy = true;
+  bool verify = true;  ///< re-simulate every solution with CVODES (verifier.h)
   VerificationOptions verification;
   /// Hold the robot's joint limits (see the file comment); false: ignore them (the
   /// unconstrained OCP, no limits report).
@@ -120,6 +127,7 @@ struct OracleSolution {
                              ///< solves
   int outer_iterations = 0;  ///< constrained (augmented-Lagrangian) solves after the first one
   double solve_time_s = 0;   ///< wall time of the Ceres solves and the limit checks
+  double energy_time_s = 0;  ///< wall time of the reported energies' quadratures
   double initial_cost = 0;   ///< Ceres cost (half the sum of squares) at the start
   double final_cost = 0;
   std::shared_ptr<ResidualSplineTrajectory> trajectory;  ///< the solution (or last iterate)

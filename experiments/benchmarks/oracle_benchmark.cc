@@ -2,9 +2,10 @@
 // through 16 seeded random tasks inside the paper's training ranges (experiments/common/
 // task_sampler.h), at the default resolution, on one thread. The SUNDIALS verification is not
 // timed (OracleOptions::verify = false). The time is the whole MinEnergyOracle::Solve call
-// (problem set-up, Ceres, and the adaptive energy quadrature of the prior and the optimum);
-// counters: `ceres_ms` (Ceres' own solve time, OracleSolution::solve_time_s), mean LM iterations
-// and the share of converged solves.
+// (problem set-up, Ceres, the limits check and the adaptive energy quadratures of the prior and
+// the optimum), and in the `_core` cases the solve alone (see BM_OracleSolve); counters: mean LM
+// iterations, `ceres_ms` (OracleSolution::solve_time_s), `energy_ms`, `per_it_us` and the share of
+// converged solves.
 //
 // Joint limits (BM_OracleLimits): the same 16 UR5e tasks where the limits are active (seeded,
 // each joint within +-0.6 rad of the training home, tf in [0.5, 0.9] s, kept when the
@@ -16,7 +17,9 @@
 //       --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "ecotraj/experiments/common/task_sampler.h"
@@ -26,7 +29,42 @@ namespace {
 
 using namespace ecotraj;
 
-void BM_OracleSolve(benchmark::State& state, const char* name) {
+// `core`: the solve alone (OracleOptions::limits, solution_energy and prior_energy off: Ceres
+// and the problem set-up); otherwise the whole default Solve call, with `energy_ms` (the two
+// energy quadratures, OracleSolution::energy_time_s) and `ceres_ms` (the solve and the limits
+// check, solve_time_s) apart. `per_it_us`: the mean time per LM iteration of the whole call
+// minus the quadratures.
+void BM_OracleSolve(benchmark::State& state, const char* name, bool core) {
+  const dynamics::Robot robot = dynamics::LoadRobot(name);
+  experiments::TaskSampler sampler(robot, 42);
+  std::vector<ocp::Task> tasks;
+  for (int k = 0; k < 16; ++k) tasks.push_back(sampler.Next());
+  ocp::OracleOptions options;
+  options.verify = false;
+  if (core) options.limits = options.solution_energy = options.prior_energy = false;
+  const ocp::MinEnergyOracle oracle(robot, options);
+  size_t k = 0;
+  double iterations = 0, converged = 0, solves = 0, ceres_s = 0, energy_s = 0;
+  for (auto _ : state) {
+    const ocp::OracleSolution s = oracle.Solve(tasks[k++ % tasks.size()]);
+    iterations += s.iterations;
+    ceres_s += s.solve_time_s;
+    energy_s += s.energy_time_s;
+    converged += s.converged() ? 1 : 0;
+    solves += 1;
+    benchmark::DoNotOptimize(s.final_cost);
+  }
+  state.counters["iterations"] = iterations / solves;
+  state.counters["ceres_ms"] = 1e3 * ceres_s / solves;
+  state.counters["energy_ms"] = 1e3 * energy_s / solves;
+  state.counters["per_it_us"] = 1e6 * ceres_s / std::max(1.0, iterations);
+  state.counters["converged"] = converged / solves;
+  state.SetLabel(std::string(name) + (core ? ", solve only" : ", whole call"));
+}
+
+// The optima of the benchmark's tasks (tests/ocp/oracle_regression_test.cc holds them to the
+// first release's energies within 1e-6): the mean energy over the 16 tasks as a counter.
+void BM_OracleEnergies(benchmark::State& state, const char* name) {
   const dynamics::Robot robot = dynamics::LoadRobot(name);
   experiments::TaskSampler sampler(robot, 42);
   std::vector<ocp::Task> tasks;
@@ -34,19 +72,12 @@ void BM_OracleSolve(benchmark::State& state, const char* name) {
   ocp::OracleOptions options;
   options.verify = false;
   const ocp::MinEnergyOracle oracle(robot, options);
-  size_t k = 0;
-  double iterations = 0, converged = 0, solves = 0, ceres_s = 0;
+  double mean = 0;
   for (auto _ : state) {
-    const ocp::OracleSolution s = oracle.Solve(tasks[k++ % tasks.size()]);
-    iterations += s.iterations;
-    ceres_s += s.solve_time_s;
-    converged += s.converged() ? 1 : 0;
-    solves += 1;
-    benchmark::DoNotOptimize(s.final_cost);
+    mean = 0;
+    for (const ocp::Task& t : tasks) mean += oracle.Solve(t).energy.energy_j / tasks.size();
   }
-  state.counters["iterations"] = iterations / solves;
-  state.counters["ceres_ms"] = 1e3 * ceres_s / solves;
-  state.counters["converged"] = converged / solves;
+  state.counters["mean_energy_j"] = mean;
   state.SetLabel(name);
 }
 
@@ -103,9 +134,13 @@ void BM_OracleLimits(benchmark::State& state, bool limits) {
   state.SetLabel(limits ? "ur5e, limits on" : "ur5e, limits off");
 }
 
-BENCHMARK_CAPTURE(BM_OracleSolve, pendulum, "pendulum")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_OracleSolve, scara, "scara")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_OracleSolve, ur5e, "ur5e")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleSolve, pendulum, "pendulum", false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleSolve, scara, "scara", false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleSolve, ur5e, "ur5e", false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleSolve, pendulum_core, "pendulum", true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleSolve, scara_core, "scara", true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleSolve, ur5e_core, "ur5e", true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleEnergies, ur5e, "ur5e")->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK_CAPTURE(BM_OracleLimits, ur5e_active_unconstrained, false)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_OracleLimits, ur5e_active_constrained, true)->Unit(benchmark::kMillisecond);
 

@@ -10,11 +10,15 @@
 //       --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <map>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "ecotraj/experiments/common/task_sampler.h"
 #include "ecotraj/learning/planner/planner.h"
+#include "ecotraj/learning/planner/refine.h"
 #include "ecotraj/ocp/min_energy_problem.h"
 
 namespace {
@@ -107,8 +111,61 @@ void BM_Oracle(benchmark::State& state, const char* name) {
   state.SetLabel(name);
 }
 
+// Refine (learning/planner/refine.h, its default budget of 10 iterations, verify off) from the
+// NN plan of each task; the time is the Refine call alone. The networks keep their seeded
+// initial weights (see the file comment), so the plan is a poorer start than a trained
+// planner's. Counters: mean LM iterations, and `ocp_share` = mean refined saving / mean OCP
+// saving over the 16 tasks (both against the prior's energy; the OCP solved once beforehand).
+void BM_Refine(benchmark::State& state, const char* name) {
+  const Setup& s = Get(name);
+  learning::PlannerOptions o;
+  o.samples = 10;
+  o.output_rate_hz = s.rate_hz;
+  o.max_duration_s = 4.0;
+  const learning::Planner planner(s.robot.model, s.ensemble, o);
+  learning::PlannerWorkspace ws(planner);
+  ocp::OracleOptions oo;
+  oo.verify = false;
+  const ocp::MinEnergyOracle oracle(s.robot, oo);
+  std::vector<double> prior, optimum;
+  for (const ocp::Task& t : s.tasks) {
+    const ocp::OracleSolution opt = oracle.Solve(t);
+    prior.push_back(opt.prior_energy.energy_j);
+    optimum.push_back(opt.energy.energy_j);
+  }
+  learning::RefineOptions ro;
+  ro.oracle.verify = false;
+  size_t k = 0;
+  double iterations = 0, solves = 0;
+  std::vector<double> refined(s.tasks.size(), 0.0);
+  for (auto _ : state) {
+    const size_t i = k++ % s.tasks.size();
+    state.PauseTiming();
+    if (planner.Plan(s.tasks[i], &ws) != learning::PlanStatus::kOk) {
+      state.SkipWithError("plan failed");
+      break;
+    }
+    state.ResumeTiming();
+    const ocp::OracleSolution sol = learning::Refine(s.robot, planner, &ws, ro);
+    iterations += sol.iterations;
+    solves += 1;
+    refined[i] = sol.energy.energy_j;
+  }
+  double saved = 0, ocp_saved = 0;
+  for (size_t i = 0; i < s.tasks.size(); ++i) {
+    saved += prior[i] - refined[i];
+    ocp_saved += prior[i] - optimum[i];
+  }
+  state.counters["iterations"] = iterations / std::max(1.0, solves);
+  if (k >= s.tasks.size()) state.counters["ocp_share"] = saved / ocp_saved;
+  state.SetLabel(std::string(name) + " NN + refine");
+}
+
 }  // namespace
 
+BENCHMARK_CAPTURE(BM_Refine, pendulum, "pendulum")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Refine, scara, "scara")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Refine, ur5e, "ur5e")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Plan, pendulum_nn, "pendulum", false)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Plan, pendulum_gp, "pendulum", true)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Oracle, pendulum, "pendulum")->Unit(benchmark::kMicrosecond);

@@ -16,7 +16,9 @@ struct RefineOptions {
   RefineOptions() { oracle.max_iterations = 10; }
   /// The oracle's settings; its budgets max_iterations (10 by default here; per Ceres solve,
   /// i.e. per outer iteration of the limits' loop) and max_solver_time_s (all solves) stop the
-  /// warm-started solve, whichever is met first.
+  /// warm-started solve, whichever is met first. oracle.prior_energy = false skips the prior's
+  /// energy quadrature (about a tenth of a UR5e refine; prior_energy and saving() then stay
+  /// zero), for callers that have the prior's energy from the plan.
   ocp::OracleOptions oracle;
 };
 
