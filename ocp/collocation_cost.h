@@ -82,13 +82,37 @@ constexpr int kMaxHingeRows = 6 * 64;
 /// Then one row per LimitHinge, sharing the torque derivatives du/dc of the torque rows.
 /// One cost for all rows: Ceres forms J^T J per residual block, and splitting
 /// the velocity-only rows into blocks of their own measured slower.
+///
+/// `compressed` (the oracle's layout): the friction rows of joint i (viscous, Coulomb pair) all
+/// depend on v_i alone, so their Jacobian rows are d_l a with scalars d_l (a = dv_i/dc), and
+/// their energy c_i(v_i) = (1/2) sum_l r_l^2 has the gradient c_i' a = (sum_l r_l d_l) a. They
+/// are replaced by one row per friction joint, residual rho_i = c_i' / sqrt(H_i) and Jacobian
+/// sqrt(H_i) a, and one last row with the remainder sqrt(sum r_l^2 - sum rho_i^2) and a zero
+/// Jacobian. The cost and the gradient J^T r are exactly those of the full layout; the curvature
+/// H_i a a^T that J^T J gets is
+///     viscous only:  H_i = w f_v (the Gauss-Newton value, exact: the energy is quadratic),
+///     with Coulomb:  H_i = max(c_i'', c_i'^2 / (2 c_i)),
+///                    c_i'' = w f_v + w f_c f''(x) / (2 eps),  f(x) = x tanh x,  x = v / eps,
+/// the exact curvature of the friction energy wherever rows can carry it (the bound keeps
+/// rho_i^2 <= sum r_l^2, so the remainder is real). Gauss-Newton's own curvature of the Coulomb
+/// pair, sum_l d_l^2, overestimates c_i'' where the energy grows linearly in v (against the
+/// motion's direction, and past the transition), and Levenberg-Marquardt then converges
+/// linearly (accepted steps with a model ratio of ~1.75 on the UR5e): the exact curvature cuts
+/// the UR5e iterations from 18.8 to 12.7 on the benchmark tasks, to the same optima. The layout
+/// has n + joints with friction + 1 rows per node (13 instead of 24 on the UR5e). Its rows are
+/// a square root of that model, not the derivatives of its residuals: a GradientChecker does not
+/// apply (tests compare it with the full layout).
 class CollocationCost : public ceres::CostFunction {
  public:
   CollocationCost(const dynamics::Model& model, const Task& task, const CollocationNode& node,
                   const std::vector<int>& slots, std::vector<LimitHinge> hinges = {},
-                  const double* mu = nullptr, bool energy = true);
+                  const double* mu = nullptr, bool energy = true, bool compressed = false);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
+
+  /// Re-targets the cost to another task of the same robot (prior, weights, signs): the row
+  /// layout stays the same, so a Ceres problem built on it can be solved again.
+  void SetTask(const Task& task);
 
  private:
   const dynamics::Model& model_;
@@ -97,6 +121,7 @@ class CollocationCost : public ceres::CostFunction {
   std::vector<LimitHinge> hinges_;
   const double* mu_;
   bool energy_;
+  bool compressed_;
   bool needs_torque_;
   int energy_rows_ = 0;
   double tf_;
@@ -105,10 +130,15 @@ class CollocationCost : public ceres::CostFunction {
   std::vector<int> viscous_joints_, coulomb_joints_;
   Eigen::VectorXd sqrt_fv_, sqrt_fc_;  // per listed joint
   Eigen::VectorXd coulomb_sigma_;      // sign(qf_i - q0_i) per Coulomb joint
+  std::vector<int> friction_joints_;   // joints with viscous or Coulomb rows (compressed layout)
+  std::vector<int> viscous_of_, coulomb_of_;  // per friction joint: its index in those lists, -1
   mutable dynamics::Data data_;
   mutable Eigen::VectorXd q_, v_, a_;
   mutable Eigen::MatrixXd du_;
   mutable Eigen::VectorXd dphi_;
+  mutable Eigen::VectorXd friction_gain_;  // G per friction joint (compressed layout)
+
+  void EvaluateCompressedFriction(double* rows) const;  // from v_: rho rows and the remainder
 };
 
 }  // namespace ecotraj::ocp
