@@ -11,7 +11,7 @@
 // after the timer, as OracleSolution::solve_time_s counts it) and the thread CPU time of the
 // whole call.
 //
-//   ./build/experiments/ipopt_crosscheck [--tasks 16] [--intervals 100]
+//   ./build/experiments/ipopt_crosscheck [--tasks 16] [--intervals 100] [--grading 0.5]
 //       [--hessian exact|limited-memory|both] [--robots pendulum,scara,ur5e]
 #include <algorithm>
 #include <cmath>
@@ -56,6 +56,7 @@ int main(int argc, char** argv) {
   using namespace ecotraj;
   int tasks = 16;
   int intervals = 100;
+  double grading = ocp::IpoptOptions{}.grading;
   std::string hessians = "both";
   std::string robots = "pendulum,scara,ur5e";
   for (int a = 1; a < argc; ++a) {
@@ -64,21 +65,23 @@ int main(int argc, char** argv) {
       tasks = std::atoi(argv[++a]);
     } else if (std::strcmp(argv[a], "--intervals") == 0 && has_value) {
       intervals = std::atoi(argv[++a]);
+    } else if (std::strcmp(argv[a], "--grading") == 0 && has_value) {
+      grading = std::atof(argv[++a]);
     } else if (std::strcmp(argv[a], "--hessian") == 0 && has_value) {
       hessians = argv[++a];
     } else if (std::strcmp(argv[a], "--robots") == 0 && has_value) {
       robots = argv[++a];
     } else {
       std::fprintf(stderr,
-                   "usage: ipopt_crosscheck [--tasks N] [--intervals N] "
+                   "usage: ipopt_crosscheck [--tasks N] [--intervals N] [--grading A] "
                    "[--hessian exact|limited-memory|both] [--robots a,b]\n");
       return 2;
     }
   }
-  if (tasks < 1 || intervals < 2 ||
+  if (tasks < 1 || intervals < 2 || !(grading >= 0.0 && grading < 1.0) ||
       (hessians != "exact" && hessians != "limited-memory" && hessians != "both")) {
     std::fprintf(stderr,
-                 "error: --tasks >= 1, --intervals >= 2, --hessian exact|"
+                 "error: --tasks >= 1, --intervals >= 2, --grading in [0, 1), --hessian exact|"
                  "limited-memory|both\n");
     return 2;
   }
@@ -90,8 +93,9 @@ int main(int argc, char** argv) {
   if (hessians != "limited-memory") modes.push_back(ocp::IpoptOptions::Hessian::kExact);
   if (hessians != "exact") modes.push_back(ocp::IpoptOptions::Hessian::kLimitedMemory);
 
-  std::printf("IPOPT %s (MUMPS), N = %d intervals, %d seeded tasks per robot (seed 42)\n",
-              ocp::IpoptVersion().c_str(), intervals, tasks);
+  std::printf(
+      "IPOPT %s (MUMPS), N = %d intervals, grading %.2f, %d seeded tasks per robot (seed 42)\n",
+      ocp::IpoptVersion().c_str(), intervals, grading, tasks);
   std::stringstream names(robots);
   for (std::string name; std::getline(names, name, ',');) {
     const dynamics::Robot robot = dynamics::LoadRobot(name);
@@ -120,6 +124,7 @@ int main(int argc, char** argv) {
     for (const ocp::IpoptOptions::Hessian mode : modes) {
       ocp::IpoptOptions options;
       options.intervals = intervals;
+      options.grading = grading;
       options.hessian = mode;
       const ocp::IpoptOracle peer(robot, options);
       for (const bool warm : {false, true}) {

@@ -20,6 +20,7 @@ bool IpoptOptions::IsValid(std::string* error) const {
     return fail("intervals = " + std::to_string(intervals) + " must be in [2, " +
                 std::to_string(kMaxIntervals) + "]");
   }
+  if (!(grading >= 0.0 && grading < 1.0)) return fail("grading must be in [0, 1)");
   if (hessian != Hessian::kExact && hessian != Hessian::kLimitedMemory) {
     return fail("unknown hessian");
   }
@@ -69,10 +70,11 @@ OracleSolution SolveFrom(const dynamics::Robot& robot, const IpoptOptions& optio
   const dynamics::Model& model = robot.model;
   const bool limits = options.limits && HasLimits(model);
   ipopt_detail::Transcription nlp(model, task, options.intervals, limits, options.hessian_step,
-                                  options.objective == IpoptOptions::Objective::kWorkIdentity);
+                                  options.objective == IpoptOptions::Objective::kWorkIdentity,
+                                  options.grading);
   OracleSolution solution;
   // The prior: zero residual on the same spline family.
-  const ResidualSplineTrajectory prior(task, 3, options.intervals, 0.0);
+  const ResidualSplineTrajectory prior(task, 3, options.intervals, options.grading);
   solution.prior_energy = EvaluateEnergy(model, prior, options.energy);
 
   const auto start = std::chrono::steady_clock::now();

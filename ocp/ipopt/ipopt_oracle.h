@@ -4,24 +4,26 @@
 // OracleSolution, scored by the same energy evaluator, limits check and CVODES verifier, so its
 // answers and times can be set beside the oracle's.
 //
-// Transcription (N intervals of h = tf / N, nodes t_k = k h, k = 0..N). Variables per node:
+// Transcription (N intervals, nodes t_k = tf b_k, k = 0..N, b_k the breakpoints of the oracle's
+// end-graded B-spline knots, bspline.h, with IpoptOptions::grading a: the end intervals are
+// 1 - a times tf / N, the middle ones 1 + a times; h_k = t_{k+1} - t_k). Variables per node:
 // q_k, v_k, a_k and the full joint torque u_k (friction included), 4 n per node.
 //   dynamics    u_k - ID(q_k, v_k, a_k) = 0 at every node (inverse-dynamics form: RNEA +
 //               friction, dynamics/rnea.h; Jacobian dtau/dq, dtau/dv, M from
 //               dynamics/rnea_derivatives.h)
 //   integration per interval, with a linear in t between nodes (first-order hold):
-//                 (v_{k+1} - v_k) / h - (a_k + a_{k+1}) / 2 = 0
-//                 (q_{k+1} - q_k) / h - (v_k + v_{k+1}) / 2 - h (a_k - a_{k+1}) / 12 = 0
+//                 (v_{k+1} - v_k) / h_k - (a_k + a_{k+1}) / 2 = 0
+//                 (q_{k+1} - q_k) / h_k - (v_k + v_{k+1}) / 2 - h_k (a_k - a_{k+1}) / 12 = 0
 //               i.e. trapezoidal collocation of v' = a, and of q' = v with the trapezoid's
 //               end correction, both exact for a linear a.
 //   objective   the electrical energy E = int sum_i r_i u_i^2 + v_i u_i dt with its mechanical
 //               part by the work identity the oracle uses (rest to rest: int v.u dt =
 //               V(qf) - V(q0) + int v.tau_friction dt):
 //                 f = V(qf) - V(q0) + sum_k w_k sum_i r_i u_{k,i}^2
-//                     + sum_k (h / 6) sum_i [phi_i(v_k) + 4 phi_i(v_{k+1/2}) + phi_i(v_{k+1})],
-//               phi_i(v) = v tau_f,i(v), w = h (1/2, 1, ..., 1, 1/2) (trapezoid), the friction
-//               work by Simpson's rule with v_{k+1/2} = (v_k + v_{k+1}) / 2 + h (a_k - a_{k+1}) / 8
-//               the cubic's own midpoint velocity (IpoptOptions::Objective::kWorkIdentity). Why
+//                     + sum_k (h_k / 6) sum_i [phi_i(v_k) + 4 phi_i(v_{k+1/2}) + phi_i(v_{k+1})],
+//               phi_i(v) = v tau_f,i(v), w_k = (h_{k-1} + h_k) / 2 (trapezoid), the friction
+//               work by Simpson's rule with v_{k+1/2} = (v_k + v_{k+1}) / 2 + h_k (a_k - a_{k+1}) /
+//               8 the cubic's own midpoint velocity (IpoptOptions::Objective::kWorkIdentity). Why
 //               not the trapezoid of P at the nodes (kNodePower, kept for comparison): its
 //               kinetic part sum_k w_k v_k.M a_k does not telescope, and where r is small (the
 //               SCARA's 1.33e-3) IPOPT lowers it by oscillating at the node spacing; and
@@ -34,16 +36,24 @@
 //               upper_i.
 // Why trapezoidal and this form rather than Hermite-Simpson: the two integration rows make the
 // nodes (q_k, v_k, a_k) exactly the knots of a C2 cubic spline q(t), so the solution IS a
-// trajectory of the oracle's family (a ResidualSplineTrajectory of degree 3 on N uniform
-// segments: the cubic prior plus a cubic B-spline residual), not an interpolation of it. The
-// torque the verifier and the evaluator apply, ID along that spline, is then the transcription's
-// own u between the nodes as well, so no dynamics defect is hidden between nodes, and the
-// returned trajectory can warm-start the Ceres oracle. Hermite-Simpson would add a midpoint per
-// interval and give a C1 trajectory (a jump in a at every node) that the spline cannot hold.
+// trajectory of the oracle's family (a ResidualSplineTrajectory of degree 3 on N segments with
+// the same grading: the cubic prior plus a cubic B-spline residual), not an interpolation of it.
+// The torque the verifier and the evaluator apply, ID along that spline, is then the
+// transcription's own u between the nodes as well, so no dynamics defect is hidden between nodes,
+// and the returned trajectory can warm-start the Ceres oracle. Hermite-Simpson would add a midpoint
+// per interval and give a C1 trajectory (a jump in a at every node) that the spline cannot hold.
 // The price: the node quadrature of the Joule term is O(h^2) accurate; the discrete optimum is
 // O(h^2) from the continuous one in q, and its true energy falls about 8x per halving of h (the
 // known answers in tests/ocp/ipopt_oracle_test.cc: 8.5e-7 relative for the pure inertia and
-// 6.7e-6 with viscous friction at N = 100).
+// 6.7e-6 with viscous friction at N = 100 uniform; 1.0e-7 and 8.6e-7 on the default graded
+// nodes).
+//
+// Why graded nodes (default a = 0.5): minimum-energy motions have thin boundary layers at both
+// ends (the torque changes fastest there), and the O(h^2) error is largest where they are. On
+// the 16 seeded UR5e tasks of experiments/ipopt_crosscheck.cc, N = 100 uniform is up to 2.8e-3
+// above the oracle (two tasks over 0.1 %); N = 200 uniform and N = 100 with a = 0.5 both agree
+// to 2.6e-4 (the same worst task), at half the cost for the graded mesh; a = 0.7 gives 5.5e-4
+// and a = 0.9 1.0e-3 (the middle intervals then grow too much).
 //
 // Hessian of the Lagrangian (IpoptOptions::hessian):
 //   kLimitedMemory  IPOPT's L-BFGS approximation (hessian_approximation = limited-memory).
@@ -85,6 +95,7 @@ struct IpoptOptions {
   enum class Objective { kWorkIdentity, kNodePower };
 
   int intervals = 100;                             ///< N, in [2, kMaxIntervals]
+  double grading = 0.5;                            ///< node grading in [0, 1), see above
   Hessian hessian = Hessian::kExact;               ///< see the file comment
   Objective objective = Objective::kWorkIdentity;  ///< see the file comment
   double tolerance = 1e-8;                         ///< IPOPT's tol (scaled NLP error)
@@ -121,7 +132,7 @@ class IpoptOracle {
 
   /// Solves from the cubic prior sampled at the nodes. Throws InvalidArgument for a task that
   /// fails CheckTask; numerical trouble is reported in the status. The solution's trajectory is
-  /// the C2 cubic spline through the nodes (degree 3, `intervals` uniform segments, no grading);
+  /// the C2 cubic spline through the nodes (degree 3, `intervals` segments, `grading`);
   /// iterations are IPOPT's; initial_cost and final_cost are the transcription's objective (the
   /// trapezoid energy, J) at the start and at the end.
   OracleSolution Solve(const Task& task) const;

@@ -8,6 +8,7 @@
 #include "ecotraj/dynamics/power.h"
 #include "ecotraj/dynamics/rnea.h"
 #include "ecotraj/dynamics/rnea_derivatives.h"
+#include "ecotraj/ocp/bspline.h"
 #include "ecotraj/ocp/prior.h"
 
 namespace ecotraj::ocp::ipopt_detail {
@@ -32,12 +33,14 @@ double FrictionWorkSlope(const dynamics::Actuator& act, double v) {
 }  // namespace
 
 Transcription::Transcription(const dynamics::Model& model, const Task& task, int intervals,
-                             bool limits, double hessian_step, bool work_identity)
+                             bool limits, double hessian_step, bool work_identity, double grading)
     : model_(model),
       task_(task),
       n_(model.nv()),
       intervals_(intervals),
-      h_(task.tf / intervals),
+      grading_(grading),
+      t_(intervals + 1),
+      h_(intervals),
       limits_(limits),
       hessian_step_(hessian_step),
       work_identity_(work_identity),
@@ -49,6 +52,11 @@ Transcription::Transcription(const dynamics::Model& model, const Task& task, int
       grad_minus_(3 * model.nv(), 1),
       g_fd_(3 * model.nv(), 2 * model.nv()) {
   const int n = n_;
+  const BSplineBasis basis(3, intervals_, grading_);
+  for (int k = 0; k <= intervals_; ++k) t_[k] = task_.tf * basis.Breakpoint(k);
+  t_[0] = 0.0;
+  t_[intervals_] = task_.tf;
+  for (int k = 0; k < intervals_; ++k) h_[k] = t_[k + 1] - t_[k];
   delta_potential_ = dynamics::PotentialEnergy(model_, data_, task_.qf) -
                      dynamics::PotentialEnergy(model_, data_, task_.q0);
   // Dynamics rows: -dtau/dq, -dtau/dv, -M (dense n x n blocks) and the identity on u.
@@ -71,16 +79,17 @@ Transcription::Transcription(const dynamics::Model& model, const Task& task, int
   for (int k = 0; k < intervals_; ++k) {
     for (int i = 0; i < n; ++i) {
       const int vel = base + 2 * n * k + i, pos = vel + n;
-      linear(vel, V(k, i), -1.0 / h_);
-      linear(vel, V(k + 1, i), 1.0 / h_);
+      const double h = h_[k];
+      linear(vel, V(k, i), -1.0 / h);
+      linear(vel, V(k + 1, i), 1.0 / h);
       linear(vel, A(k, i), -0.5);
       linear(vel, A(k + 1, i), -0.5);
-      linear(pos, Q(k, i), -1.0 / h_);
-      linear(pos, Q(k + 1, i), 1.0 / h_);
+      linear(pos, Q(k, i), -1.0 / h);
+      linear(pos, Q(k + 1, i), 1.0 / h);
       linear(pos, V(k, i), -0.5);
       linear(pos, V(k + 1, i), -0.5);
-      linear(pos, A(k, i), -h_ / 12.0);
-      linear(pos, A(k + 1, i), h_ / 12.0);
+      linear(pos, A(k, i), -h / 12.0);
+      linear(pos, A(k + 1, i), h / 12.0);
     }
   }
   // Hessian, per node (local index l = 0..4n-1 in the order q, v, a, u), lower triangle:
@@ -147,8 +156,8 @@ bool Transcription::Objective(const double* x, double* f) const {
       for (int i = 0; i < n_; ++i) {
         const dynamics::Actuator& act = model_.actuators[i];
         const double v0 = x[V(k, i)], v1 = x[V(k + 1, i)];
-        const double vm = MidVelocity(v0, v1, x[A(k, i)], x[A(k + 1, i)]);
-        sum += h_ / 6.0 *
+        const double vm = MidVelocity(k, v0, v1, x[A(k, i)], x[A(k + 1, i)]);
+        sum += h_[k] / 6.0 *
                (v0 * act.FrictionTorque(v0) + 4.0 * vm * act.FrictionTorque(vm) +
                 v1 * act.FrictionTorque(v1));
       }
@@ -178,12 +187,13 @@ void Transcription::Gradient(const double* x, double* grad) const {
   if (!work_identity_) return;
   for (int k = 0; k < intervals_; ++k) {
     for (int i = 0; i < n_; ++i) {
-      const double vm = MidVelocity(x[V(k, i)], x[V(k + 1, i)], x[A(k, i)], x[A(k + 1, i)]);
-      const double g = 4.0 * h_ / 6.0 * FrictionWorkSlope(model_.actuators[i], vm);
+      const double h = h_[k];
+      const double vm = MidVelocity(k, x[V(k, i)], x[V(k + 1, i)], x[A(k, i)], x[A(k + 1, i)]);
+      const double g = 4.0 * h / 6.0 * FrictionWorkSlope(model_.actuators[i], vm);
       grad[V(k, i)] += 0.5 * g;
       grad[V(k + 1, i)] += 0.5 * g;
-      grad[A(k, i)] += h_ / 8.0 * g;
-      grad[A(k + 1, i)] -= h_ / 8.0 * g;
+      grad[A(k, i)] += h / 8.0 * g;
+      grad[A(k + 1, i)] -= h / 8.0 * g;
     }
   }
 }
@@ -202,8 +212,9 @@ bool Transcription::Constraints(const double* x, double* g) {
     for (int i = 0; i < n; ++i) {
       const double q0 = x[Q(k, i)], q1 = x[Q(k + 1, i)], v0 = x[V(k, i)], v1 = x[V(k + 1, i)];
       const double a0 = x[A(k, i)], a1 = x[A(k + 1, i)];
-      g[base + 2 * n * k + i] = (v1 - v0) / h_ - 0.5 * (a0 + a1);
-      g[base + 2 * n * k + n + i] = (q1 - q0) / h_ - 0.5 * (v0 + v1) - h_ * (a0 - a1) / 12.0;
+      const double h = h_[k];
+      g[base + 2 * n * k + i] = (v1 - v0) / h - 0.5 * (a0 + a1);
+      g[base + 2 * n * k + n + i] = (q1 - q0) / h - 0.5 * (v0 + v1) - h * (a0 - a1) / 12.0;
     }
   }
   for (int c = 0; c < num_constraints(); ++c) {
@@ -287,11 +298,12 @@ bool Transcription::HessianValues(const double* x, double sigma, const double* l
   // Simpson's midpoint terms: 4 h / 6 phi''(v_mid) c c^T over (v_k, a_k, v_k+1, a_k+1).
   for (int k = 0; k < intervals_; ++k) {
     for (int i = 0; i < n; ++i) {
-      const double vm = MidVelocity(x[V(k, i)], x[V(k + 1, i)], x[A(k, i)], x[A(k + 1, i)]);
+      const double h = h_[k];
+      const double vm = MidVelocity(k, x[V(k, i)], x[V(k + 1, i)], x[A(k, i)], x[A(k + 1, i)]);
       const double s = work_identity_
-                           ? sigma * 4.0 * h_ / 6.0 * FrictionWorkCurvature(model_.actuators[i], vm)
+                           ? sigma * 4.0 * h / 6.0 * FrictionWorkCurvature(model_.actuators[i], vm)
                            : 0.0;
-      const double c[4] = {0.5, h_ / 8.0, 0.5, -h_ / 8.0};
+      const double c[4] = {0.5, h / 8.0, 0.5, -h / 8.0};
       for (int r = 0; r < 4; ++r) {
         for (int q = 0; q <= r; ++q) values[e++] = s * c[r] * c[q];
       }
@@ -306,8 +318,7 @@ bool Transcription::HessianValues(const double* x, double sigma, const double* l
 std::vector<double> Transcription::Sample(const Trajectory& trajectory) {
   std::vector<double> x(num_variables(), 0.0);
   for (int k = 0; k <= intervals_; ++k) {
-    const double t = k == intervals_ ? task_.tf : k * h_;
-    trajectory.Evaluate(t, q_, v_, a_);
+    trajectory.Evaluate(t_[k], q_, v_, a_);
     if (k == 0) q_ = task_.q0, v_.setZero();
     if (k == intervals_) q_ = task_.qf, v_.setZero();
     const Eigen::VectorXd& tau = dynamics::Rnea(model_, data_, q_, v_, a_);
@@ -322,7 +333,7 @@ std::vector<double> Transcription::Sample(const Trajectory& trajectory) {
 }
 
 std::shared_ptr<ResidualSplineTrajectory> Transcription::ToTrajectory(const double* x) const {
-  auto trajectory = std::make_shared<ResidualSplineTrajectory>(task_, 3, intervals_, 0.0);
+  auto trajectory = std::make_shared<ResidualSplineTrajectory>(task_, 3, intervals_, grading_);
   const BSplineBasis& basis = trajectory->basis();
   const int free = trajectory->num_free();  // intervals - 1: the interior knots
   // Interpolation at the interior knots xi_k = k / N of the residual q_k - p(t_k); the clamped

@@ -29,28 +29,34 @@ class Transcription {
   /// `task` must pass CheckTask; intervals >= 2. limits: hold the model's joint limits as
   /// variable bounds. hessian_step: relative step of the differenced constraint Hessian.
   /// work_identity: the objective's mechanical part by the work identity (IpoptOptions).
+  /// grading in [0, 1): the nodes are t_k = tf b_k, b_k the breakpoints of BSplineBasis(3,
+  /// intervals, grading) (0: uniform).
   Transcription(const dynamics::Model& model, const Task& task, int intervals, bool limits,
-                double hessian_step, bool work_identity = true);
+                double hessian_step, bool work_identity = true, double grading = 0.0);
 
   int nv() const { return n_; }
   int intervals() const { return intervals_; }
-  double h() const { return h_; }
+  double grading() const { return grading_; }
+  /// Width of interval k (0..N-1), t_{k+1} - t_k.
+  double h(int k) const { return h_[k]; }
+  /// Node time t_k (k = 0..N; t_N = tf exactly).
+  double t(int k) const { return t_[k]; }
   int num_variables() const { return 4 * n_ * (intervals_ + 1); }
   int num_constraints() const { return n_ * (intervals_ + 1) + 2 * n_ * intervals_; }
   int Q(int k, int i) const { return 4 * n_ * k + i; }
   int V(int k, int i) const { return 4 * n_ * k + n_ + i; }
   int A(int k, int i) const { return 4 * n_ * k + 2 * n_ + i; }
   int U(int k, int i) const { return 4 * n_ * k + 3 * n_ + i; }
-  /// Trapezoid weight of node k.
-  double Weight(int k) const { return (k == 0 || k == intervals_) ? 0.5 * h_ : h_; }
+  /// Trapezoid weight of node k: half of each adjacent interval.
+  double Weight(int k) const {
+    return 0.5 * ((k > 0 ? h_[k - 1] : 0.0) + (k < intervals_ ? h_[k] : 0.0));
+  }
 
   /// Simpson weight of node k (h / 6 per adjacent interval).
-  double SimpsonNodeWeight(int k) const {
-    return (k == 0 || k == intervals_) ? h_ / 6.0 : h_ / 3.0;
-  }
-  /// v(t_k + h / 2) of the cubic between nodes k and k + 1.
-  double MidVelocity(double v0, double v1, double a0, double a1) const {
-    return 0.5 * (v0 + v1) + h_ * (a0 - a1) / 8.0;
+  double SimpsonNodeWeight(int k) const { return Weight(k) / 3.0; }
+  /// v(t_k + h_k / 2) of the cubic on interval k, from its end values.
+  double MidVelocity(int k, double v0, double v1, double a0, double a1) const {
+    return 0.5 * (v0 + v1) + h_[k] * (a0 - a1) / 8.0;
   }
 
   void Bounds(double* x_lower, double* x_upper, double* g_lower, double* g_upper) const;
@@ -76,7 +82,8 @@ class Transcription {
   /// boundary values forced to the task's), u = ID(q, v, a).
   std::vector<double> Sample(const Trajectory& trajectory);
 
-  /// The C2 cubic spline through the nodes' q_k (degree 3, N uniform segments): the solution as
+  /// The C2 cubic spline through the nodes' q_k (degree 3, N segments, the transcription's
+  /// grading): the solution as
   /// a trajectory of the oracle's family. Exactly the transcription's trajectory when the
   /// integration rows hold.
   std::shared_ptr<ResidualSplineTrajectory> ToTrajectory(const double* x) const;
@@ -86,7 +93,8 @@ class Transcription {
   Task task_;
   int n_;
   int intervals_;
-  double h_;
+  double grading_;
+  std::vector<double> t_, h_;
   bool limits_;
   double hessian_step_;
   bool work_identity_;

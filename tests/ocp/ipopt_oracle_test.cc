@@ -54,7 +54,7 @@ Task Ur5eTask() {
 
 // A random point near a task's prior: the prior's samples plus noise on every variable.
 std::vector<double> RandomPoint(Transcription& nlp, const Task& task, std::mt19937& rng) {
-  const ResidualSplineTrajectory prior(task, 3, nlp.intervals());
+  const ResidualSplineTrajectory prior(task, 3, nlp.intervals(), nlp.grading());
   std::vector<double> x = nlp.Sample(prior);
   std::normal_distribution<double> noise(0.0, 0.3);
   for (double& xi : x) xi += noise(rng);
@@ -65,9 +65,10 @@ std::vector<double> RandomPoint(Transcription& nlp, const Task& task, std::mt199
 // a) Numeric twins: gradient, constraint Jacobian and Hessian of the Lagrangian against central
 // differences, on random points, for a robot with gravity, viscous and Coulomb friction.
 
-void CheckDerivatives(const dynamics::Robot& robot, const Task& task, bool work_identity) {
+void CheckDerivatives(const dynamics::Robot& robot, const Task& task, bool work_identity,
+                      double grading = 0.0) {
   const int intervals = 5;
-  Transcription nlp(robot.model, task, intervals, true, 1e-5, work_identity);
+  Transcription nlp(robot.model, task, intervals, true, 1e-5, work_identity, grading);
   std::mt19937 rng(11);
   const int nx = nlp.num_variables(), m = nlp.num_constraints();
   for (int trial = 0; trial < 3; ++trial) {
@@ -154,6 +155,7 @@ void CheckDerivatives(const dynamics::Robot& robot, const Task& task, bool work_
 TEST(IpoptTranscription, DerivativesMatchFiniteDifferences) {
   CheckDerivatives(dynamics::LoadRobot("ur5e"), Ur5eTask(), true);
   CheckDerivatives(dynamics::LoadRobot("ur5e"), Ur5eTask(), false);
+  CheckDerivatives(dynamics::LoadRobot("ur5e"), Ur5eTask(), true, 0.6);  // graded nodes
   const dynamics::Robot scara = dynamics::LoadRobot("scara");
   experiments::TaskSampler sampler(scara, 3);
   CheckDerivatives(scara, sampler.Next(), true);
@@ -165,21 +167,21 @@ TEST(IpoptTranscription, CoulombFrictionCurvatureMatchesFiniteDifferences) {
   const dynamics::Robot robot = test::FreeInertiaRobot(
       0.5, R"({"r": 0.2, "coulomb_friction_nm": 0.3, "coulomb_smoothing_rad_s": 0.05})");
   CheckDerivatives(robot, OneJointTask(0.1, 0.9, 1.2), true);
+  CheckDerivatives(robot, OneJointTask(0.1, 0.9, 1.2), true, 0.5);
 }
 
-// A C2 cubic spline on the nodes satisfies the integration rows exactly (and the dynamics rows,
-// with u = ID sampled), and ToTrajectory gives back the same spline.
-TEST(IpoptTranscription, CubicSplineIsExactAndReturnedAsItIs) {
+// A random C2 cubic spline on the nodes through ToTrajectory and back.
+void CheckCubicSplineRoundTrip(double grading) {
   const dynamics::Robot robot = dynamics::LoadRobot("ur5e");
   const Task task = Ur5eTask();
   const int intervals = 12;
-  ResidualSplineTrajectory spline(task, 3, intervals);
+  ResidualSplineTrajectory spline(task, 3, intervals, grading);
   std::mt19937 rng(5);
   std::normal_distribution<double> unit(0.0, 0.1);
   Eigen::MatrixXd free(6, spline.num_free());
   for (Eigen::Index k = 0; k < free.size(); ++k) free(k) = unit(rng);
   spline.SetFreeCoefficients(free);
-  Transcription nlp(robot.model, task, intervals, true, 1e-5);
+  Transcription nlp(robot.model, task, intervals, true, 1e-5, true, grading);
   const std::vector<double> x = nlp.Sample(spline);
   std::vector<double> g(nlp.num_constraints());
   ASSERT_TRUE(nlp.Constraints(x.data(), g.data()));
@@ -188,21 +190,55 @@ TEST(IpoptTranscription, CubicSplineIsExactAndReturnedAsItIs) {
   EXPECT_LT((back->FreeCoefficients() - free).cwiseAbs().maxCoeff(), 1e-10);
 }
 
+// A C2 cubic spline on the nodes satisfies the integration rows exactly (and the dynamics rows,
+// with u = ID sampled), and ToTrajectory gives back the same spline; uniform and graded nodes.
+TEST(IpoptTranscription, CubicSplineIsExactAndReturnedAsItIs) {
+  for (const double grading : {0.0, 0.5, 0.9}) {
+    SCOPED_TRACE(testing::Message() << "grading " << grading);
+    CheckCubicSplineRoundTrip(grading);
+  }
+}
+
+// The graded nodes are the oracle's knot breakpoints: ends shrunk by 1 - a, the middle grown.
+TEST(IpoptTranscription, GradedNodesAreTheSplineBreakpoints) {
+  const dynamics::Robot robot = dynamics::LoadRobot("ur5e");
+  const Task task = Ur5eTask();
+  const int intervals = 40;
+  Transcription nlp(robot.model, task, intervals, true, 1e-5, true, 0.5);
+  const BSplineBasis basis(3, intervals, 0.5);
+  double sum = 0.0;
+  for (int k = 0; k < intervals; ++k) {
+    EXPECT_NEAR(nlp.t(k), task.tf * basis.Breakpoint(k), 1e-14);
+    sum += nlp.h(k);
+  }
+  EXPECT_EQ(nlp.t(0), 0.0);
+  EXPECT_EQ(nlp.t(intervals), task.tf);
+  EXPECT_NEAR(sum, task.tf, 1e-13);
+  const double uniform = task.tf / intervals;
+  EXPECT_NEAR(nlp.h(0) / uniform, 0.5, 0.01);
+  EXPECT_NEAR(nlp.h(intervals / 2) / uniform, 1.5, 0.01);
+  double weights = 0.0;
+  for (int k = 0; k <= intervals; ++k) weights += nlp.Weight(k);
+  EXPECT_NEAR(weights, task.tf, 1e-13);
+}
+
 // ---------------------------------------------------------------------------------------------
 // b) Known answers.
 
 // The trapezoid objective is O(h^2) accurate, so the discrete optimum is near, not at, the
 // continuous one: the energies must approach the closed form as N grows (by at least 3x per
-// halving of h), within `at_100` at the default N = 100.
+// halving of h), within `at_100` at the default N = 100; on uniform and on the default graded
+// nodes.
 template <typename Exact>
-void CheckConvergence(const dynamics::Robot& robot, const Task& task, double expected,
-                      IpoptOptions::Hessian hessian, double at_100, Exact&& q_exact,
-                      const char* label) {
+void CheckConvergenceOn(const dynamics::Robot& robot, const Task& task, double expected,
+                        IpoptOptions::Hessian hessian, double grading, double at_100,
+                        Exact&& q_exact, const char* label) {
   std::vector<double> errors;
   for (const int intervals : {50, 100, 200}) {
     IpoptOptions options;
     options.hessian = hessian;
     options.intervals = intervals;
+    options.grading = grading;
     const OracleSolution s = IpoptOracle(robot, options).Solve(task);
     ASSERT_EQ(s.status, SolveStatus::kConverged) << s.message;
     ASSERT_TRUE(s.verified);
@@ -217,14 +253,24 @@ void CheckConvergence(const dynamics::Robot& robot, const Task& task, double exp
     const double error = std::abs(s.energy.energy_j - expected) / expected;
     errors.push_back(error);
     std::printf(
-        "[ ipopt ] %s (%s), N = %d: %d it, E %.12g J (exact %.12g, rel %.1e), max|q - q*| "
-        "%.1e\n",
-        label, ToString(hessian), intervals, s.iterations, s.energy.energy_j, expected, error,
-        max_q_error);
+        "[ ipopt ] %s (%s, grading %.1f), N = %d: %d it, E %.12g J (exact %.12g, rel %.1e), "
+        "max|q - q*| %.1e\n",
+        label, ToString(hessian), grading, intervals, s.iterations, s.energy.energy_j, expected,
+        error, max_q_error);
   }
   EXPECT_LT(errors[1], at_100);
   EXPECT_GT(errors[0], 3 * errors[1]);
   EXPECT_GT(errors[1], 3 * errors[2]);
+}
+
+template <typename Exact>
+void CheckConvergence(const dynamics::Robot& robot, const Task& task, double expected,
+                      IpoptOptions::Hessian hessian, double at_100, Exact&& q_exact,
+                      const char* label) {
+  for (const double grading : {0.0, IpoptOptions{}.grading}) {
+    SCOPED_TRACE(testing::Message() << "grading " << grading);
+    CheckConvergenceOn(robot, task, expected, hessian, grading, at_100, q_exact, label);
+  }
 }
 
 TEST(IpoptOracle, PureInertiaOptimumIsTheCubic) {
