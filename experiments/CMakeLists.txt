@@ -29,7 +29,7 @@ add_library(ecotraj::reproduce ALIAS ecotraj_reproduce)
 target_include_directories(ecotraj_reproduce PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
 target_link_libraries(ecotraj_reproduce
   PUBLIC ecotraj::active_learning ecotraj::planner ecotraj::learning
-  PRIVATE ecotraj::report ecotraj::dataset ecotraj::ocp ecotraj::dynamics
+  PRIVATE ecotraj::report ecotraj::dataset ecotraj::ocp ecotraj::ocp_ipopt ecotraj::dynamics
           nlohmann_json::nlohmann_json ecotraj::warnings)
 
 add_subdirectory(cli)

@@ -1,5 +1,7 @@
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -8,6 +10,9 @@
 #include "ecotraj/experiments/reproduce/stages.h"
 #include "ecotraj/experiments/reproduce/statistics.h"
 #include "ecotraj/learning/planner/candidate_trajectory.h"
+#include "ecotraj/learning/planner/refine.h"
+#include "ecotraj/ocp/energy.h"
+#include "ecotraj/ocp/ipopt/ipopt_oracle.h"
 #include "ecotraj/ocp/min_energy_problem.h"
 
 namespace ecotraj::experiments::reproduce {
@@ -44,6 +49,114 @@ OutputError MeasureOutputError(const learning::Planner& planner, learning::Plann
     e.a = std::max(e.a, (r.a.leftCols(r.points) - a).cwiseAbs().maxCoeff());
   }
   return e;
+}
+
+// The learned planners beside the kind of solver the paper compares with: IPOPT on a direct
+// transcription (ocp/ipopt/ipopt_oracle.h, default settings) and the oracle, each from the cubic
+// prior (cold) and warm-started from the NN planner's returned trajectory (the warm times
+// include the plan), on the first kVsIpoptTasksPerSet tasks of each set (IPOPT costs about
+// 0.3-0.5 s per UR5e solve). No verification in the timed calls; the solvers are run to
+// convergence (the oracle's warm start is learning::Refine with the oracle's full iteration
+// budget). max_dE/E: the largest |E - E_oracle,cold| / |E_oracle,cold| over the tasks where both
+// solves converged (untimed dense energy evaluation).
+constexpr size_t kVsIpoptTasksPerSet = 8;
+
+void TimingVsIpopt(const Context& context) {
+  const std::string& system = context.system;
+  const size_t per_set = context.options.quick ? 2 : kVsIpoptTasksPerSet;
+  std::vector<ocp::Task> tasks;
+  for (const auto* set : {&context.inside_tasks, &context.outside_tasks}) {
+    for (size_t k = 0; k < std::min(per_set, set->size()); ++k) tasks.push_back((*set)[k].task);
+  }
+  ocp::OracleOptions oracle_options = context.config.oracle;
+  oracle_options.verify = false;
+  const ocp::MinEnergyOracle oracle(context.robot, oracle_options);
+  ocp::IpoptOptions ipopt_options;
+  ipopt_options.verify = false;
+  ipopt_options.limits = oracle_options.limits;
+  const ocp::IpoptOracle ipopt(context.robot, ipopt_options);
+  const learning::Planner nn = PlannerOn(context, kResidualNn);
+  const learning::Planner gp = PlannerOn(context, kResidualGp);
+  learning::PlannerWorkspace nn_ws(nn), gp_ws(gp);
+  learning::RefineOptions refine;
+  refine.oracle = oracle_options;
+
+  enum { kIpoptCold, kIpoptWarm, kOracleCold, kOracleWarm, kNn, kGp, kMethods };
+  struct Column {
+    std::vector<double> t, error;
+    int converged = 0;
+  };
+  std::vector<Column> c(kMethods);
+  Progress progress(context.log, "  " + system + " IPOPT comparison", "tasks");
+  for (size_t k = 0; k < tasks.size(); ++k) {
+    const ocp::Task& task = tasks[k];
+    auto start = Clock::now();
+    const ocp::OracleSolution oracle_cold = oracle.Solve(task);
+    c[kOracleCold].t.push_back(SecondsSince(start));
+    const double reference = oracle_cold.converged() ? oracle_cold.energy.energy_j : std::nan("");
+    auto record = [&](int method, const ocp::OracleSolution& s, double seconds) {
+      c[method].t.push_back(seconds);
+      if (!s.converged()) return;
+      ++c[method].converged;
+      if (std::isfinite(reference)) {
+        c[method].error.push_back(std::abs(s.energy.energy_j - reference) / std::abs(reference));
+      }
+    };
+    if (oracle_cold.converged()) ++c[kOracleCold].converged;
+    start = Clock::now();
+    record(kIpoptCold, ipopt.Solve(task), SecondsSince(start));
+    if (gp.Plan(task, &gp_ws) == learning::PlanStatus::kOk) {
+      c[kGp].t.push_back(gp_ws.result.plan_time_s);
+    }
+    if (nn.Plan(task, &nn_ws) == learning::PlanStatus::kOk) {
+      const double plan_s = nn_ws.result.plan_time_s;
+      c[kNn].t.push_back(plan_s);
+      // The plan's returned trajectory (untimed view; the plan itself is timed above).
+      const std::unique_ptr<ocp::Trajectory> plan =
+          learning::CandidateTrajectory(nn, &nn_ws, nn_ws.result.returned);
+      start = Clock::now();
+      const ocp::OracleSolution warm = ipopt.Solve(task, *plan);
+      record(kIpoptWarm, warm, plan_s + SecondsSince(start));
+      start = Clock::now();
+      const ocp::OracleSolution refined = learning::Refine(context.robot, nn, &nn_ws, refine);
+      record(kOracleWarm, refined, plan_s + SecondsSince(start));
+    }
+    progress(static_cast<int>(k + 1), static_cast<int>(tasks.size()));
+  }
+  const double ipopt_median = Quantile(c[kIpoptCold].t, 0.5);
+  const double oracle_median = Quantile(c[kOracleCold].t, 0.5);
+  Table table({"method",
+               "tasks",
+               "converged",
+               {"median_ms", "%.4g"},
+               {"p95_ms", "%.4g"},
+               {"speed_up_vs_ipopt", "%.3g"},
+               {"speed_up_vs_oracle", "%.3g"},
+               {"max_dE/E_vs_oracle", "%.2g"}},
+              system + ": the planners beside IPOPT " + ocp::IpoptVersion() +
+                  " (MUMPS, direct collocation, N = " + std::to_string(ipopt_options.intervals) +
+                  ") and the oracle, cold (cubic prior) and warm-started from the NN plan (plan "
+                  "time included), solved to convergence, no verification; the first " +
+                  std::to_string(per_set) +
+                  " tasks of each set; the paper: 2-3 orders of magnitude faster than solving "
+                  "the OCP");
+  const std::string names[kMethods] = {
+      "IPOPT, cold",
+      "IPOPT, warm from the NN plan",
+      "oracle (Ceres), cold",
+      "oracle, warm from the NN plan (refine)",
+      "NN ensemble, " + std::to_string(context.settings.members) + " members",
+      "GP, " + std::to_string(context.settings.gp_samples) + " samples"};
+  for (int m = 0; m < kMethods; ++m) {
+    const Column& col = c[m];
+    const double median = Quantile(col.t, 0.5);
+    const bool solver = m <= kOracleWarm;
+    table.AddRow(
+        {names[m], static_cast<int>(col.t.size()), solver ? Cell(col.converged) : Cell(""),
+         1e3 * median, 1e3 * Quantile(col.t, 0.95), ipopt_median / median, oracle_median / median,
+         solver && m != kOracleCold && !col.error.empty() ? Cell(Max(col.error)) : Cell("")});
+  }
+  context.PrintTable(table, "timing_vs_ipopt");
 }
 
 }  // namespace
@@ -138,6 +251,7 @@ void TimingStage(const Context& context) {
   chart.series.push_back({"median", medians});
   context.PrintTable(table, "timing");
   context.Warn(RenderBarChart(chart, context.results_dir, "timing"));
+  if (ocp::IpoptAvailable()) TimingVsIpopt(context);
 }
 
 }  // namespace ecotraj::experiments::reproduce

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "ecotraj/experiments/reproduce/progress.h"
+#include "ecotraj/ocp/ipopt/ipopt_oracle.h"
 #include "tests/common/files.h"
 #include "tests/common/gnuplot.h"
 #include "tests/common/json.h"
@@ -396,6 +397,55 @@ void CheckTiming(const Results& results, const TaskSet& inside, const TaskSet& o
             std::string::npos);
 }
 
+// The planners beside IPOPT and the oracle (built with IPOPT only): on the first 2 tasks of each
+// set (--quick), the cold solves converge and agree with the oracle, the warm ones too, and the
+// ratios are those of the medians.
+void CheckTimingVsIpopt(const Results& results, const TaskSet& inside, const TaskSet& outside) {
+  SCOPED_TRACE("timing_vs_ipopt");
+  if (!ecotraj::ocp::IpoptAvailable()) {
+    EXPECT_FALSE(fs::exists(results.dir() / "timing_vs_ipopt.csv"));
+    return;
+  }
+  const TextTable t = results.Table(
+      "timing_vs_ipopt", {"method", "tasks", "converged", "median_ms", "p95_ms",
+                          "speed_up_vs_ipopt", "speed_up_vs_oracle", "max_dE/E_vs_oracle"});
+  ASSERT_EQ(t.num_rows(), 6u);
+  const std::vector<std::string> methods = {"IPOPT, cold",
+                                            "IPOPT, warm from the NN plan",
+                                            "oracle (Ceres), cold",
+                                            "oracle, warm from the NN plan (refine)",
+                                            "NN ensemble, " + std::to_string(kMembers) + " members",
+                                            "GP, 5 samples"};
+  const double tasks =
+      std::min<std::size_t>(inside.tf.size(), 2) + std::min<std::size_t>(outside.tf.size(), 2);
+  const double ipopt_ms = t.Number(0, "median_ms"), oracle_ms = t.Number(2, "median_ms");
+  for (std::size_t r = 0; r < t.num_rows(); ++r) {
+    const std::string& method = methods[r];
+    EXPECT_EQ(t.Cell(r, "method"), method);
+    EXPECT_EQ(t.Number(r, "tasks"), tasks) << method;  // every tiny task plans
+    const double median = t.Number(r, "median_ms"), p95 = t.Number(r, "p95_ms");
+    EXPECT_GT(median, 0.0) << method;
+    EXPECT_LE(median, p95) << method;
+    ExpectClose(t.Number(r, "speed_up_vs_ipopt"), ipopt_ms / median, 1e-12, method);
+    ExpectClose(t.Number(r, "speed_up_vs_oracle"), oracle_ms / median, 1e-12, method);
+    const bool solver = r < 4;
+    if (solver) {
+      EXPECT_EQ(t.Number(r, "converged"), tasks) << method;
+    } else {
+      EXPECT_EQ(t.Cell(r, "converged"), "") << method;
+    }
+    if (solver && r != 2) {  // the pendulum's optima agree to about 1e-5
+      const double e = t.Number(r, "max_dE/E_vs_oracle");
+      EXPECT_TRUE(e >= 0 && e < 1e-3) << method << ": " << e;
+    } else {
+      EXPECT_EQ(t.Cell(r, "max_dE/E_vs_oracle"), "") << method;
+    }
+  }
+  EXPECT_NE(test::ParseMarkdownTable(test::ReadBytes(results.dir() / "timing_vs_ipopt.md"))
+                .title.find("2-3 orders of magnitude"),
+            std::string::npos);
+}
+
 void CheckRefine(const Results& results, const TaskSet& inside) {
   SCOPED_TRACE("refine");
   const TextTable t = results.Table(
@@ -510,14 +560,23 @@ TEST(Reproduce, TinyPendulumChainWritesTablesThatMeanWhatTheySay) {
   CheckAblation(results, grid, inside, outside);
   CheckBoundary(results, kBcTasks);
   CheckTiming(results, inside, outside);
+  CheckTimingVsIpopt(results, inside, outside);
   CheckRefine(results, inside);
   CheckActiveLearning(results, outside);
   CheckPlots(results, r.err);
   // Every phase that can take long reports its progress, ending at its total.
-  for (const std::string phase :
-       {"pendulum dataset grid", "pendulum training nn", "pendulum training gp", "pendulum savings",
-        "pendulum ablation", "pendulum boundary check", "pendulum timing", "pendulum refine",
-        "pendulum active learning GP: pool", "pendulum active learning NN: pool"}) {
+  std::vector<std::string> phases = {"pendulum dataset grid",
+                                     "pendulum training nn",
+                                     "pendulum training gp",
+                                     "pendulum savings",
+                                     "pendulum ablation",
+                                     "pendulum boundary check",
+                                     "pendulum timing",
+                                     "pendulum refine",
+                                     "pendulum active learning GP: pool",
+                                     "pendulum active learning NN: pool"};
+  if (ecotraj::ocp::IpoptAvailable()) phases.push_back("pendulum IPOPT comparison");
+  for (const std::string& phase : phases) {
     const size_t last = r.err.rfind(phase);
     ASSERT_NE(last, std::string::npos) << phase << " in\n" << r.err;
     std::smatch count;
