@@ -50,5 +50,6 @@ target_link_libraries(limits_sweep PRIVATE ecotraj::ocp ecotraj::warnings)
 target_include_directories(limits_sweep PRIVATE ${PROJECT_BINARY_DIR}/include)
 
 add_executable(ipopt_crosscheck ipopt_crosscheck.cc)
-target_link_libraries(ipopt_crosscheck PRIVATE ecotraj::ocp_ipopt ecotraj::ocp ecotraj::warnings)
+target_link_libraries(ipopt_crosscheck PRIVATE ecotraj::ocp_ipopt ecotraj::ocp ecotraj::planner
+                      ecotraj::warnings)
 target_include_directories(ipopt_crosscheck PRIVATE ${PROJECT_BINARY_DIR}/include)

@@ -2,7 +2,8 @@
 // consistent, the work-energy balance of the mechanical part, the verification by simulation
 // close), the trajectory CSV (its contract, and its power integrating to the energy), exit
 // status 3 when the solve stops early, a warning for a goal the long way round, and refusal of
-// bad input with exit status 1.
+// bad input with exit status 1; the same for `--solver ipopt` (the IPOPT peer, skipped in a build
+// without IPOPT, where it must be refused).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/ocp/ipopt/ipopt_oracle.h"
 #include "ecotraj/ocp/min_energy_problem.h"
 #include "tests/common/files.h"
 #include "tests/common/json.h"
@@ -253,6 +255,129 @@ TEST(SolveCommand, RefusesBadInput) {
   EXPECT_FALSE(std::filesystem::exists(dir / "no.csv"));
   EXPECT_TRUE(testing::Refused(RunCli({"solve", "--robot", "scara", "--q0", "0,0", "--tf", "1"}), 2,
                                "--qf is required"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// --solver ipopt: the IPOPT peer of the oracle (ocp/ipopt/ipopt_oracle.h).
+
+#define SKIP_WITHOUT_IPOPT() \
+  if (!ocp::IpoptAvailable()) GTEST_SKIP() << "built without IPOPT (ECOTRAJ_IPOPT off)"
+
+std::vector<std::string> Ipopt(std::vector<std::string> extra = {}) {
+  std::vector<std::string> args = {"--solver", "ipopt"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return args;
+}
+
+TEST(SolveCommand, IpoptOptimumIsVerifiedAndNamesItsSolverAndResolution) {
+  SKIP_WITHOUT_IPOPT();
+  const ocp::Task task = MakeTask({0.0, 0.3}, {1.0, -0.5}, 1.5);
+  const nlohmann::json j = SolveJson("scara", task, Ipopt({"--ipopt-intervals", "60"}));
+  ExpectOptimumVerified(j);
+  EXPECT_EQ(j["solver"], "ipopt");
+  ASSERT_TRUE(test::HasKeys(j["resolution"], {"intervals", "hessian", "ipopt"}));
+  EXPECT_EQ(j["resolution"]["intervals"], 60);
+  EXPECT_EQ(j["resolution"]["hessian"], "exact");
+  EXPECT_EQ(j["resolution"]["ipopt"], ocp::IpoptVersion());
+  EXPECT_FALSE(j["resolution"].contains("segments"));
+  // Horizontal arm at rest at both ends: all the mechanical work goes into friction.
+  const nlohmann::json& parts = j["energy_parts_j"];
+  EXPECT_NEAR(parts["mechanical"].get<double>(), parts["friction"].get<double>(),
+              1e-8 * std::abs(parts["friction"].get<double>()));
+  // The defaults are echoed; the limited-memory Hessian is named.
+  const nlohmann::json d = SolveJson("pendulum", MakeTask({-0.5}, {0.6}, 1.2), Ipopt());
+  EXPECT_EQ(d["solver"], "ipopt");
+  EXPECT_EQ(d["resolution"]["intervals"], ocp::IpoptOptions{}.intervals);
+  const nlohmann::json l = SolveJson("pendulum", MakeTask({-0.5}, {0.6}, 1.2),
+                                     Ipopt({"--ipopt-hessian", "limited-memory"}));
+  EXPECT_EQ(l["resolution"]["hessian"], "limited-memory");
+  EXPECT_EQ(l["status"], "converged");
+  // The oracle says which solver it is too.
+  EXPECT_EQ(SolveJson("pendulum", MakeTask({-0.5}, {0.6}, 1.2))["solver"], "ceres");
+}
+
+// The two solvers agree on a small SCARA task within the 0.1 % the cross-check holds them to
+// (ocp/README.md), with their default settings.
+TEST(SolveCommand, IpoptAgreesWithCeres) {
+  SKIP_WITHOUT_IPOPT();
+  const ocp::Task task = MakeTask({0.2, -0.4}, {1.1, 0.5}, 1.2);
+  const nlohmann::json ceres = SolveJson("scara", task, {"--solver", "ceres"});
+  const nlohmann::json ipopt = SolveJson("scara", task, Ipopt());
+  ASSERT_EQ(ceres["status"], "converged");
+  ASSERT_EQ(ipopt["status"], "converged");
+  const double e_ceres = ceres["energy_j"], e_ipopt = ipopt["energy_j"];
+  EXPECT_NEAR(e_ipopt, e_ceres, 1e-3 * std::abs(e_ceres));
+  EXPECT_GT(ipopt["prior_energy_j"].get<double>(), e_ipopt);
+}
+
+TEST(SolveCommand, IpoptCsvFollowsItsContract) {
+  SKIP_WITHOUT_IPOPT();
+  const test::TempDir dir("cli_solve_ipopt");
+  const dynamics::Robot scara = dynamics::LoadRobot("scara");
+  const ocp::Task task = MakeTask({0.0, 0.3}, {1.0, -0.5}, 1.5375);
+  SolveJson("scara", task, Ipopt({"--out", dir / "traj.csv", "--rate", "200"}));
+  testing::ExpectTrajectoryCsv(dir / "traj.csv", scara, task, 200.0);
+  // Text output names the solver and the file.
+  const Result text = RunCli({"solve", "--robot", "scara", "--q0", "0,0.3", "--qf", "1,-0.5",
+                              "--tf", "1.5", "--solver", "ipopt", "--out", dir / "text.csv"});
+  EXPECT_EQ(text.code, 0) << text.err;
+  EXPECT_NE(text.out.find("scara (IPOPT): converged"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("trajectory written to"), std::string::npos) << text.out;
+  testing::ExpectTrajectoryCsv(dir / "text.csv", scara, MakeTask({0.0, 0.3}, {1.0, -0.5}, 1.5),
+                               100.0);
+}
+
+TEST(SolveCommand, IpoptStoppingEarlyIsExitStatus3WithTheResult) {
+  SKIP_WITHOUT_IPOPT();
+  const Result r = RunCli({"solve", "--robot", "scara", "--q0", "0,0.3", "--qf", "1,-0.5", "--tf",
+                           "1.5", "--solver", "ipopt", "--max-iterations", "1", "--json"});
+  EXPECT_EQ(r.code, 3);
+  EXPECT_NE(r.err.find("not an optimum (no_convergence)"), std::string::npos) << r.err;
+  const nlohmann::json j = test::ParseJson(r.out);
+  EXPECT_FALSE(j["converged"].get<bool>());
+  EXPECT_EQ(j["status"], "no_convergence");
+  EXPECT_EQ(j["iterations"], 1);
+  EXPECT_NE(j["message"].get<std::string>().find("Maximum_Iterations_Exceeded"), std::string::npos);
+  // Infeasible (the UR5e's base 2 rad in 0.5 s, above its pi rad/s) is exit status 3 as well.
+  const Result inf = RunCli({"solve", "--robot", "ur5e", "--q0", "0,-1.57,1.57,-1.57,-1.57,0",
+                             "--qf", "2,-1.57,1.57,-1.57,-1.57,0", "--tf", "0.5", "--solver",
+                             "ipopt", "--ipopt-intervals", "20", "--json"});
+  EXPECT_EQ(inf.code, 3);
+  const nlohmann::json ji = test::ParseJson(inf.out);
+  EXPECT_FALSE(ji["converged"].get<bool>());
+  EXPECT_NE(ji["status"], "converged");
+}
+
+TEST(SolveCommand, IpoptRefusesBadInput) {
+  SKIP_WITHOUT_IPOPT();
+  const test::TempDir dir("cli_solve_ipopt");
+  testing::ExpectEachRefused(
+      {"solve", "--robot", "scara", "--q0", "0,0", "--qf", "1,2", "--tf", "1", "--solver", "ipopt",
+       "--out", dir / "no.csv"},
+      {
+          {{"--ipopt-intervals", "0"}, "intervals = 0 must be in [2, 1000]"},
+          {{"--ipopt-intervals", "1001"}, "intervals = 1001 must be in [2, 1000]"},
+          {{"--ipopt-intervals", "1"}, "intervals = 1 must be in [2, 1000]"},
+          {{"--rate", "0"}, "--rate must be a finite rate > 0"},
+      });
+  EXPECT_FALSE(std::filesystem::exists(dir / "no.csv"));
+  for (const std::vector<std::string>& bad :
+       {std::vector<std::string>{"--solver", "nope"},
+        std::vector<std::string>{"--solver", "ipopt", "--ipopt-hessian", "bfgs"},
+        std::vector<std::string>{"--solver", "ipopt", "--ipopt-intervals", "many"}}) {
+    std::vector<std::string> args = {"solve", "--robot", "scara", "--q0", "0,0",
+                                     "--qf",  "1,2",     "--tf",  "1"};
+    args.insert(args.end(), bad.begin(), bad.end());
+    EXPECT_TRUE(testing::Refused(RunCli(args), 2, bad[bad.size() - 2])) << bad.back();
+  }
+}
+
+// A build without IPOPT refuses --solver ipopt, saying why.
+TEST(SolveCommand, IpoptIsRefusedWithoutIpopt) {
+  if (ocp::IpoptAvailable()) GTEST_SKIP() << "built with IPOPT " << ocp::IpoptVersion();
+  EXPECT_TRUE(testing::Refused(RunCli({"solve", "--robot", "scara", "--q0", "0,0", "--qf", "1,2",
+                                       "--tf", "1", "--solver", "ipopt"}),
+                               1, "built without IPOPT"));
 }
 
 }  // namespace
