@@ -114,6 +114,7 @@ int main(int argc, char** argv) {
   std::string hessians = "both";
   std::string robots = "pendulum,scara,ur5e";
   std::string out_dir, models_dir;
+  double warm_mu = ocp::IpoptOptions{}.warm_start_mu_init;
   for (int a = 1; a < argc; ++a) {
     const bool has_value = a + 1 < argc;
     if (std::strcmp(argv[a], "--tasks") == 0 && has_value) {
@@ -128,6 +129,8 @@ int main(int argc, char** argv) {
       robots = argv[++a];
     } else if (std::strcmp(argv[a], "--out-dir") == 0 && has_value) {
       out_dir = argv[++a];
+    } else if (std::strcmp(argv[a], "--warm-mu") == 0 && has_value) {
+      warm_mu = std::atof(argv[++a]);
     } else if (std::strcmp(argv[a], "--models") == 0 && has_value) {
       models_dir = argv[++a];
     } else {
@@ -215,6 +218,7 @@ int main(int argc, char** argv) {
       options.intervals = intervals;
       options.grading = grading;
       options.hessian = mode;
+      options.warm_start_mu_init = warm_mu;
       const ocp::IpoptOracle peer(robot, options);
       for (const bool warm : {false, true}) {
         Times t;
@@ -303,6 +307,7 @@ int main(int argc, char** argv) {
     options.intervals = intervals;
     options.grading = grading;
     options.hessian = modes.front();
+    options.warm_start_mu_init = warm_mu;
     const ocp::IpoptOracle peer(robot, options);
     learning::RefineOptions refine;  // the oracle's options, full iteration budget
     refine.oracle = ocp::OracleOptions{};

@@ -23,7 +23,8 @@ bool BackendAvailable();
 std::string BackendVersion();
 
 /// Solves `nlp` from x0 with IPOPT. Throws ecotraj::Error without IPOPT.
+/// warm: x0 is a warm start (IpoptOptions::warm_start_mu_init).
 BackendResult RunIpopt(Transcription& nlp, const std::vector<double>& x0,
-                       const IpoptOptions& options);
+                       const IpoptOptions& options, bool warm);
 
 }  // namespace ecotraj::ocp::ipopt_detail

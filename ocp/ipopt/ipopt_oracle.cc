@@ -37,6 +37,9 @@ bool IpoptOptions::IsValid(std::string* error) const {
     return fail("hessian_step must be in (0, 0.1)");
   }
   if (print_level < 0 || print_level > 12) return fail("print_level must be in [0, 12]");
+  if (!(std::isfinite(warm_start_mu_init) && warm_start_mu_init > 0.0)) {
+    return fail("warm_start_mu_init must be > 0");
+  }
   std::string why;
   if (!energy.IsValid(&why)) return fail("energy: " + why);
   if (!verification.IsValid(&why)) return fail(why);
@@ -82,7 +85,7 @@ OracleSolution SolveFrom(const dynamics::Robot& robot, const IpoptOptions& optio
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
   const std::vector<double> x0 = nlp.Sample(warm_start ? *warm_start : prior);
-  ipopt_detail::BackendResult r = ipopt_detail::RunIpopt(nlp, x0, options);
+  ipopt_detail::BackendResult r = ipopt_detail::RunIpopt(nlp, x0, options, warm_start != nullptr);
   solution.status = r.status;
   solution.message = r.message;
   solution.iterations = r.iterations;

@@ -105,6 +105,12 @@ struct IpoptOptions {
   /// Relative step of the exact Hessian's central differences: delta = step * max(1, |x|).
   double hessian_step = 1e-5;
   int print_level = 0;  ///< IPOPT's print_level (0 = silent, 5 = IPOPT's default)
+  /// IPOPT's mu_init for a solve from a warm start (a cold one keeps IPOPT's 0.1). A primal
+  /// warm start near the optimum is pushed away from it by the default barrier: on the 16 UR5e
+  /// tasks of the cross-check, 1e-4 takes the warm start from the oracle's optimum in 6
+  /// iterations (8 with 0.1) and the one from the NN plan in a median 225 ms CPU (289; p95 0.89 s
+  /// against 1.6 s).
+  double warm_start_mu_init = 1e-4;
   EnergyOptions energy;
   bool verify = true;  ///< re-simulate every solution with CVODES (verifier.h)
   VerificationOptions verification;

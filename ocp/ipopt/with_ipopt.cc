@@ -179,7 +179,7 @@ bool BackendAvailable() { return true; }
 std::string BackendVersion() { return IPOPT_VERSION; }
 
 BackendResult RunIpopt(Transcription& nlp, const std::vector<double>& x0,
-                       const IpoptOptions& options) {
+                       const IpoptOptions& options, bool warm) {
   BackendResult result;
   const bool exact = options.hessian == IpoptOptions::Hessian::kExact;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
@@ -192,6 +192,7 @@ BackendResult RunIpopt(Transcription& nlp, const std::vector<double>& x0,
   o->SetNumericValue("tol", options.tolerance);
   o->SetNumericValue("constr_viol_tol", options.constraint_tolerance);
   o->SetIntegerValue("max_iter", options.max_iterations);
+  if (warm) o->SetNumericValue("mu_init", options.warm_start_mu_init);
   // No options file: the solve is defined by IpoptOptions alone.
   std::istringstream no_file;
   Ipopt::ApplicationReturnStatus status = app->Initialize(no_file);

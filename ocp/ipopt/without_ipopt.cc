@@ -8,7 +8,7 @@ bool BackendAvailable() { return false; }
 
 std::string BackendVersion() { return ""; }
 
-BackendResult RunIpopt(Transcription&, const std::vector<double>&, const IpoptOptions&) {
+BackendResult RunIpopt(Transcription&, const std::vector<double>&, const IpoptOptions&, bool) {
   throw Error("this ecotraj was built without IPOPT");
 }
 
