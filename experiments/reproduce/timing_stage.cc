@@ -57,9 +57,11 @@ OutputError MeasureOutputError(const learning::Planner& planner, learning::Plann
 // include the plan), on the first kVsIpoptTasksPerSet tasks of each set (IPOPT costs about
 // 0.3-0.5 s per UR5e solve). No verification in the timed calls; the solvers are run to
 // convergence (the oracle's warm start is learning::Refine with the oracle's full iteration
-// budget). max_dE/E: the largest |E - E_oracle,cold| / |E_oracle,cold| over the tasks where both
-// solves converged (untimed dense energy evaluation).
+// budget; IPOPT within kIpoptBudgetS a solve, so one hard task cannot stall the chain: a solve
+// stopped there counts as not converged). max_dE/E: the largest |E - E_oracle,cold| /
+// |E_oracle,cold| over the tasks where both solves converged (untimed dense energy evaluation).
 constexpr size_t kVsIpoptTasksPerSet = 8;
+constexpr double kIpoptBudgetS = 30.0;
 
 void TimingVsIpopt(const Context& context) {
   const std::string& system = context.system;
@@ -74,6 +76,7 @@ void TimingVsIpopt(const Context& context) {
   ocp::IpoptOptions ipopt_options;
   ipopt_options.verify = false;
   ipopt_options.limits = oracle_options.limits;
+  ipopt_options.max_solver_time_s = kIpoptBudgetS;
   const ocp::IpoptOracle ipopt(context.robot, ipopt_options);
   const learning::Planner nn = PlannerOn(context, kResidualNn);
   const learning::Planner gp = PlannerOn(context, kResidualGp);
@@ -104,7 +107,8 @@ void TimingVsIpopt(const Context& context) {
     };
     if (oracle_cold.converged()) ++c[kOracleCold].converged;
     start = Clock::now();
-    record(kIpoptCold, ipopt.Solve(task), SecondsSince(start));
+    const ocp::OracleSolution ipopt_cold = ipopt.Solve(task);
+    record(kIpoptCold, ipopt_cold, SecondsSince(start));
     if (gp.Plan(task, &gp_ws) == learning::PlanStatus::kOk) {
       c[kGp].t.push_back(gp_ws.result.plan_time_s);
     }
