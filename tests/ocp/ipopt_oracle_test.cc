@@ -425,6 +425,10 @@ TEST(IpoptOracle, RefusesBadTasksAndOptions) {
   bad_options([](IpoptOptions& o) { o.max_iterations = -1; }, "max_iterations");
   bad_options([](IpoptOptions& o) { o.max_solver_time_s = 0.0; }, "max_solver_time_s");
   bad_options([](IpoptOptions& o) { o.hessian_step = 0.0; }, "hessian_step");
+  bad_options([](IpoptOptions& o) { o.grading = 1.0; }, "grading must be in [0, 1)");
+  bad_options([](IpoptOptions& o) { o.grading = -0.1; }, "grading must be in [0, 1)");
+  bad_options([&](IpoptOptions& o) { o.grading = nan; }, "grading must be in [0, 1)");
+  bad_options([](IpoptOptions& o) { o.warm_start_mu_init = 0.0; }, "warm_start_mu_init");
 }
 
 TEST(IpoptOracle, IterationBudgetIsNoConvergence) {
