@@ -360,6 +360,37 @@ TEST(IpoptOracle, AgreesWithTheCeresOracle) {
 // ---------------------------------------------------------------------------------------------
 // d) Statuses tell the truth: effort limits below the pendulum's gravity torque cannot be held.
 
+// The two UR5e tasks of the cross-check (experiments/ipopt_crosscheck.cc, seed 42: tasks 2 and
+// 11) whose boundary layers a uniform N = 100 grid misses (1.9e-3 and 2.8e-3 above the oracle):
+// on the default graded nodes they agree within 0.1 %.
+TEST(IpoptOracle, GradedNodesResolveTheUr5eBoundaryLayers) {
+  SKIP_WITHOUT_IPOPT();
+  const dynamics::Robot robot = dynamics::LoadRobot("ur5e");
+  experiments::TaskSampler sampler(robot, 42);
+  std::vector<Task> tasks;
+  for (int k = 0; k < 12; ++k) tasks.push_back(sampler.Next());
+  IpoptOptions uniform;
+  uniform.grading = 0.0;
+  uniform.verify = false;
+  IpoptOptions graded;
+  graded.verify = false;
+  const MinEnergyOracle oracle(robot);
+  for (const int k : {2, 11}) {
+    SCOPED_TRACE(testing::Message() << "task " << k);
+    const OracleSolution o = oracle.Solve(tasks[k]);
+    ASSERT_TRUE(o.converged()) << o.message;
+    const double e = o.energy.energy_j;
+    const OracleSolution u = IpoptOracle(robot, uniform).Solve(tasks[k]);
+    const OracleSolution g = IpoptOracle(robot, graded).Solve(tasks[k]);
+    ASSERT_TRUE(u.converged()) << u.message;
+    ASSERT_TRUE(g.converged()) << g.message;
+    std::printf("[ ipopt ] UR5e task %d: oracle %.9g J, uniform %.9g J, graded %.9g J\n", k, e,
+                u.energy.energy_j, g.energy.energy_j);
+    EXPECT_GT(std::abs(u.energy.energy_j - e), 1e-3 * std::abs(e));
+    EXPECT_LT(std::abs(g.energy.energy_j - e), 1e-3 * std::abs(e));
+  }
+}
+
 TEST(IpoptOracle, ImpossibleLimitsAreReportedInfeasible) {
   SKIP_WITHOUT_IPOPT();
   dynamics::Robot robot = dynamics::LoadRobot("pendulum");
