@@ -327,7 +327,7 @@ TEST(IpoptOracle, ViscousFrictionOptimumMatchesEulerLagrange) {
 
 // ---------------------------------------------------------------------------------------------
 // c) The Ceres oracle and IPOPT agree on seeded pendulum and SCARA tasks; a warm start from the
-// oracle's optimum gives the same answer.
+// oracle's optimum gives the same answer; the UR5e's hardest tasks agree on the graded nodes.
 
 TEST(IpoptOracle, AgreesWithTheCeresOracle) {
   SKIP_WITHOUT_IPOPT();
@@ -356,9 +356,6 @@ TEST(IpoptOracle, AgreesWithTheCeresOracle) {
     }
   }
 }
-
-// ---------------------------------------------------------------------------------------------
-// d) Statuses tell the truth: effort limits below the pendulum's gravity torque cannot be held.
 
 // The two UR5e tasks of the cross-check (experiments/ipopt_crosscheck.cc, seed 42: tasks 2 and
 // 11) whose boundary layers a uniform N = 100 grid misses (1.9e-3 and 2.8e-3 above the oracle):
@@ -390,6 +387,9 @@ TEST(IpoptOracle, GradedNodesResolveTheUr5eBoundaryLayers) {
     EXPECT_LT(std::abs(g.energy.energy_j - e), 1e-3 * std::abs(e));
   }
 }
+
+// ---------------------------------------------------------------------------------------------
+// d) Statuses tell the truth: effort limits below the pendulum's gravity torque cannot be held.
 
 TEST(IpoptOracle, ImpossibleLimitsAreReportedInfeasible) {
   SKIP_WITHOUT_IPOPT();
