@@ -29,7 +29,7 @@ add_library(ecotraj::reproduce ALIAS ecotraj_reproduce)
 target_include_directories(ecotraj_reproduce PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
 target_link_libraries(ecotraj_reproduce
   PUBLIC ecotraj::active_learning ecotraj::planner ecotraj::learning
-  PRIVATE ecotraj::report ecotraj::dataset ecotraj::ocp ecotraj::dynamics
+  PRIVATE ecotraj::report ecotraj::dataset ecotraj::ocp ecotraj::ocp_ipopt ecotraj::dynamics
           nlohmann_json::nlohmann_json ecotraj::warnings)
 
 add_subdirectory(cli)
@@ -50,5 +50,6 @@ target_link_libraries(limits_sweep PRIVATE ecotraj::ocp ecotraj::warnings)
 target_include_directories(limits_sweep PRIVATE ${PROJECT_BINARY_DIR}/include)
 
 add_executable(ipopt_crosscheck ipopt_crosscheck.cc)
-target_link_libraries(ipopt_crosscheck PRIVATE ecotraj::ocp_ipopt ecotraj::ocp ecotraj::warnings)
+target_link_libraries(ipopt_crosscheck PRIVATE ecotraj::ocp_ipopt ecotraj::ocp ecotraj::planner
+                      ecotraj::warnings)
 target_include_directories(ipopt_crosscheck PRIVATE ${PROJECT_BINARY_DIR}/include)

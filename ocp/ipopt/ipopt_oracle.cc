@@ -20,6 +20,7 @@ bool IpoptOptions::IsValid(std::string* error) const {
     return fail("intervals = " + std::to_string(intervals) + " must be in [2, " +
                 std::to_string(kMaxIntervals) + "]");
   }
+  if (!(grading >= 0.0 && grading < 1.0)) return fail("grading must be in [0, 1)");
   if (hessian != Hessian::kExact && hessian != Hessian::kLimitedMemory) {
     return fail("unknown hessian");
   }
@@ -36,6 +37,9 @@ bool IpoptOptions::IsValid(std::string* error) const {
     return fail("hessian_step must be in (0, 0.1)");
   }
   if (print_level < 0 || print_level > 12) return fail("print_level must be in [0, 12]");
+  if (!(std::isfinite(warm_start_mu_init) && warm_start_mu_init > 0.0)) {
+    return fail("warm_start_mu_init must be > 0");
+  }
   std::string why;
   if (!energy.IsValid(&why)) return fail("energy: " + why);
   if (!verification.IsValid(&why)) return fail(why);
@@ -69,10 +73,11 @@ OracleSolution SolveFrom(const dynamics::Robot& robot, const IpoptOptions& optio
   const dynamics::Model& model = robot.model;
   const bool limits = options.limits && HasLimits(model);
   ipopt_detail::Transcription nlp(model, task, options.intervals, limits, options.hessian_step,
-                                  options.objective == IpoptOptions::Objective::kWorkIdentity);
+                                  options.objective == IpoptOptions::Objective::kWorkIdentity,
+                                  options.grading);
   OracleSolution solution;
   // The prior: zero residual on the same spline family.
-  const ResidualSplineTrajectory prior(task, 3, options.intervals, 0.0);
+  const ResidualSplineTrajectory prior(task, 3, options.intervals, options.grading);
   solution.prior_energy = EvaluateEnergy(model, prior, options.energy);
 
   const auto start = std::chrono::steady_clock::now();
@@ -80,7 +85,7 @@ OracleSolution SolveFrom(const dynamics::Robot& robot, const IpoptOptions& optio
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
   const std::vector<double> x0 = nlp.Sample(warm_start ? *warm_start : prior);
-  ipopt_detail::BackendResult r = ipopt_detail::RunIpopt(nlp, x0, options);
+  ipopt_detail::BackendResult r = ipopt_detail::RunIpopt(nlp, x0, options, warm_start != nullptr);
   solution.status = r.status;
   solution.message = r.message;
   solution.iterations = r.iterations;
