@@ -110,6 +110,7 @@ class SolveCommand : public Command {
                              {"friction", s.energy.friction_j}};
       if (ipopt) {
         j["resolution"] = {{"intervals", ipopt_options.intervals},
+                           {"grading", ipopt_options.grading},
                            {"hessian", ocp::ToString(ipopt_options.hessian)},
                            {"ipopt", ocp::IpoptVersion()}};
       } else {

@@ -275,7 +275,7 @@ TEST(SolveCommand, IpoptOptimumIsVerifiedAndNamesItsSolverAndResolution) {
   const nlohmann::json j = SolveJson("scara", task, Ipopt({"--ipopt-intervals", "60"}));
   ExpectOptimumVerified(j);
   EXPECT_EQ(j["solver"], "ipopt");
-  ASSERT_TRUE(test::HasKeys(j["resolution"], {"intervals", "hessian", "ipopt"}));
+  ASSERT_TRUE(test::HasKeys(j["resolution"], {"intervals", "grading", "hessian", "ipopt"}));
   EXPECT_EQ(j["resolution"]["intervals"], 60);
   EXPECT_EQ(j["resolution"]["hessian"], "exact");
   EXPECT_EQ(j["resolution"]["ipopt"], ocp::IpoptVersion());
@@ -288,6 +288,7 @@ TEST(SolveCommand, IpoptOptimumIsVerifiedAndNamesItsSolverAndResolution) {
   const nlohmann::json d = SolveJson("pendulum", MakeTask({-0.5}, {0.6}, 1.2), Ipopt());
   EXPECT_EQ(d["solver"], "ipopt");
   EXPECT_EQ(d["resolution"]["intervals"], ocp::IpoptOptions{}.intervals);
+  EXPECT_EQ(d["resolution"]["grading"], ocp::IpoptOptions{}.grading);
   const nlohmann::json l = SolveJson("pendulum", MakeTask({-0.5}, {0.6}, 1.2),
                                      Ipopt({"--ipopt-hessian", "limited-memory"}));
   EXPECT_EQ(l["resolution"]["hessian"], "limited-memory");
