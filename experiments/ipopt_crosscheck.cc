@@ -22,9 +22,13 @@
 // times including the plan; a second table gives every method's median and p95 and the ratios of
 // the medians to IPOPT (cold) and to the oracle (cold).
 //
+// --set active-limits takes instead the UR5e tasks whose unconstrained optimum breaks a limit
+// (experiments/common/active_limit_tasks.h, as the oracle benchmark's BM_OracleLimits): both
+// solvers then hold the limits actively.
+//
 //   ./build/experiments/ipopt_crosscheck [--tasks 16] [--intervals 100] [--grading 0.5]
 //       [--hessian exact|limited-memory|both] [--robots pendulum,scara,ur5e] [--out-dir DIR]
-//       [--models DIR]
+//       [--models DIR] [--set benchmark|active-limits]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -42,6 +46,7 @@
 
 #include "ecotraj/dynamics/rnea.h"
 #include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/experiments/common/active_limit_tasks.h"
 #include "ecotraj/experiments/common/task_sampler.h"
 #include "ecotraj/learning/planner/candidate_trajectory.h"
 #include "ecotraj/learning/planner/model_loading.h"
@@ -115,6 +120,7 @@ int main(int argc, char** argv) {
   std::string robots = "pendulum,scara,ur5e";
   std::string out_dir, models_dir;
   double warm_mu = ocp::IpoptOptions{}.warm_start_mu_init;
+  std::string task_set = "benchmark";
   for (int a = 1; a < argc; ++a) {
     const bool has_value = a + 1 < argc;
     if (std::strcmp(argv[a], "--tasks") == 0 && has_value) {
@@ -133,19 +139,24 @@ int main(int argc, char** argv) {
       warm_mu = std::atof(argv[++a]);
     } else if (std::strcmp(argv[a], "--models") == 0 && has_value) {
       models_dir = argv[++a];
+    } else if (std::strcmp(argv[a], "--set") == 0 && has_value) {
+      task_set = argv[++a];
     } else {
       std::fprintf(stderr,
                    "usage: ipopt_crosscheck [--tasks N] [--intervals N] [--grading A] "
                    "[--hessian exact|limited-memory|both] [--robots a,b] [--out-dir DIR] "
-                   "[--models DIR]\n");
+                   "[--models DIR] [--set benchmark|active-limits]\n");
       return 2;
     }
   }
+  if (task_set == "active-limits" && robots == "pendulum,scara,ur5e") robots = "ur5e";
   if (tasks < 1 || intervals < 2 || !(grading >= 0.0 && grading < 1.0) ||
-      (hessians != "exact" && hessians != "limited-memory" && hessians != "both")) {
+      (hessians != "exact" && hessians != "limited-memory" && hessians != "both") ||
+      (task_set != "benchmark" && task_set != "active-limits") ||
+      (task_set == "active-limits" && robots != "ur5e")) {
     std::fprintf(stderr,
                  "error: --tasks >= 1, --intervals >= 2, --grading in [0, 1), --hessian exact|"
-                 "limited-memory|both\n");
+                 "limited-memory|both, --set benchmark|active-limits (the latter: UR5e only)\n");
     return 2;
   }
   if (!ocp::IpoptAvailable()) {
@@ -176,16 +187,20 @@ int main(int argc, char** argv) {
   if (hessians != "limited-memory") modes.push_back(ocp::IpoptOptions::Hessian::kExact);
   if (hessians != "exact") modes.push_back(ocp::IpoptOptions::Hessian::kLimitedMemory);
 
-  std::printf(
-      "IPOPT %s (MUMPS), N = %d intervals, grading %.2f, %d seeded tasks per robot (seed 42)\n",
-      ocp::IpoptVersion().c_str(), intervals, grading, tasks);
+  std::printf("IPOPT %s (MUMPS), N = %d intervals, grading %.2f, %d seeded tasks per robot (%s)\n",
+              ocp::IpoptVersion().c_str(), intervals, grading, tasks,
+              task_set == "active-limits" ? "UR5e tasks with active limits, seed 7" : "seed 42");
   int written = 0;
   std::stringstream names(robots);
   for (std::string name; std::getline(names, name, ',');) {
     const dynamics::Robot robot = dynamics::LoadRobot(name);
-    experiments::TaskSampler sampler(robot, 42);
     std::vector<ocp::Task> set;
-    for (int k = 0; k < tasks; ++k) set.push_back(sampler.Next());
+    if (task_set == "active-limits") {
+      set = experiments::DrawActiveLimitTasks(robot, tasks);
+    } else {
+      experiments::TaskSampler sampler(robot, 42);
+      for (int k = 0; k < tasks; ++k) set.push_back(sampler.Next());
+    }
 
     const ocp::MinEnergyOracle oracle(robot);
     Times oracle_times;

@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "ecotraj/experiments/common/active_limit_tasks.h"
 #include "ecotraj/experiments/common/task_sampler.h"
 #include "ecotraj/ocp/min_energy_problem.h"
 
@@ -83,29 +84,7 @@ void BM_OracleEnergies(benchmark::State& state, const char* name) {
 
 // The UR5e tasks with active limits (see the file comment), chosen once per process.
 const std::vector<ocp::Task>& ActiveLimitTasks(const dynamics::Robot& robot) {
-  static const std::vector<ocp::Task> tasks = [&] {
-    std::mt19937 rng(7);
-    auto uniform = [&](double lo, double hi) {
-      return std::uniform_real_distribution<double>(lo, hi)(rng);
-    };
-    static const double home[6] = {0.0, -1.57, 1.57, -1.57, -1.57, 0.0};
-    ocp::OracleOptions off, on;
-    off.verify = on.verify = false;
-    off.limits = false;
-    const ocp::MinEnergyOracle free(robot, off), limited(robot, on);
-    std::vector<ocp::Task> kept;
-    while (kept.size() < 16) {
-      ocp::Task task{Eigen::VectorXd(6), Eigen::VectorXd(6), uniform(0.5, 0.9)};
-      for (int i = 0; i < 6; ++i) {
-        task.q0(i) = home[i] + uniform(-0.6, 0.6);
-        task.qf(i) = home[i] + uniform(-0.6, 0.6);
-      }
-      const ocp::OracleSolution u = free.Solve(task);
-      if (!u.converged() || ocp::CheckLimits(robot.model, *u.trajectory).feasible) continue;
-      if (limited.Solve(task).converged()) kept.push_back(task);
-    }
-    return kept;
-  }();
+  static const std::vector<ocp::Task> tasks = experiments::DrawActiveLimitTasks(robot, 16);
   return tasks;
 }
 

@@ -84,32 +84,48 @@ OracleSolution SolveFrom(const dynamics::Robot& robot, const IpoptOptions& optio
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
-  const std::vector<double> x0 = nlp.Sample(warm_start ? *warm_start : prior);
-  ipopt_detail::BackendResult r = ipopt_detail::RunIpopt(nlp, x0, options, warm_start != nullptr);
-  solution.status = r.status;
-  solution.message = r.message;
-  solution.iterations = r.iterations;
-  solution.initial_cost = r.initial_objective;
-  solution.final_cost = r.final_objective;
-  bool finite = static_cast<int>(r.x.size()) == nlp.num_variables();
-  for (double x : r.x) finite = finite && std::isfinite(x);
-  if (!finite) {
-    solution.status = SolveStatus::kFailed;
-    solution.message = "no finite iterate: " + r.message;
-    solution.trajectory = std::make_shared<ResidualSplineTrajectory>(prior);
-    solution.solve_time_s = elapsed();
-    return solution;
-  }
-  solution.trajectory = nlp.ToTrajectory(r.x.data());
-  if (limits) {
+  std::vector<double> x0 = nlp.Sample(warm_start ? *warm_start : prior);
+  // A limit held at the nodes may be exceeded between them (the dense check): its bound at the
+  // nodes is then tightened by twice the excess and the problem solved again from the last
+  // solution, at most kMaxTightenings times (as the oracle does, min_energy_problem.h).
+  constexpr int kMaxTightenings = 3;
+  bool warm = warm_start != nullptr;
+  for (int round = 0;; ++round) {
+    ipopt_detail::BackendResult r = ipopt_detail::RunIpopt(nlp, x0, options, warm);
+    solution.status = r.status;
+    solution.message = r.message;
+    solution.iterations += r.iterations;
+    if (round == 0) solution.initial_cost = r.initial_objective;
+    solution.final_cost = r.final_objective;
+    bool finite = static_cast<int>(r.x.size()) == nlp.num_variables();
+    for (double x : r.x) finite = finite && std::isfinite(x);
+    if (!finite) {
+      solution.status = SolveStatus::kFailed;
+      solution.message = "no finite iterate: " + r.message;
+      solution.trajectory = std::make_shared<ResidualSplineTrajectory>(prior);
+      solution.solve_time_s = elapsed();
+      return solution;
+    }
+    solution.trajectory = nlp.ToTrajectory(r.x.data());
+    if (!limits) break;
     solution.limits = CheckLimits(model, *solution.trajectory, options.limit_check);
-    if (solution.status == SolveStatus::kConverged && !solution.limits.feasible) {
+    if (solution.status != SolveStatus::kConverged || solution.limits.feasible) break;
+    if (round == kMaxTightenings) {
       solution.status = SolveStatus::kInfeasible;
       std::ostringstream os;
       os << r.message << ", but limits exceeded between the nodes on the dense check by "
-         << solution.limits.max_violation();
+         << solution.limits.max_violation() << " after " << kMaxTightenings
+         << " tightenings of their bounds at the nodes";
       solution.message = os.str();
+      break;
     }
+    for (const ActiveLimit& a : solution.limits.active) {
+      if (!a.violated) continue;
+      nlp.TightenLimit(a.joint, a.kind,
+                       2.0 * (a.kind == LimitKind::kPosition ? a.peak : a.peak - 1.0));
+    }
+    x0 = std::move(r.x);
+    warm = true;
   }
   solution.energy = EvaluateEnergy(model, *solution.trajectory, options.energy);
   solution.solve_time_s = elapsed();

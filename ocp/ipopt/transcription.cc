@@ -42,6 +42,9 @@ Transcription::Transcription(const dynamics::Model& model, const Task& task, int
       t_(intervals + 1),
       h_(intervals),
       limits_(limits),
+      effort_scale_(model.nv(), 1.0),
+      velocity_scale_(model.nv(), 1.0),
+      position_margin_(model.nv(), 0.0),
       hessian_step_(hessian_step),
       work_identity_(work_identity),
       data_(model),
@@ -121,14 +124,15 @@ void Transcription::Bounds(double* xl, double* xu, double* gl, double* gu) const
   for (int k = 0; k <= intervals_; ++k) {
     for (int i = 0; i < n_; ++i) {
       const dynamics::JointLimits& l = model_.limits[i];
-      xl[Q(k, i)] = limits_ && l.has_lower() ? l.lower : -kInfiniteBound;
-      xu[Q(k, i)] = limits_ && l.has_upper() ? l.upper : kInfiniteBound;
-      const double vmax = limits_ && l.has_velocity() ? l.velocity : kInfiniteBound;
+      xl[Q(k, i)] = limits_ && l.has_lower() ? l.lower + position_margin_[i] : -kInfiniteBound;
+      xu[Q(k, i)] = limits_ && l.has_upper() ? l.upper - position_margin_[i] : kInfiniteBound;
+      const double vmax =
+          limits_ && l.has_velocity() ? velocity_scale_[i] * l.velocity : kInfiniteBound;
       xl[V(k, i)] = -vmax;
       xu[V(k, i)] = vmax;
       xl[A(k, i)] = -kInfiniteBound;
       xu[A(k, i)] = kInfiniteBound;
-      const double umax = limits_ && l.has_effort() ? l.effort : kInfiniteBound;
+      const double umax = limits_ && l.has_effort() ? effort_scale_[i] * l.effort : kInfiniteBound;
       xl[U(k, i)] = -umax;
       xu[U(k, i)] = umax;
     }
@@ -141,6 +145,20 @@ void Transcription::Bounds(double* xl, double* xu, double* gl, double* gu) const
   }
   std::fill(gl, gl + num_constraints(), 0.0);
   std::fill(gu, gu + num_constraints(), 0.0);
+}
+
+void Transcription::TightenLimit(int joint, LimitKind kind, double margin) {
+  switch (kind) {
+    case LimitKind::kTorque:
+      effort_scale_[joint] *= 1.0 - margin;
+      break;
+    case LimitKind::kVelocity:
+      velocity_scale_[joint] *= 1.0 - margin;
+      break;
+    case LimitKind::kPosition:
+      position_margin_[joint] += margin;
+      break;
+  }
 }
 
 bool Transcription::Objective(const double* x, double* f) const {

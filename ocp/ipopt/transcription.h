@@ -15,6 +15,7 @@
 
 #include "ecotraj/dynamics/data.h"
 #include "ecotraj/dynamics/model.h"
+#include "ecotraj/ocp/limits.h"
 #include "ecotraj/ocp/residual_spline.h"
 #include "ecotraj/ocp/task.h"
 #include "ecotraj/ocp/trajectory.h"
@@ -61,6 +62,12 @@ class Transcription {
 
   void Bounds(double* x_lower, double* x_upper, double* g_lower, double* g_upper) const;
 
+  /// Tightens joint `joint`'s bound of `kind` at the nodes by `margin`: a torque or velocity
+  /// bound becomes (1 - margin) times the limit (margin relative, accumulated multiplicatively),
+  /// a position bound moves inwards by `margin` rad (accumulated). For limits exceeded between
+  /// the nodes (the dense check); the dense check itself always uses the true limits.
+  void TightenLimit(int joint, LimitKind kind, double margin);
+
   /// f(x) (J); false when it is not finite.
   bool Objective(const double* x, double* f) const;
   void Gradient(const double* x, double* grad) const;
@@ -96,6 +103,7 @@ class Transcription {
   double grading_;
   std::vector<double> t_, h_;
   bool limits_;
+  std::vector<double> effort_scale_, velocity_scale_, position_margin_;  ///< TightenLimit
   double hessian_step_;
   bool work_identity_;
   dynamics::Data data_;
