@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "ecotraj/learning/planner/refine.h"
 #include "ecotraj/ocp/limits.h"
@@ -87,6 +89,114 @@ TEST_F(PlanLimitsTest, RefineRepairsAViolatingPlan) {
   EXPECT_FALSE(free.limits.checked);
   EXPECT_FALSE(ocp::CheckLimits(robot.model, *free.trajectory).feasible);
   EXPECT_LE(free.energy.energy_j, s.energy.energy_j);
+}
+
+// CheckPlanLimits evaluates the regressor once per batch of check times; the report must be
+// that of the oracle's check on the trajectory evaluated one time at a time, field by field,
+// for every kind of returned trajectory (polished, a candidate, the GP's) and for check options
+// whose times are not a multiple of the planner's batch.
+void ExpectSameReport(const ocp::LimitsReport& a, const ocp::LimitsReport& b) {
+  EXPECT_EQ(a.feasible, b.feasible);
+  EXPECT_EQ(a.samples, b.samples);
+  EXPECT_EQ(a.max_torque_ratio, b.max_torque_ratio);
+  EXPECT_EQ(a.max_velocity_ratio, b.max_velocity_ratio);
+  EXPECT_EQ(a.max_position_violation_rad, b.max_position_violation_rad);
+  ASSERT_EQ(a.active.size(), b.active.size());
+  for (size_t k = 0; k < a.active.size(); ++k) {
+    EXPECT_EQ(a.active[k].joint, b.active[k].joint);
+    EXPECT_EQ(a.active[k].kind, b.active[k].kind);
+    EXPECT_EQ(a.active[k].peak, b.active[k].peak);
+    EXPECT_EQ(a.active[k].violated, b.active[k].violated);
+  }
+}
+
+TEST_F(PlanLimitsTest, TheBatchedCheckIsTheOneTimeAtATimeCheck) {
+  ocp::LimitCheckOptions odd;
+  odd.min_samples = 1237;
+  ocp::LimitCheckOptions coarse;
+  coarse.min_samples = 2;  // 64 samples: the per-piece count
+  for (const bool gp : {false, true}) {
+    for (const int polish : {1, 0}) {
+      PlannerOptions o;
+      o.polish_iterations = polish;
+      o.samples = 4;
+      TestPlanner p(gp ? Planner(robot_->model, *gp_, o) : Planner(robot_->model, *ensemble_, o));
+      for (const double tf : {1.2, 0.3}) {
+        ocp::Task task = kTask;
+        task.tf = tf;
+        for (const ocp::LimitCheckOptions& options : {ocp::LimitCheckOptions{}, odd, coarse}) {
+          ASSERT_EQ(p.Plan(task), PlanStatus::kOk);
+          const ocp::LimitsReport direct =
+              ocp::CheckLimits(robot_->model, *p.Candidate(p.result().returned), options);
+          const PlanStatus status = CheckPlanLimits(p.planner, &p.ws, options);
+          EXPECT_EQ(status, direct.feasible ? PlanStatus::kOk : PlanStatus::kLimitsViolated);
+          EXPECT_EQ(p.result().limits.samples, std::max(options.min_samples, 64));
+          ExpectSameReport(p.result().limits, direct);
+        }
+      }
+    }
+  }
+}
+
+// Each kind of limit is caught by the batched check: a velocity limit and a position bound
+// just inside the plan's peak (beyond the 0.1 % tolerance) make it kLimitsViolated and name
+// the joint; at the peak plus the tolerance it passes.
+TEST_F(PlanLimitsTest, AVelocityOrPositionExcessIsCaught) {
+  TestPlanner probe(Planner(robot_->model, *ensemble_));
+  ASSERT_EQ(probe.Plan(kTask), PlanStatus::kOk);
+  ASSERT_EQ(CheckPlanLimits(probe.planner, &probe.ws), PlanStatus::kOk);
+  const ocp::LimitsReport base = probe.result().limits;
+  ASSERT_GT(base.max_velocity_ratio, 0.0);
+  for (const double factor : {0.99, 1.0}) {
+    dynamics::Model model = robot_->model;
+    for (auto& l : model.limits) l.velocity *= factor * base.max_velocity_ratio;
+    TestPlanner nn(Planner(model, *ensemble_));
+    ASSERT_EQ(nn.Plan(kTask), PlanStatus::kOk);
+    const PlanStatus status = CheckPlanLimits(nn.planner, &nn.ws);
+    EXPECT_EQ(status, factor < 1.0 ? PlanStatus::kLimitsViolated : PlanStatus::kOk) << factor;
+    EXPECT_NEAR(nn.result().limits.max_velocity_ratio, 1.0 / factor, 1e-9);
+    if (factor < 1.0) {
+      bool named = false;
+      for (const ocp::ActiveLimit& l : nn.result().limits.active) {
+        named = named || (l.kind == ocp::LimitKind::kVelocity && l.violated);
+      }
+      EXPECT_TRUE(named);
+    }
+  }
+  // A position bound halfway into the largest overshoot of the returned trajectory past its
+  // ends (the task itself stays inside the bounds): joint 1 starts and ends at 0.2, so the
+  // learned residual moves it away and back.
+  const ocp::Task still{(Eigen::VectorXd(2) << -0.5, 0.2).finished(),
+                        (Eigen::VectorXd(2) << 0.8, 0.2).finished(), 1.2};
+  ASSERT_EQ(probe.Plan(still), PlanStatus::kOk);
+  const std::unique_ptr<ocp::Trajectory> returned = probe.Candidate(probe.result().returned);
+  Eigen::VectorXd q(2), v(2), a(2), hi = Eigen::VectorXd::Constant(2, -1e300),
+                                    lo = Eigen::VectorXd::Constant(2, 1e300);
+  for (int k = 0; k <= 2000; ++k) {
+    returned->Evaluate(still.tf * k / 2000.0, q, v, a);
+    hi = hi.cwiseMax(q);
+    lo = lo.cwiseMin(q);
+  }
+  int joint = 0;
+  bool upper = true;
+  double overshoot = 0.0;
+  for (int i = 0; i < 2; ++i) {
+    const double up = hi(i) - std::max(still.q0(i), still.qf(i));
+    const double down = std::min(still.q0(i), still.qf(i)) - lo(i);
+    if (up > overshoot) joint = i, upper = true, overshoot = up;
+    if (down > overshoot) joint = i, upper = false, overshoot = down;
+  }
+  ASSERT_GT(overshoot, 0.004) << "the plan does not overshoot its ends";
+  dynamics::Model model = robot_->model;
+  if (upper) {
+    model.limits[joint].upper = hi(joint) - 0.5 * overshoot;
+  } else {
+    model.limits[joint].lower = lo(joint) + 0.5 * overshoot;
+  }
+  TestPlanner nn(Planner(model, *ensemble_));
+  ASSERT_EQ(nn.Plan(still), PlanStatus::kOk);
+  EXPECT_EQ(CheckPlanLimits(nn.planner, &nn.ws), PlanStatus::kLimitsViolated);
+  EXPECT_NEAR(nn.result().limits.max_position_violation_rad, 0.5 * overshoot, 1e-4);
 }
 
 TEST_F(PlanLimitsTest, LeavesAFailedPlanAlone) {
