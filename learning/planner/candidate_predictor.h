@@ -61,17 +61,20 @@ class CandidatePredictor {
   virtual std::unique_ptr<PredictorWorkspace> MakeWorkspace(int capacity) const = 0;
   /// The per-task constants (the task part of the inputs); q0, qf have nv() entries.
   virtual void SetTask(const ocp::Task& task, PredictorWorkspace* ws) const noexcept = 0;
-  /// Every candidate at xi[0..count) (count <= capacity), after SetTask.
-  void EvaluateAll(const double* xi, int count, PredictorWorkspace* ws) const noexcept {
-    Evaluate(kEveryCandidate, xi, count, ws);
+  /// Every candidate at xi[0..count) into the prediction columns [first, first + count)
+  /// (first + count <= capacity), after SetTask; the other columns are left as they are.
+  void EvaluateAll(const double* xi, int count, PredictorWorkspace* ws,
+                   int first = 0) const noexcept {
+    Evaluate(kEveryCandidate, xi, count, ws, first);
   }
-  /// Candidate c at xi[0..count) into ws->candidates[c]; other candidates' predictions may be
-  /// overwritten too.
-  void EvaluateOne(int c, const double* xi, int count, PredictorWorkspace* ws) const noexcept {
-    Evaluate(c, xi, count, ws);
+  /// Candidate c at xi[0..count) into columns [first, first + count) of ws->candidates[c];
+  /// other candidates' predictions may be overwritten there too.
+  void EvaluateOne(int c, const double* xi, int count, PredictorWorkspace* ws,
+                   int first = 0) const noexcept {
+    Evaluate(c, xi, count, ws, first);
   }
   /// The regressor's standard deviation (n x count, rad) at the points xi[0..count) of the last
-  /// EvaluateAll (same xi and count): across members, or the exact GP posterior one.
+  /// EvaluateAll (same xi and count, first = 0): across members, or the exact GP posterior one.
   virtual void StdDev(const double* xi, int count, PredictorWorkspace* ws,
                       Eigen::Ref<Eigen::MatrixXd> std_dev) const noexcept = 0;
 
@@ -81,9 +84,10 @@ class CandidatePredictor {
       : nv_(nv), target_(target), num_candidates_(num_candidates), others_(std::move(others)) {}
 
   static constexpr int kEveryCandidate = -1;
-  /// Candidate `only` (every candidate for kEveryCandidate) at xi[0..count), after SetTask.
-  virtual void Evaluate(int only, const double* xi, int count,
-                        PredictorWorkspace* ws) const noexcept = 0;
+  /// Candidate `only` (every candidate for kEveryCandidate) at xi[0..count) into the
+  /// prediction columns [first, first + count), after SetTask.
+  virtual void Evaluate(int only, const double* xi, int count, PredictorWorkspace* ws,
+                        int first) const noexcept = 0;
 
  private:
   int nv_;

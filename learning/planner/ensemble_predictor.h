@@ -24,9 +24,10 @@ class EnsemblePredictor final : public CandidatePredictor {
               Eigen::Ref<Eigen::MatrixXd> std_dev) const noexcept override;
 
  private:
-  void Evaluate(int only, const double* xi, int count,
-                PredictorWorkspace* ws) const noexcept override;
-  void EvaluateMember(int k, const double* xi, int count, PredictorWorkspace* ws) const noexcept;
+  void Evaluate(int only, const double* xi, int count, PredictorWorkspace* ws,
+                int first) const noexcept override;
+  void EvaluateMember(int k, const double* xi, int count, PredictorWorkspace* ws,
+                      int first) const noexcept;
 
   std::vector<ResidualNetwork> members_;
 };

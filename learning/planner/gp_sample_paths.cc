@@ -138,8 +138,8 @@ void GpSamplePaths::SetTask(const ocp::Task& task, PredictorWorkspace* ws) const
   }
 }
 
-void GpSamplePaths::Evaluate(int only, const double* xi, int count,
-                             PredictorWorkspace* ws) const noexcept {
+void GpSamplePaths::Evaluate(int only, const double* xi, int count, PredictorWorkspace* ws,
+                             int first_col) const noexcept {
   GpWorkspace& gw = ws->As<GpWorkspace>();
   for (int i = 0; i < nv(); ++i) {
     const Joint& j = joints_[i];
@@ -199,9 +199,9 @@ void GpSamplePaths::Evaluate(int only, const double* xi, int count,
     for (int c = 0; c < cols; ++c) {
       Prediction& p = gw.candidates[first + c];
       for (int g = 0; g < count; ++g) {
-        p.y(i, g) = sh + sc * gw.out(g, c);
-        p.dy(i, g) = sc * gw.dout(g, c);
-        p.ddy(i, g) = sc * gw.ddout(g, c);
+        p.y(i, first_col + g) = sh + sc * gw.out(g, c);
+        p.dy(i, first_col + g) = sc * gw.dout(g, c);
+        p.ddy(i, first_col + g) = sc * gw.ddout(g, c);
       }
     }
   }

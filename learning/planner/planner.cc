@@ -176,10 +176,11 @@ PlanStatus Planner::Plan(const ocp::Task& task, PlannerWorkspace* ws) const noex
   PredictorWorkspace& pw = *ws->prediction;
 
   predictor_->SetTask(ws->task, &pw);
-  // Every candidate at the evaluation points: the score nodes, both ends (columns nodes,
-  // nodes + 1), then the output midpoints.
+  // Every candidate at the score nodes and both ends (columns nodes, nodes + 1); the output
+  // midpoints only serve the returned trajectory, evaluated when it is known.
+  const int scored = nodes + 2;
   ws->xi.head(evaluated) = eval_xi_;
-  predictor_->EvaluateAll(ws->xi.data(), evaluated, &pw);
+  predictor_->EvaluateAll(ws->xi.data(), scored, &pw);
   res.node_t = score_.nodes() * tf;
 
   // Scores: the prior and every candidate.
@@ -207,6 +208,17 @@ PlanStatus Planner::Plan(const ocp::Task& task, PlannerWorkspace* ws) const noex
   res.status = PlanStatus::kOk;  // the polish's functions read it
   if (options_.polish_iterations > 0 && residual_) PolishBest(*this, ws);
   res.saving = (res.prior_energy_j - res.energy_j) / std::abs(res.prior_energy_j);
+  if (evaluated > scored) {
+    // The midpoints: the returned candidate, or what the polished combination is made of (the
+    // best candidate, and the others when they are polish directions).
+    const int one = res.returned == kPolished ? res.best : res.returned;
+    if (res.returned == kPolished && polish_.span()) {
+      predictor_->EvaluateAll(ws->xi.data() + scored, evaluated - scored, &pw, scored);
+    } else {
+      predictor_->EvaluateOne(one, ws->xi.data() + scored, evaluated - scored, &pw, scored);
+    }
+    if (res.returned == kPolished) CombinePolished(*this, ws, ws->xi.data(), evaluated);
+  }
 
   // Boundary conditions of the returned trajectory, from its evaluation at xi = 0 and 1.
   const Prediction& returned =

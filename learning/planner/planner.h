@@ -6,10 +6,11 @@
 //   trajectory   residual models: q(t) = p(t) + r(t / tf), p the cubic prior (ocp/prior.h), so
 //                q(0) = q0, q(tf) = qf, v(0) = v(tf) = 0 for every candidate by construction.
 //                Naive models (the ablation) predict q itself and carry no such guarantee.
-//   evaluation   every candidate at the evaluation points: the score nodes, xi = 0 and 1, and
-//                (interpolated output only) the midpoints between consecutive ones in the first
-//                and last score interval, where the residual, growing from s(0) = s'(0) = 0,
-//                bends most. The output (PlanResult::q, v, a) interpolates these.
+//   evaluation   every candidate at the score nodes and xi = 0 and 1; then (interpolated output
+//                only) the returned trajectory alone (its candidate, or what its polish combines)
+//                at the midpoints between consecutive ones in the first and last score interval,
+//                where the residual, growing from s(0) = s'(0) = 0, bends most. The output
+//                (PlanResult::q, v, a) interpolates these evaluation points.
 //   uncertainty  the regressor's standard deviation at the score nodes (per joint, rad); the
 //                scalar summary is its root mean square over nodes and joints.
 //
@@ -111,7 +112,8 @@ struct PlannerWorkspace {
   PlanResult result;            ///< of the last Plan
   ocp::Task task;               ///< the last valid task planned (the predictions' task)
   double task_potential = 0.0;  ///< V(qf) - V(q0) of `task`, J
-  /// Every candidate's prediction at the points of the last evaluation.
+  /// Every candidate's prediction at the points of the last evaluation (after Plan: every
+  /// candidate at the score nodes and ends, the returned one's parts at the midpoints too).
   std::unique_ptr<PredictorWorkspace> prediction;
   EnergyScoreWorkspace score;
   PolishWorkspace polish;
