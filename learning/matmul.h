@@ -20,6 +20,12 @@ void MatMul(const double* a, int lda, const double* b, int ldb, double* c, int l
 /// ddh = (1 - h^2) ddz - 2 h (1 - h^2) dz^2 (the arrays must not overlap).
 void TanhLayer(double* z, double* dz, double* ddz, long size);
 
+/// The same in single precision (the planner's float32 inference, PlannerOptions::float32):
+/// MatMul up to the order of summation; TanhLayer's tanh within 2e-7 absolute of the exact one.
+void MatMul(const float* a, int lda, const float* b, int ldb, float* c, int ldc, int m, int k,
+            int n);
+void TanhLayer(float* z, float* dz, float* ddz, long size);
+
 /// Whether MatMul and TanhLayer use the AVX2/FMA kernels on this CPU.
 bool MatMulUsesAvx2();
 

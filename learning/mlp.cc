@@ -105,11 +105,12 @@ void Mlp::ForwardWithInputDerivatives(const Eigen::Ref<const Eigen::VectorXd>& p
   ddy = out.col(2);
 }
 
-Mlp::ForwardModeWorkspace Mlp::MakeForwardModeWorkspace(int capacity) const {
+Mlp::ForwardModeWorkspace Mlp::MakeForwardModeWorkspace(int capacity, bool float32) const {
   ForwardModeWorkspace ws;
   ws.capacity = capacity;
   for (size_t l = 1; l < sizes_.size(); ++l) {
     ws.layers.push_back(Eigen::MatrixXd::Zero(sizes_[l], 3 * capacity));
+    if (float32) ws.layers_f.push_back(Eigen::MatrixXf::Zero(sizes_[l], 3 * capacity));
   }
   return ws;
 }
@@ -127,12 +128,25 @@ void Mlp::FirstLayerBase(const Eigen::Ref<const Eigen::VectorXd>& params,
 
 void Mlp::ForwardAlongInput(const Eigen::Ref<const Eigen::VectorXd>& params,
                             const Eigen::Ref<const Eigen::VectorXd>& base, int input, double shift,
-                            double gain, const double* t, int count,
-                            ForwardModeWorkspace* ws) const {
+                            double gain, const double* t, int count, ForwardModeWorkspace* ws,
+                            const float* params_f) const {
   assert(count <= ws->capacity);
   // First layer: z = base + w_in x(t), dz/dt = w_in gain (constant), d2z/dt2 = 0.
   const Eigen::Map<const Eigen::MatrixXd> w1(params.data() + weight_offset_[0], sizes_[1],
                                              sizes_[0]);
+  if (params_f != nullptr) {
+    assert(ws->layers_f.size() == ws->layers.size());
+    Eigen::MatrixXf& a = ws->layers_f[0];
+    for (int g = 0; g < count; ++g) {
+      a.col(g) = (base + w1.col(input) * ((t[g] - shift) * gain)).cast<float>();
+    }
+    for (int g = 0; g < count; ++g) {
+      a.col(count + g) = (w1.col(input) * gain).cast<float>();
+      a.col(2 * count + g).setZero();
+    }
+    ForwardModeLayersFloat(params, params_f, count, ws);
+    return;
+  }
   Eigen::MatrixXd& a = ws->layers[0];
   for (int g = 0; g < count; ++g) a.col(g) = base + w1.col(input) * ((t[g] - shift) * gain);
   for (int g = 0; g < count; ++g) {
@@ -140,6 +154,35 @@ void Mlp::ForwardAlongInput(const Eigen::Ref<const Eigen::VectorXd>& params,
     a.col(2 * count + g).setZero();
   }
   ForwardModeLayers(params, count, ws);
+}
+
+void Mlp::ForwardModeLayersFloat(const Eigen::Ref<const Eigen::VectorXd>& params,
+                                 const float* params_f, int count, ForwardModeWorkspace* ws) const {
+  const int layers = static_cast<int>(sizes_.size()) - 1;
+  std::vector<Eigen::MatrixXf>& act = ws->layers_f;
+  for (int l = 1; l <= layers; ++l) {
+    const int rows = sizes_[l], cols = sizes_[l - 1];
+    Eigen::MatrixXf& out = act[l - 1];
+    if (l >= 2) {
+      MatMul(params_f + weight_offset_[l - 1], rows, act[l - 2].data(), cols, out.data(), rows,
+             rows, cols, 3 * count);
+    }
+    if (l == layers) break;
+    if (l >= 2) {
+      const Eigen::Map<const Eigen::VectorXf> b(params_f + bias_offset_[l - 1], rows);
+      out.leftCols(count).colwise() += b;
+    }
+    const long size = static_cast<long>(rows) * count;
+    TanhLayer(out.data(), out.data() + size, out.data() + 2 * size, size);
+  }
+  // The output layer in double, its bias added in double (the first layer's is in `base`).
+  Eigen::MatrixXd& y = ws->layers.back();
+  y.leftCols(3 * count) = act.back().leftCols(3 * count).cast<double>();
+  if (layers >= 2) {
+    const Eigen::Map<const Eigen::VectorXd> b(params.data() + bias_offset_[layers - 1],
+                                              sizes_[layers]);
+    y.leftCols(count).colwise() += b;
+  }
 }
 
 void Mlp::ForwardModeLayers(const Eigen::Ref<const Eigen::VectorXd>& params, int count,

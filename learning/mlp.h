@@ -60,11 +60,14 @@ class Mlp {
   /// Buffers of the batched forward mode: per layer l = 1..L a sizes[l] x 3 capacity matrix
   /// [z | dz | ddz] (count columns each), for hidden layers overwritten in place by
   /// [h | dh | ddh], h = tanh z.
+  /// With single precision (float32), layers_f holds the same in float for every layer and
+  /// only the output layer's result is in double (layers.back()).
   struct ForwardModeWorkspace {
     std::vector<Eigen::MatrixXd> layers;
+    std::vector<Eigen::MatrixXf> layers_f;
     int capacity = 0;
   };
-  ForwardModeWorkspace MakeForwardModeWorkspace(int capacity) const;
+  ForwardModeWorkspace MakeForwardModeWorkspace(int capacity, bool float32 = false) const;
 
   /// The first layer's part from every input but `input`: base = b_1 + sum_{j != input}
   /// W_1[:, j] x_j (sizes[1] entries, summed in increasing j); x(input) is not read.
@@ -79,14 +82,23 @@ class Mlp {
   /// (matmul.h's kernels). Result in ws->layers.back() (outputs x 3 capacity): columns
   /// [0, count) the outputs, [count, 2 count) d/dt, [2 count, 3 count) d2/dt2. count <=
   /// ws->capacity; allocates nothing.
+  ///
+  /// params_f (optional): the parameters rounded to float (num_parameters() entries); then the
+  /// layers run in single precision (matmul.h's float kernels) from the first layer's
+  /// pre-activations, computed in double and rounded, and the output layer's bias is added in
+  /// double. Needs a workspace made with float32.
   void ForwardAlongInput(const Eigen::Ref<const Eigen::VectorXd>& params,
                          const Eigen::Ref<const Eigen::VectorXd>& base, int input, double shift,
-                         double gain, const double* t, int count, ForwardModeWorkspace* ws) const;
+                         double gain, const double* t, int count, ForwardModeWorkspace* ws,
+                         const float* params_f = nullptr) const;
 
  private:
   // Layers 1..L of the forward mode from the first layer's [z | dz | ddz] in ws->layers[0].
   void ForwardModeLayers(const Eigen::Ref<const Eigen::VectorXd>& params, int count,
                          ForwardModeWorkspace* ws) const;
+  // The same in float from ws->layers_f[0]; the output into ws->layers.back() in double.
+  void ForwardModeLayersFloat(const Eigen::Ref<const Eigen::VectorXd>& params,
+                              const float* params_f, int count, ForwardModeWorkspace* ws) const;
 
   std::vector<int> sizes_;
   std::vector<int> weight_offset_, bias_offset_;

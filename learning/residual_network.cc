@@ -71,8 +71,10 @@ void ResidualNetwork::PredictAlongXi(const Eigen::Ref<const Eigen::VectorXd>& ba
                                      const double* xi, int count, Mlp::ForwardModeWorkspace* ws,
                                      Eigen::Ref<Eigen::MatrixXd> y,
                                      Eigen::Ref<Eigen::MatrixXd> dy_dxi,
-                                     Eigen::Ref<Eigen::MatrixXd> ddy_dxi) const {
-  mlp_.ForwardAlongInput(parameters, base, 0, input.shift(0), 1.0 / input.scale(0), xi, count, ws);
+                                     Eigen::Ref<Eigen::MatrixXd> ddy_dxi,
+                                     const float* params_f) const {
+  mlp_.ForwardAlongInput(parameters, base, 0, input.shift(0), 1.0 / input.scale(0), xi, count, ws,
+                         params_f);
   const Eigen::MatrixXd& o = ws->layers.back();
   const auto sigma = output.scale.array();
   for (int g = 0; g < count; ++g) {

@@ -59,11 +59,13 @@ class ResidualNetwork {
   ///   residual: y = s sigma o,  y' = s' sigma o + s sigma o',
   ///             y'' = s'' sigma o + 2 s' sigma o' + s sigma o'';
   ///   naive:    y = mu + sigma o,  y' = sigma o',  y'' = sigma o''.
-  /// count <= ws->capacity (mlp().MakeForwardModeWorkspace); allocates nothing.
+  /// count <= ws->capacity (mlp().MakeForwardModeWorkspace); allocates nothing. params_f: the
+  /// parameters rounded to float for single-precision layers (Mlp::ForwardAlongInput); the
+  /// chain rule above stays in double.
   void PredictAlongXi(const Eigen::Ref<const Eigen::VectorXd>& base, const double* xi, int count,
                       Mlp::ForwardModeWorkspace* ws, Eigen::Ref<Eigen::MatrixXd> y,
-                      Eigen::Ref<Eigen::MatrixXd> dy_dxi,
-                      Eigen::Ref<Eigen::MatrixXd> ddy_dxi) const;
+                      Eigen::Ref<Eigen::MatrixXd> dy_dxi, Eigen::Ref<Eigen::MatrixXd> ddy_dxi,
+                      const float* params_f = nullptr) const;
 
   /// Batched prediction for dataset inputs (N x (2n + 2)); N x n.
   Eigen::MatrixXd PredictBatch(const Eigen::MatrixXd& inputs) const;

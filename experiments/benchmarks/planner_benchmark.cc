@@ -29,10 +29,11 @@ const Setup& Get(const char* name) {
   return it->second;
 }
 
-void BM_Plan(benchmark::State& state, const char* name, bool gp) {
+void BM_Plan(benchmark::State& state, const char* name, bool gp, bool float32 = false) {
   const Setup& s = Get(name);
   learning::PlannerOptions o;
   o.samples = 10;
+  o.float32 = float32;
   o.output_rate_hz = s.rate_hz;
   o.max_duration_s = 4.0;
   const learning::Planner planner = gp ? learning::Planner(s.robot.model, s.gp, o)
@@ -45,7 +46,7 @@ void BM_Plan(benchmark::State& state, const char* name, bool gp) {
     if (st != learning::PlanStatus::kOk) state.SkipWithError("plan failed");
   }
   state.counters["candidates"] = planner.num_candidates();
-  state.SetLabel(std::string(name) + (gp ? " GP" : " NN"));
+  state.SetLabel(std::string(name) + (gp ? " GP" : float32 ? " NN float32" : " NN"));
 }
 
 void BM_Oracle(benchmark::State& state, const char* name) {
@@ -70,6 +71,9 @@ BENCHMARK_CAPTURE(BM_Plan, scara_nn, "scara", false)->Unit(benchmark::kMicroseco
 BENCHMARK_CAPTURE(BM_Plan, scara_gp, "scara", true)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Oracle, scara, "scara")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Plan, ur5e_nn, "ur5e", false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Plan, ur5e_nn_float32, "ur5e", false, true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Plan, pendulum_nn_float32, "pendulum", false, true)
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Plan, ur5e_gp, "ur5e", true)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Oracle, ur5e, "ur5e")->Unit(benchmark::kMicrosecond);
 

@@ -12,7 +12,7 @@ struct EnsembleWorkspace final : PredictorWorkspace {
 
 }  // namespace
 
-EnsemblePredictor::EnsemblePredictor(const NnEnsemble& ensemble)
+EnsemblePredictor::EnsemblePredictor(const NnEnsemble& ensemble, bool float32)
     : CandidatePredictor(
           ensemble.nv(),
           ensemble.members.empty() ? TargetKind::kResidual : ensemble.members.front().kind(),
@@ -23,6 +23,7 @@ EnsemblePredictor::EnsemblePredictor(const NnEnsemble& ensemble)
     if (m.mlp().sizes() != members_.front().mlp().sizes() || m.kind() != target()) {
       throw InvalidArgument("the ensemble's members differ in their layer sizes or kind");
     }
+    if (float32) params_f_.push_back(m.parameters.cast<float>());
   }
 }
 
@@ -32,7 +33,7 @@ std::unique_ptr<PredictorWorkspace> EnsemblePredictor::MakeWorkspace(int capacit
   const Mlp& mlp = members_.front().mlp();
   ws->x.assign(members_.size(), Eigen::VectorXd::Zero(mlp.inputs()));
   ws->base.assign(members_.size(), Eigen::VectorXd::Zero(mlp.sizes()[1]));
-  ws->layers = mlp.MakeForwardModeWorkspace(capacity);
+  ws->layers = mlp.MakeForwardModeWorkspace(capacity, float32());
   return ws;
 }
 
@@ -48,7 +49,8 @@ void EnsemblePredictor::EvaluateMember(int k, const double* xi, int count, Predi
   EnsembleWorkspace& w = ws->As<EnsembleWorkspace>();
   Prediction& p = w.candidates[k + 1];
   members_[k].PredictAlongXi(w.base[k], xi, count, &w.layers, p.y.middleCols(first, count),
-                             p.dy.middleCols(first, count), p.ddy.middleCols(first, count));
+                             p.dy.middleCols(first, count), p.ddy.middleCols(first, count),
+                             params_f_.empty() ? nullptr : params_f_[k].data());
 }
 
 void EnsemblePredictor::Evaluate(int only, const double* xi, int count, PredictorWorkspace* ws,

@@ -14,9 +14,12 @@ namespace ecotraj::learning {
 
 class EnsemblePredictor final : public CandidatePredictor {
  public:
-  /// Copies the members. Throws InvalidArgument for an ensemble without members or with members
-  /// of different sizes or kinds.
-  explicit EnsemblePredictor(const NnEnsemble& ensemble);
+  /// Copies the members (and with float32 their parameters rounded to float: the hidden and
+  /// output layers then run in single precision, Mlp::ForwardAlongInput). Throws
+  /// InvalidArgument for an ensemble without members or with members of different sizes or
+  /// kinds.
+  explicit EnsemblePredictor(const NnEnsemble& ensemble, bool float32 = false);
+  bool float32() const { return !params_f_.empty(); }
 
   std::unique_ptr<PredictorWorkspace> MakeWorkspace(int capacity) const override;
   void SetTask(const ocp::Task& task, PredictorWorkspace* ws) const noexcept override;
@@ -30,6 +33,7 @@ class EnsemblePredictor final : public CandidatePredictor {
                       int first) const noexcept;
 
   std::vector<ResidualNetwork> members_;
+  std::vector<Eigen::VectorXf> params_f_;  // per member with float32, else empty
 };
 
 }  // namespace ecotraj::learning

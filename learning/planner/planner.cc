@@ -36,7 +36,7 @@ std::shared_ptr<const CandidatePredictor> EnsembleCandidates(const dynamics::Mod
                                                              const NnEnsemble& ensemble,
                                                              const PlannerOptions& options) {
   CheckInputs(model, ensemble, ensemble.members.empty(), "the ensemble has no members", options);
-  return std::make_shared<EnsemblePredictor>(ensemble);
+  return std::make_shared<EnsemblePredictor>(ensemble, options.float32);
 }
 
 std::shared_ptr<const CandidatePredictor> GpCandidates(const dynamics::Model& model,

@@ -35,6 +35,11 @@ struct PlannerOptions {
   int polish_basis = 2;
   /// Whether the other candidates are polish directions too (r_k - r_best, polish.h).
   bool polish_candidates = false;
+  /// NN ensembles: the hidden and output layers in single precision (matmul.h's float kernels;
+  /// the first layer, the output scaling by s(xi), the scores and the polish stay in double, so
+  /// the boundary conditions still hold exactly). About twice as fast per network layer; the
+  /// networks' outputs differ by float rounding (~1e-6 relative). Ignored for GPs.
+  bool float32 = false;
 
   /// On failure returns false and writes the problem.
   bool IsValid(std::string* error) const;

@@ -58,5 +58,51 @@ TEST(TanhLayer, MatchesStdTanhAndItsDerivatives) {
   }
 }
 
+// The single-precision kernels: MatMul against Eigen's float product (every remainder of the
+// 16 x 4 and 8-row masked blocks, strided sub-blocks, nothing written outside C), and TanhLayer
+// against std::tanh within 2e-7 (the derivatives by their formulas from that h).
+TEST(MatMulFloat, MatchesEigenOnRandomSizesAndStrides) {
+  std::mt19937 rng(6);
+  std::uniform_int_distribution<int> size(1, 41);
+  for (int trial = 0; trial < 300; ++trial) {
+    const int m = size(rng), k = size(rng), n = size(rng);
+    const Eigen::MatrixXf a = Eigen::MatrixXf::Random(m + 3, k);
+    const Eigen::MatrixXf b = Eigen::MatrixXf::Random(k + 2, n);
+    Eigen::MatrixXf c = Eigen::MatrixXf::Constant(m + 5, n, 7.0f);
+    MatMul(a.data(), m + 3, b.data(), k + 2, c.data(), m + 5, m, k, n);
+    const Eigen::MatrixXf want = a.topRows(m) * b.topRows(k);
+    EXPECT_LE((c.topRows(m) - want).cwiseAbs().maxCoeff(), 1e-6f * k) << m << " " << k << " " << n;
+    EXPECT_TRUE((c.bottomRows(5).array() == 7.0f).all()) << "wrote outside C";
+  }
+}
+
+TEST(TanhLayerFloat, MatchesStdTanhAndItsDerivatives) {
+  std::mt19937 rng(10);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> exponent(-8.0, 1.7);
+  for (int trial = 0; trial < 200; ++trial) {
+    const long size = 1 + trial % 67;
+    Eigen::ArrayXf z(size), dz(size), ddz(size);
+    for (long i = 0; i < size; ++i) {
+      z(i) = static_cast<float>((normal(rng) < 0 ? -1.0 : 1.0) * std::pow(10.0, exponent(rng)));
+      dz(i) = static_cast<float>(normal(rng));
+      ddz(i) = static_cast<float>(normal(rng));
+    }
+    if (trial == 0) z(0) = 0.0f;
+    const Eigen::ArrayXf z0 = z, dz0 = dz, ddz0 = ddz;
+    TanhLayer(z.data(), dz.data(), ddz.data(), size);
+    for (long i = 0; i < size; ++i) {
+      const double h = std::tanh(static_cast<double>(z0(i))), g = 1.0 - h * h;
+      EXPECT_NEAR(z(i), h, 2e-7) << z0(i);
+      EXPECT_NEAR(dz(i), g * dz0(i), 1e-6 * (1.0 + std::abs(dz0(i))));
+      EXPECT_NEAR(ddz(i), g * ddz0(i) - 2.0 * h * g * dz0(i) * dz0(i),
+                  1e-6 * (1.0 + std::abs(ddz0(i)) + dz0(i) * dz0(i)));
+    }
+    if (trial == 0) {
+      EXPECT_EQ(z(0), 0.0f);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace ecotraj::learning

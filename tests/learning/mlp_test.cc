@@ -342,5 +342,33 @@ TEST(Mlp, ForwardAlongInputMatchesTheOnePointForwardMode) {
   }
 }
 
+// The single-precision forward mode (params rounded to float) against the double one: the
+// same outputs and t-derivatives up to float rounding through the layers.
+TEST(Mlp, ForwardAlongInputInFloatMatchesTheDoubleOne) {
+  std::mt19937 rng(8);
+  for (const auto& sizes : kArchitectures) {
+    const Mlp mlp(sizes);
+    const Eigen::VectorXd p = RandomVector(mlp.num_parameters(), rng, 0.8);
+    const Eigen::VectorXf pf = p.cast<float>();
+    const Eigen::VectorXd x = RandomVector(mlp.inputs(), rng);
+    Eigen::VectorXd base(sizes[1]);
+    mlp.FirstLayerBase(p, x, 0, base);
+    Mlp::ForwardModeWorkspace wd = mlp.MakeForwardModeWorkspace(13);
+    Mlp::ForwardModeWorkspace wf = mlp.MakeForwardModeWorkspace(13, true);
+    for (int count : {13, 1, 5}) {
+      SCOPED_TRACE(testing::Message() << sizes.size() << " layers, count " << count);
+      std::vector<double> t(count);
+      for (int g = 0; g < count; ++g) t[g] = -1.0 + 0.37 * g;
+      mlp.ForwardAlongInput(p, base, 0, 0.3, 1.7, t.data(), count, &wd);
+      mlp.ForwardAlongInput(p, base, 0, 0.3, 1.7, t.data(), count, &wf, pf.data());
+      const Eigen::MatrixXd d = wd.layers.back().leftCols(3 * count);
+      const Eigen::MatrixXd f = wf.layers.back().leftCols(3 * count);
+      const double scale = 1.0 + d.cwiseAbs().maxCoeff();
+      EXPECT_LE((d - f).cwiseAbs().maxCoeff(), 1e-5 * scale);
+      EXPECT_GT((d - f).cwiseAbs().maxCoeff(), 0.0);  // float really ran
+    }
+  }
+}
+
 }  // namespace
 }  // namespace ecotraj::learning

@@ -29,7 +29,10 @@ TEST(PlannerAllocation, PlanAllocatesNothing) {
   o.output_rate_hz = 100.0;
   o.max_duration_s = 4.0;
   o.samples = 10;
-  const Planner planners[2] = {Planner(robot.model, ensemble, o), Planner(robot.model, gp, o)};
+  PlannerOptions f = o;
+  f.float32 = true;
+  const Planner planners[3] = {Planner(robot.model, ensemble, o), Planner(robot.model, gp, o),
+                               Planner(robot.model, ensemble, f)};
   const ocp::Task tasks[2] = {{(Eigen::VectorXd(2) << 0.1, -0.4).finished(),
                                (Eigen::VectorXd(2) << 0.9, 0.5).finished(), 1.3},
                               {(Eigen::VectorXd(2) << -0.7, 0.2).finished(),

@@ -51,6 +51,33 @@ TEST_F(PlannerTest, BoundaryConditionsHoldForEveryCandidateInsideAndFarOutside) 
   }
 }
 
+// Single-precision network layers (PlannerOptions::float32): the boundary conditions hold as
+// exactly as in double (the residual is scaled by s(xi) in double), and every candidate's
+// energy and the plan's saving are the double path's up to float rounding.
+TEST_F(PlannerTest, Float32KeepsTheBoundaryConditionsAndTheEnergies) {
+  PlannerOptions o;
+  o.float32 = true;
+  o.output_rate_hz = 100.0;
+  o.max_duration_s = 5.0;
+  PlannerOptions d = o;
+  d.float32 = false;
+  TestPlanner f32(Planner(robot_->model, *ensemble_, o));
+  TestPlanner f64(Planner(robot_->model, *ensemble_, d));
+  for (const ocp::Task& task : Tasks(100, 1.0, 12)) {
+    ASSERT_EQ(f32.Plan(task), PlanStatus::kOk);
+    ASSERT_EQ(f64.Plan(task), PlanStatus::kOk);
+    EXPECT_LE(f32.result().boundary_error, 1e-12);
+    EXPECT_LE(WorstCandidateBoundaryError(f32), 1e-12);
+    const double scale = 1.0 + std::abs(f64.result().prior_energy_j);
+    EXPECT_LE((f32.result().energies - f64.result().energies).cwiseAbs().maxCoeff(), 1e-5 * scale);
+    EXPECT_NEAR(f32.result().energy_j, f64.result().energy_j, 1e-5 * scale);
+    EXPECT_NEAR(f32.result().saving, f64.result().saving, 1e-5);
+    const int last = f32.result().points - 1;
+    EXPECT_LE((f32.result().q.col(last) - task.qf).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LE(f32.result().v.col(last).cwiseAbs().maxCoeff(), 1e-12);
+  }
+}
+
 TEST_F(PlannerTest, NaiveModelViolatesTheBoundaryConditions) {
   TestPlanner naive(Planner(robot_->model, *naive_));
   EXPECT_FALSE(naive.planner.residual());
