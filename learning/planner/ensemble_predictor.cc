@@ -12,7 +12,7 @@ struct EnsembleWorkspace final : PredictorWorkspace {
 
 }  // namespace
 
-EnsemblePredictor::EnsemblePredictor(const NnEnsemble& ensemble)
+EnsemblePredictor::EnsemblePredictor(const NnEnsemble& ensemble, bool float32)
     : CandidatePredictor(
           ensemble.nv(),
           ensemble.members.empty() ? TargetKind::kResidual : ensemble.members.front().kind(),
@@ -23,6 +23,7 @@ EnsemblePredictor::EnsemblePredictor(const NnEnsemble& ensemble)
     if (m.mlp().sizes() != members_.front().mlp().sizes() || m.kind() != target()) {
       throw InvalidArgument("the ensemble's members differ in their layer sizes or kind");
     }
+    if (float32) params_f_.push_back(m.parameters.cast<float>());
   }
 }
 
@@ -32,7 +33,7 @@ std::unique_ptr<PredictorWorkspace> EnsemblePredictor::MakeWorkspace(int capacit
   const Mlp& mlp = members_.front().mlp();
   ws->x.assign(members_.size(), Eigen::VectorXd::Zero(mlp.inputs()));
   ws->base.assign(members_.size(), Eigen::VectorXd::Zero(mlp.sizes()[1]));
-  ws->layers = mlp.MakeForwardModeWorkspace(capacity);
+  ws->layers = mlp.MakeForwardModeWorkspace(capacity, float32());
   return ws;
 }
 
@@ -43,31 +44,33 @@ void EnsemblePredictor::SetTask(const ocp::Task& task, PredictorWorkspace* ws) c
   }
 }
 
-void EnsemblePredictor::EvaluateMember(int k, const double* xi, int count,
-                                       PredictorWorkspace* ws) const noexcept {
+void EnsemblePredictor::EvaluateMember(int k, const double* xi, int count, PredictorWorkspace* ws,
+                                       int first) const noexcept {
   EnsembleWorkspace& w = ws->As<EnsembleWorkspace>();
   Prediction& p = w.candidates[k + 1];
-  members_[k].PredictAlongXi(w.base[k], xi, count, &w.layers, p.y, p.dy, p.ddy);
+  members_[k].PredictAlongXi(w.base[k], xi, count, &w.layers, p.y.middleCols(first, count),
+                             p.dy.middleCols(first, count), p.ddy.middleCols(first, count),
+                             params_f_.empty() ? nullptr : params_f_[k].data());
 }
 
-void EnsemblePredictor::Evaluate(int only, const double* xi, int count,
-                                 PredictorWorkspace* ws) const noexcept {
+void EnsemblePredictor::Evaluate(int only, const double* xi, int count, PredictorWorkspace* ws,
+                                 int first) const noexcept {
   if (only > 0) {
-    EvaluateMember(only - 1, xi, count, ws);
+    EvaluateMember(only - 1, xi, count, ws, first);
     return;
   }
   // Every candidate: the members, then their mean.
   const int m = static_cast<int>(members_.size());
-  for (int k = 0; k < m; ++k) EvaluateMember(k, xi, count, ws);
+  for (int k = 0; k < m; ++k) EvaluateMember(k, xi, count, ws, first);
   std::vector<Prediction>& c = ws->candidates;
   const double inv = 1.0 / static_cast<double>(m);
-  c[0].y.leftCols(count).setZero();
-  c[0].dy.leftCols(count).setZero();
-  c[0].ddy.leftCols(count).setZero();
+  c[0].y.middleCols(first, count).setZero();
+  c[0].dy.middleCols(first, count).setZero();
+  c[0].ddy.middleCols(first, count).setZero();
   for (int k = 1; k <= m; ++k) {
-    c[0].y.leftCols(count) += inv * c[k].y.leftCols(count);
-    c[0].dy.leftCols(count) += inv * c[k].dy.leftCols(count);
-    c[0].ddy.leftCols(count) += inv * c[k].ddy.leftCols(count);
+    c[0].y.middleCols(first, count) += inv * c[k].y.middleCols(first, count);
+    c[0].dy.middleCols(first, count) += inv * c[k].dy.middleCols(first, count);
+    c[0].ddy.middleCols(first, count) += inv * c[k].ddy.middleCols(first, count);
   }
 }
 
