@@ -103,17 +103,22 @@ int main(int argc, char** argv) {
   std::printf("%-6s %-6s %7s %9s %15s %13s %9s %10s %7s\n", "model", "limits", "threads", "plans/s",
               "plans/s/thread", "plans/cpu-s", "plan us", "limits us", "load s");
   int code = 0;
-  for (const char* model : {"nn", "gp"}) {
+  // "nn-f32": the NN ensemble with --float32 (single-precision network layers).
+  for (const std::string model : {"nn", "nn-f32", "gp"}) {
+    const bool f32 = model == "nn-f32";
+    const std::string file = f32 ? "nn" : model;
     for (const char* limits : {"on", "off"}) {
       std::string first;
       for (const int threads : {1, 2}) {
         const std::string out =
-            (dir / (std::string(model) + "_" + limits + "_" + std::to_string(threads))).string();
+            (dir / (model + "_" + limits + "_" + std::to_string(threads))).string();
         std::ostringstream so, se;
-        const int rc = cli::Run({"plan", "--model", (dir / (std::string(model) + ".json")).string(),
-                                 "--tasks", tasks_file, "--out-dir", out, "--threads",
-                                 std::to_string(threads), "--limits", limits, "--json"},
-                                so, se);
+        std::vector<std::string> args = {"plan",     "--model",   (dir / (file + ".json")).string(),
+                                         "--tasks",  tasks_file,  "--out-dir",
+                                         out,        "--threads", std::to_string(threads),
+                                         "--limits", limits,      "--json"};
+        if (f32) args.push_back("--float32");
+        const int rc = cli::Run(args, so, se);
         if (rc != 0 && rc != 3) {
           std::cerr << se.str();
           return 1;
@@ -122,7 +127,7 @@ int main(int argc, char** argv) {
         std::printf(
             "%-6s %-6s %7d %9.0f %15.0f %13.0f %9.1f %10.1f %7.3f   (%ld ok, %ld "
             "limits_violated)\n",
-            model, limits, threads, j["plans_per_s"].get<double>(),
+            model.c_str(), limits, threads, j["plans_per_s"].get<double>(),
             j["plans_per_s_per_thread"].get<double>(), j["plans_per_cpu_s"].get<double>(),
             j["plan_us"].get<double>(), j["limits_us"].get<double>(),
             j["load_time_s"].get<double>(), j["status_counts"]["ok"].get<long>(),

@@ -54,6 +54,9 @@ class PlanCommand : public Command {
     app_->add_option("--polish-candidates", options_.polish_candidates,
                      "use the other candidates as polish directions (true/false)")
         ->capture_default_str();
+    app_->add_flag("--float32", options_.float32,
+                   "NN ensembles: the network layers in single precision (the score, the polish "
+                   "and the boundary conditions stay double)");
     app_->add_option("--refine", refine_,
                      "warm-start the oracle from the best candidate with this budget: "
                      "20it, 5ms or 0.01s");

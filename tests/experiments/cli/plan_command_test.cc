@@ -118,6 +118,26 @@ TEST_F(CliPlan, WithoutPolishTheBestCandidateIsReturned) {
   }
 }
 
+TEST_F(CliPlan, Float32NetworksPlanTheSameTaskToFloatRounding) {
+  const std::vector<std::string> plan = {
+      "plan", "--model", (*dir_ / "nn.json").string(), "--q0", "0.3", "--qf", "-0.4", "--tf",
+      "1.4",  "--json"};
+  std::vector<std::string> single = plan;
+  single.push_back("--float32");
+  const Result d = RunCli(plan), f = RunCli(single);
+  ASSERT_EQ(d.code, 0) << d.err;
+  ASSERT_EQ(f.code, 0) << f.err;
+  const nlohmann::json jd = test::ParseJson(d.out), jf = test::ParseJson(f.out);
+  EXPECT_EQ(jf["best"], jd["best"]);
+  EXPECT_NE(jf["energy_j"].get<double>(), jd["energy_j"].get<double>())
+      << "single-precision layers round differently";
+  EXPECT_NEAR(jf["energy_j"].get<double>(), jd["energy_j"].get<double>(),
+              1e-4 * std::abs(jd["energy_j"].get<double>()));
+  // The boundary conditions hold exactly either way (the residual is scaled by s(xi) in double).
+  EXPECT_LE(jf["boundary_error"].get<double>(), 1e-12) << jf["boundary_error"];
+  ExpectBestIsTheArgmin(jf);
+}
+
 TEST_F(CliPlan, NaiveModelsMissTheBoundaryConditions) {
   const Result r = RunCli({"plan", "--model", (*dir_ / "naive-nn.json").string(), "--q0", "-0.5",
                            "--qf", "0.6", "--tf", "1.2", "--json"});
