@@ -96,7 +96,10 @@ class DatasetCommand : public Command {
         ocp::MergeShards(shards, dir);
       }
       if (!root) {  // a worker rank: solves what rank 0 hands out, prints nothing
-        ocp::mpi::GenerateDatasetOnRanks(*session, config, robot, tasks, dir, options);
+        if (!ocp::mpi::GenerateDatasetOnRanks(*session, config, robot, tasks, dir, options)
+                 .complete) {
+          break;  // rank 0 failed and reports it
+        }
         continue;
       }
       experiments::Progress progress(err, config.system + " " + set, "trajectories");

@@ -1,19 +1,21 @@
-// The MPI task farm. Messages of generation `phase` (one per GenerateDatasetOnRanks call):
-//   worker -> 0, tag kRequest:  'Q'                 the first request of a worker thread
-//                               'R' entry \n rows   a finished task (the partial store's JSON
-//                                                   entry and rows), and a request for the next
-//                               'F' why             that rank cannot go on (its last message):
-//                                                   "failed on task 7: ..." or "has another
-//                                                   dataset than rank 0 ..."
-//   0 -> worker, tag kAssign:   int                 the next task index, or -1: no more
+// The MPI task farm. Messages of generation `phase` (one per GenerateDatasetOnRanks call), from
+// worker thread T of a rank to rank 0, all on tag RequestTag(phase), as text "K" "T;" payload:
+//   'Q'                  a request for one task; rank 0 answers on tag ReplyTag(phase, T) with
+//                        an int: the task index, or -1: no more (the thread's last answer)
+//   'R' entry \n rows    a finished task (the partial store's JSON entry and rows)
+//   'F' why              the thread cannot go on (its last message): "failed on task 7: ..."
+//                        or "has another dataset than rank 0 ..."; its tasks not returned are
+//                        never written
+// A worker thread keeps one request in flight while it solves, so the next task is there when
+// the current one is done: rank 0's replies can then come at its leisure (it polls every
+// millisecond) without idling the worker. Rank 0 serves until every thread has been told -1 (or
+// failed) and every task handed out has come back.
 // Around the farm, broadcasts from rank 0: whether tasks are to be served (the directory is
 // usable and not already complete), then its dataset identity (identity.h), which every rank
 // checks against its own (ranks started with other files or options would solve other tasks
 // under the same indices: such a rank fails instead), and at the end whether the generation
-// succeeded. Every
-// worker thread sends until it is told -1, so rank 0 serves until it has told each of them.
-// Only rank 0's main thread calls MPI there (its solver threads do not); on the other ranks the
-// solver threads call it one at a time (MPI_THREAD_SERIALIZED).
+// succeeded. Only rank 0's main thread calls MPI there (its solver threads do not); on the other
+// ranks the solver threads call it one at a time (MPI_THREAD_SERIALIZED).
 #include "ecotraj/ocp/dataset/mpi/mpi_generate.h"
 
 #include <mpi.h>
@@ -22,6 +24,7 @@
 #include <atomic>
 #include <chrono>
 #include <climits>
+#include <cstdlib>
 #include <exception>
 #include <memory>
 #include <mutex>
@@ -39,8 +42,9 @@ namespace ecotraj::ocp::mpi {
 namespace {
 
 constexpr int kTagBase = 1000;
-int RequestTag(int phase) { return kTagBase + 2 * phase; }
-int AssignTag(int phase) { return kTagBase + 2 * phase + 1; }
+constexpr int kMaxThreadsPerRank = 256;
+int RequestTag(int phase) { return kTagBase + (kMaxThreadsPerRank + 1) * phase; }
+int ReplyTag(int phase, int thread) { return RequestTag(phase) + 1 + thread; }
 
 void Check(int code, const char* what) {
   if (code != MPI_SUCCESS) throw DatasetError(std::string("MPI: ") + what + " failed");
@@ -49,13 +53,13 @@ void Check(int code, const char* what) {
 std::string Encode(const FinishedTrajectory& f) {
   Json entry = ToJson(f.record);
   entry["ok"] = f.record.ok();
-  return "R" + entry.dump() + "\n" + f.rows;
+  return entry.dump() + "\n" + f.rows;
 }
 
 FinishedTrajectory Decode(const std::string& message) {
   const size_t newline = message.find('\n');
   if (newline == std::string::npos) throw DatasetError("a result message has no record");
-  Json entry = Json::parse(message.begin() + 1, message.begin() + newline);
+  Json entry = Json::parse(message.begin(), message.begin() + newline);
   const bool ok = entry.at("ok").get<bool>();
   entry.erase("ok");
   FinishedTrajectory f;
@@ -73,6 +77,12 @@ void SendText(const std::string& text, int destination, int tag) {
   Check(MPI_Send(text.data(), static_cast<int>(text.size()), MPI_CHAR, destination, tag,
                  MPI_COMM_WORLD),
         "MPI_Send");
+}
+
+int Size() {
+  int size = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  return size;
 }
 
 int BroadcastFlag(int flag) {
@@ -132,16 +142,22 @@ class RootFarm : public TaskFarm {
       });
     }
 
-    // Serve the other ranks until each of their threads has been told there is no more.
+    // Serve the other ranks until each of their threads has been told there is no more (or
+    // failed) and every task handed out has come back.
+    struct Thread {
+      int outstanding = 0;  // tasks handed out, not returned
+      bool ended = false;   // told -1, or failed
+    };
+    std::vector<std::vector<Thread>> threads(Size());
     std::string message;
-    int active = remote_threads;
-    while (active > 0) {
+    int active = remote_threads, outstanding = 0;
+    while (active > 0 || outstanding > 0) {
       int flag = 0;
       MPI_Status status;
       Check(MPI_Iprobe(MPI_ANY_SOURCE, RequestTag(phase_), MPI_COMM_WORLD, &flag, &status),
             "MPI_Iprobe");
       if (!flag) {
-        std::this_thread::sleep_for(std::chrono::microseconds(100));
+        std::this_thread::sleep_for(std::chrono::microseconds(1000));
         continue;
       }
       int size = 0;
@@ -152,22 +168,49 @@ class RootFarm : public TaskFarm {
             "MPI_Recv");
       message.resize(size);
       const int source = status.MPI_SOURCE;
+      // "K" "T;" payload
       const char kind = message.empty() ? '?' : message[0];
-      // The next task goes out first, so that the worker solves while the result is stored.
-      const int k = kind == 'R' || kind == 'Q' ? next++ : count;
-      const int index = k < count ? todo[k] : -1;
-      Check(MPI_Send(&index, 1, MPI_INT, source, AssignTag(phase_), MPI_COMM_WORLD), "MPI_Send");
-      if (index < 0) --active;
-      if (kind == 'R') {
+      const size_t semicolon = message.find(';');
+      int t = -1;
+      if (semicolon != std::string::npos && semicolon > 1 && semicolon <= 4) {
+        t = std::atoi(message.substr(1, semicolon - 1).c_str());
+      }
+      if (source <= 0 || source >= Size() || t < 0 || t >= kMaxThreadsPerRank) {
+        throw DatasetError("rank " + std::to_string(source) +
+                           " sent a message ecotraj does not send; the job cannot go on");
+      }
+      if (static_cast<int>(threads[source].size()) <= t) threads[source].resize(t + 1);
+      Thread& from = threads[source][t];
+      const std::string payload = message.substr(semicolon + 1);
+      if (kind == 'Q') {
+        const int k = next++;
+        const int index = k < count ? todo[k] : -1;
+        Check(MPI_Send(&index, 1, MPI_INT, source, ReplyTag(phase_, t), MPI_COMM_WORLD),
+              "MPI_Send");
+        if (index >= 0) {
+          ++from.outstanding;
+          ++outstanding;
+        } else if (!from.ended) {
+          from.ended = true;
+          --active;
+        }
+      } else if (kind == 'R') {
+        --from.outstanding;
+        --outstanding;
         try {
-          finished(Decode(message));
+          finished(Decode(payload));
         } catch (const std::exception& e) {
           fail("the result rank " + std::to_string(source) + " sent cannot be stored: " + e.what());
         }
-      } else if (kind == 'F') {
-        fail("rank " + std::to_string(source) + " " + message.substr(2));
-      } else if (kind != 'Q') {
-        fail("rank " + std::to_string(source) + " sent a message of unknown kind");
+      } else {
+        fail("rank " + std::to_string(source) + " " +
+             (kind == 'F' ? payload : std::string("sent a message of unknown kind")));
+        outstanding -= from.outstanding;
+        from.outstanding = 0;
+        if (!from.ended) {
+          from.ended = true;
+          --active;
+        }
       }
     }
     for (std::thread& t : pool) t.join();
@@ -190,45 +233,80 @@ int ServeAsWorker(const DatasetConfig& config, const dynamics::Robot& robot,
   std::string refusal;
   try {
     if (IdentityText(config, robot, tasks) != root_identity) {
-      refusal = "F has another dataset than rank 0 (another config, robot files or grid): " +
+      refusal = "has another dataset than rank 0 (another config, robot files or grid): " +
                 std::string("every rank must be started with the same files and options");
     }
   } catch (const std::exception& e) {
-    refusal = std::string("F its dataset cannot be identified: ") + e.what();
+    refusal = std::string("cannot identify its dataset: ") + e.what();
   }
   std::unique_ptr<MinEnergyOracle> oracle;
   if (refusal.empty()) {
     try {
       oracle = std::make_unique<MinEnergyOracle>(robot, config.oracle);
     } catch (const std::exception& e) {
-      refusal = std::string("F cannot make its oracle: ") + e.what();
+      refusal = std::string("cannot make its oracle: ") + e.what();
     }
   }
   std::mutex mpi_mutex;
   std::atomic<int> solved{0};
-  auto ask = [&](const std::string& message) {
-    std::lock_guard<std::mutex> lock(mpi_mutex);
-    SendText(message, 0, RequestTag(phase));
-    int index = -1;
-    Check(MPI_Recv(&index, 1, MPI_INT, 0, AssignTag(phase), MPI_COMM_WORLD, MPI_STATUS_IGNORE),
-          "MPI_Recv");
-    return index;
-  };
-  ParallelFor(threads, threads, [&](int) {
+  ParallelFor(threads, threads, [&](int t) {
+    const std::string from = std::to_string(t) + ";";
+    auto send = [&](char kind, const std::string& payload) {
+      std::lock_guard<std::mutex> lock(mpi_mutex);
+      SendText(kind + from + payload, 0, RequestTag(phase));
+    };
+    if (!refusal.empty()) {
+      send('F', refusal);
+      return;
+    }
+    // One request in flight: its answer arrives while the thread solves.
+    int incoming = -1;
+    MPI_Request request = MPI_REQUEST_NULL;
+    bool pending = false;
+    auto ask = [&] {
+      std::lock_guard<std::mutex> lock(mpi_mutex);
+      Check(MPI_Irecv(&incoming, 1, MPI_INT, 0, ReplyTag(phase, t), MPI_COMM_WORLD, &request),
+            "MPI_Irecv");
+      SendText("Q" + from, 0, RequestTag(phase));
+      pending = true;
+    };
+    auto await = [&] {  // the answer to the request in flight
+      for (;;) {
+        int flag = 0;
+        {
+          std::lock_guard<std::mutex> lock(mpi_mutex);
+          Check(MPI_Test(&request, &flag, MPI_STATUS_IGNORE), "MPI_Test");
+        }
+        if (flag) break;
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      }
+      pending = false;
+      return incoming;
+    };
     const int total = static_cast<int>(tasks.tasks.size());
-    for (int index = ask(refusal.empty() ? "Q" : refusal); index >= 0;) {
-      std::string message;
+    ask();
+    for (int index = await(); index >= 0;) {
+      ask();  // the next task, while this one is solved
+      std::string result;
+      char kind = 'R';
       if (index >= total) {
-        message = "F failed on task " + std::to_string(index) + ": outside its grid";
+        kind = 'F';
+        result = "failed on task " + std::to_string(index) + ": outside its grid";
       } else {
         try {
-          message = Encode(SolveDatasetTask(config, *oracle, tasks.tasks[index]));
+          result = Encode(SolveDatasetTask(config, *oracle, tasks.tasks[index]));
           ++solved;
         } catch (const std::exception& e) {
-          message = "F failed on task " + std::to_string(index) + ": " + e.what();
+          kind = 'F';
+          result = "failed on task " + std::to_string(index) + ": " + e.what();
         }
       }
-      index = ask(message);
+      send(kind, result);
+      if (kind == 'F') {
+        await();  // the answer to the request in flight, which rank 0 sends before it reads 'F'
+        return;
+      }
+      index = await();
     }
   });
   return solved;
@@ -263,14 +341,18 @@ DatasetSummary GenerateDatasetOnRanks(Session& session, const DatasetConfig& con
   if (options.farm != nullptr || options.shard_count != 1) {
     throw DatasetError("a generation on MPI ranks takes no shard and no task farm");
   }
+  if (options.threads > kMaxThreadsPerRank) {
+    throw DatasetError("threads = " + std::to_string(options.threads) + " per rank must be <= " +
+                       std::to_string(kMaxThreadsPerRank) + " on MPI ranks");
+  }
   if (session.rank() != 0) {
     const auto start = std::chrono::steady_clock::now();
     DatasetSummary summary;
     if (BroadcastFlag(0) == 1) {
       summary.computed = ServeAsWorker(config, robot, tasks, options.threads, phase);
     }
-    if (BroadcastFlag(0) != 1) throw DatasetError("stopped: rank 0 reported a failure");
-    summary.complete = true;
+    // When rank 0 failed, it reports why and exits non-zero; this rank only stops.
+    summary.complete = BroadcastFlag(0) == 1;
     summary.wall_time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return summary;

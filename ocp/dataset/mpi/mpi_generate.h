@@ -56,8 +56,9 @@ class Session {
 /// Rank 0: returns what GenerateDataset returns (computed: the tasks solved in this run by all
 /// ranks), and throws what it throws, also when another rank failed (the message names it).
 /// Other ranks: return a summary whose `computed` counts the tasks this rank solved and whose
-/// `complete` says whether rank 0 wrote the files; they throw DatasetError "stopped: rank 0
-/// reported a failure" when rank 0 failed. options.progress is called on rank 0 only;
+/// `complete` says whether rank 0 wrote the files: false when rank 0 failed (rank 0 throws and
+/// reports it; the others stop quietly, so that the job's one message is rank 0's and the
+/// launcher does not abort rank 0 before it is printed). options.progress is called on rank 0 only;
 /// options.farm and the shard options must be left at their defaults.
 DatasetSummary GenerateDatasetOnRanks(Session& session, const DatasetConfig& config,
                                       const dynamics::Robot& robot, const GridExpansion& tasks,
