@@ -144,7 +144,9 @@ DataTpl<T>::DataTpl(const Model& model) : nv(model.nv()) {
   dtau_dv = MatrixX::Zero(nv, nv);
   M = MatrixX::Zero(nv, nv);
   ddq = VectorX::Zero(nv);
-  mass_llt = Eigen::LLT<MatrixX>(nv);
+  // compute() (not LLT(nv)): a factorisation whose info is set, so copying or moving the data
+  // never reads an uninitialised enum.
+  mass_llt.compute(MatrixX::Identity(nv, nv));
 }
 
 }  // namespace ecotraj::dynamics

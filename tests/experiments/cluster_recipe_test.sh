@@ -47,7 +47,10 @@ echo "ok: array tasks outside the array or without a count are refused"
 if [ -n "$mpi_dir" ]; then
   export PATH="$mpi_dir:$PATH" OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
   # Outside Slurm, mpirun starts one rank per core.
-  OUT=$work/out/mpi bash "$source/experiments/cluster/dataset_mpi.sbatch" > mpi.txt 2>&1 ||
+  # LeakSanitizer off in the MPI ranks of the sanitizer build (tests/ocp/dataset/mpi/
+  # mpi_dataset_test.sh says why); the single-process runs above keep it.
+  ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0" \
+    OUT=$work/out/mpi bash "$source/experiments/cluster/dataset_mpi.sbatch" > mpi.txt 2>&1 ||
     { cat mpi.txt; fail "dataset_mpi.sbatch"; }
   if [ "$(nproc)" -ge 2 ]; then
     grep -q " on $(nproc) ranks; files written to" mpi.txt || { cat mpi.txt; fail "not run on ranks"; }

@@ -14,7 +14,12 @@ rm -rf "$work" && mkdir -p "$work" && cd "$work"
 # mpirun refuses root unless told; CI runs as root. --oversubscribe: 3 ranks on 2 cores.
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 export OMPI_MCA_rmaps_base_oversubscribe=1
-ranks() { "$mpiexec" --oversubscribe -n 3 "$@"; }
+# In the sanitizer build, LeakSanitizer is off in the MPI ranks only: Open MPI leaks at
+# MPI_Finalize from components it has already unloaded (their frames are "<unknown module>", so no
+# suppression can name them). AddressSanitizer and UBSan stay on in the ranks, and every
+# single-process run here keeps the leak check.
+rank_env=(env "ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0")
+ranks() { "${rank_env[@]}" "$mpiexec" --oversubscribe -n 3 "$@"; }
 fail() { echo "FAIL: $*" >&2; exit 1; }
 same() {  # same DIR_A DIR_B
   cmp "$1/samples.csv" "$2/samples.csv" || fail "samples.csv of $2 differs from $1"
@@ -70,7 +75,7 @@ same reference resumed
 echo "ok: killed rank 1 after $kept of $total; the resumed run solved $solved; byte-identical"
 
 # A rank with another dataset (an MPMD launch: rank 1 reads another config).
-if "$mpiexec" --oversubscribe \
+if "${rank_env[@]}" "$mpiexec" --oversubscribe \
      -n 2 "$ecotraj" dataset --robot scara --config "$configs/scara_grid.json" --sets grid --out mixed : \
      -n 1 "$ecotraj" dataset --robot scara --config "$configs/scara_resume.json" --sets grid --out mixed \
      > mixed.txt 2>&1; then
