@@ -186,9 +186,9 @@ TEST_F(CliDataset, SlurmArrayShardsMatchTheExplicitOnes) {
     const std::string explicit_dir = dir_ / ("explicit" + std::to_string(shard));
     const Result a = RunCli({"dataset", "--robot", "pendulum", "--config", Config(), "--out", slurm,
                              "--sets", "grid", "--shard", "slurm"});
-    const Result b = RunCli({"dataset", "--robot", "pendulum", "--config", Config(), "--out",
-                             explicit_dir, "--sets", "grid", "--shard",
-                             std::to_string(shard) + "/2"});
+    const Result b =
+        RunCli({"dataset", "--robot", "pendulum", "--config", Config(), "--out", explicit_dir,
+                "--sets", "grid", "--shard", std::to_string(shard) + "/2"});
     ASSERT_EQ(a.code, 0) << a.err;
     ASSERT_EQ(b.code, 0) << b.err;
     EXPECT_NE(a.out.find("partial (shard)"), std::string::npos) << a.out;
@@ -203,8 +203,9 @@ TEST_F(CliDataset, SlurmArrayShardsMatchTheExplicitOnes) {
                                  1, message));
     EXPECT_FALSE(fs::exists(dir_.path() / "refused"));
   };
-  refused("7", "SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN = 2 is not in [0, "
-               "SLURM_ARRAY_TASK_COUNT = 2)");
+  refused("7",
+          "SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN = 2 is not in [0, "
+          "SLURM_ARRAY_TASK_COUNT = 2)");
   refused("4", "SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN = -1 is not in [0,");
   refused("5x", "SLURM_ARRAY_TASK_ID = '5x' is not an integer in [0, 1000000]");
   refused("", "SLURM_ARRAY_TASK_ID is not set (run inside a Slurm job array");
