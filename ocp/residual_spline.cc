@@ -2,6 +2,7 @@
 
 #include <Eigen/QR>
 #include <cassert>
+#include <vector>
 
 namespace ecotraj::ocp {
 
@@ -66,20 +67,26 @@ void ResidualSplineTrajectory::FitTo(const Trajectory& other, int samples_per_se
   const int samples = basis_.segments() * samples_per_segment;
   Eigen::MatrixXd design = Eigen::MatrixXd::Zero(samples, num_free());
   Eigen::MatrixXd target(samples, n);
-  Eigen::VectorXd q(n), v(n), a(n), p(n), pv(n), pa(n);
-  double n0[BSplineBasis::kMaxDegree + 1];
+  Eigen::VectorXd p(n), pv(n), pa(n);
+  std::vector<double> xi(samples), t(samples);
   for (int s = 0; s < samples; ++s) {
     const int piece = s / samples_per_segment;
     const double lo = basis_.Breakpoint(piece), hi = basis_.Breakpoint(piece + 1);
-    const double xi = lo + (hi - lo) * ((s % samples_per_segment) + 0.5) / samples_per_segment;
-    const int first = basis_.Evaluate(xi, n0, nullptr, nullptr);
+    xi[s] = lo + (hi - lo) * ((s % samples_per_segment) + 0.5) / samples_per_segment;
+    t[s] = xi[s] * tf();
+  }
+  // All samples of `other` at once (a learned candidate evaluates them as one batch).
+  Eigen::MatrixXd q(n, samples), v(n, samples), a(n, samples);
+  other.EvaluateMany(t.data(), samples, q, v, a);
+  double n0[BSplineBasis::kMaxDegree + 1];
+  for (int s = 0; s < samples; ++s) {
+    const int first = basis_.Evaluate(xi[s], n0, nullptr, nullptr);
     for (int k = 0; k <= basis_.degree(); ++k) {
       const int j = first + k - 2;
       if (j >= 0 && j < num_free()) design(s, j) = n0[k];
     }
-    other.Evaluate(xi * tf(), q, v, a);
-    prior_.Evaluate(xi * tf(), p, pv, pa);
-    target.row(s) = (q - p).transpose();
+    prior_.Evaluate(t[s], p, pv, pa);
+    target.row(s) = (q.col(s) - p).transpose();
   }
   const Eigen::MatrixXd free = design.colPivHouseholderQr().solve(target).transpose();
   SetFreeCoefficients(free);

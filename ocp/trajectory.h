@@ -16,6 +16,14 @@ class Trajectory {
   /// Implementations allocate nothing and do not throw.
   virtual void Evaluate(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v,
                         Eigen::Ref<Eigen::VectorXd> a) const = 0;
+  /// The same at `count` times t[0], ..., t[count - 1]: column g of q, v and a (nv x count or
+  /// wider) at t[g]. The default calls Evaluate at each time; a trajectory that is cheaper to
+  /// evaluate in batches (a learned planner's candidate: one matrix product for all times)
+  /// overrides it. Same contract as Evaluate: no allocation, no throw.
+  virtual void EvaluateMany(const double* t, int count, Eigen::Ref<Eigen::MatrixXd> q,
+                            Eigen::Ref<Eigen::MatrixXd> v, Eigen::Ref<Eigen::MatrixXd> a) const {
+    for (int g = 0; g < count; ++g) Evaluate(t[g], q.col(g), v.col(g), a.col(g));
+  }
   /// Increasing times 0 = t_0 < ... < t_m = tf between which the trajectory is smooth (a
   /// spline's breakpoints); quadratures align their intervals with them.
   virtual std::vector<double> Breakpoints() const { return {0.0, tf()}; }

@@ -49,12 +49,19 @@ void RefineStage(const Context& context) {
         learning::RefineOptions refine;
         refine.oracle = context.config.oracle;
         refine.oracle.max_iterations = budget;
+        // The timed refine is the solve and its limits check: the energy quadratures (the
+        // prior's is the task's, the solution's only scores the share) come after it.
         refine.oracle.verify = false;
+        refine.oracle.prior_energy = false;
+        refine.oracle.solution_energy = false;
         const auto start = Clock::now();
         const ocp::OracleSolution s = learning::Refine(context.robot, nn, &ws, refine);
         time += SecondsSince(start);
-        if (s.trajectory && s.status != ocp::SolveStatus::kFailed)
-          energy = std::min(energy, s.energy.energy_j);
+        if (s.trajectory && s.status != ocp::SolveStatus::kFailed) {
+          energy = std::min(
+              energy, ocp::EvaluateEnergy(context.robot.model, *s.trajectory, refine.oracle.energy)
+                          .energy_j);
+        }
       }
       model_saving.push_back(Saving(t.prior_energy_j, energy));
       ocp_saving.push_back(Saving(t.prior_energy_j, t.ocp_energy_j));

@@ -69,6 +69,16 @@ class CandidateTrajectoryView final : public ocp::Trajectory {
         *planner_, ws_, candidate_, &t, 1, Eigen::Map<Eigen::MatrixXd>(q.data(), n, 1),
         Eigen::Map<Eigen::MatrixXd>(v.data(), n, 1), Eigen::Map<Eigen::MatrixXd>(a.data(), n, 1));
   }
+  // In batches of the workspace's capacity: the regressor evaluates them as one product.
+  void EvaluateMany(const double* t, int count, Eigen::Ref<Eigen::MatrixXd> q,
+                    Eigen::Ref<Eigen::MatrixXd> v, Eigen::Ref<Eigen::MatrixXd> a) const override {
+    const int batch = std::max(1, planner_->capacity());
+    for (int first = 0; first < count; first += batch) {
+      const int m = std::min(batch, count - first);
+      EvaluateCandidate(*planner_, ws_, candidate_, t + first, m, q.middleCols(first, m),
+                        v.middleCols(first, m), a.middleCols(first, m));
+    }
+  }
 
  private:
   const Planner* planner_;

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+#include <vector>
+
 #include "ecotraj/dynamics/base/error.h"
 #include "tests/learning/planner/planner_fixture.h"
 
@@ -60,6 +63,34 @@ TEST_F(CandidateTrajectoryTest, ViewEvaluatesTheCandidateAndKeepsTheResult) {
   }
   EXPECT_EQ(nn.result().energies, before.energies);
   EXPECT_EQ(nn.result().returned, before.returned);
+}
+
+// EvaluateMany (one batch per workspace capacity) gives what Evaluate gives at each time, for
+// more times than one batch holds, for the returned, polished and plain candidates.
+TEST_F(CandidateTrajectoryTest, BatchedEvaluationMatchesPointwise) {
+  TestPlanner nn(Planner(robot_->model, *ensemble_));
+  std::mt19937 rng(7);
+  for (const ocp::Task& task : Tasks(5, 1.5, 43)) {
+    ASSERT_EQ(nn.Plan(task), PlanStatus::kOk);
+    for (int c : {nn.result().returned, 0, 1}) {
+      const std::unique_ptr<ocp::Trajectory> view = nn.Candidate(c);
+      const int count = 2 * nn.planner.capacity() + 3;
+      std::uniform_real_distribution<double> time(0.0, task.tf);
+      std::vector<double> t(count);
+      for (double& x : t) x = time(rng);
+      t[0] = 0.0;
+      t[count - 1] = task.tf;
+      Eigen::MatrixXd q(2, count), v(2, count), a(2, count);
+      view->EvaluateMany(t.data(), count, q, v, a);
+      Eigen::VectorXd qg(2), vg(2), ag(2);
+      for (int g = 0; g < count; ++g) {
+        view->Evaluate(t[g], qg, vg, ag);
+        EXPECT_LE((q.col(g) - qg).cwiseAbs().maxCoeff(), 1e-12) << "t = " << t[g];
+        EXPECT_LE((v.col(g) - vg).cwiseAbs().maxCoeff(), 1e-11 * (1.0 + vg.norm()));
+        EXPECT_LE((a.col(g) - ag).cwiseAbs().maxCoeff(), 1e-10 * (1.0 + ag.norm()));
+      }
+    }
+  }
 }
 
 TEST_F(CandidateTrajectoryTest, RefusesUnknownCandidatesAndWorkspacesWithoutAPlan) {
