@@ -1,6 +1,7 @@
 #include "ecotraj/ocp/collocation_cost.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <utility>
 
@@ -289,6 +290,47 @@ void CollocationCost::EvaluateCompressedFriction(double* rows) const {
     remainder2 += r2 - rho * rho;
   }
   if (nf > 0) rows[nf] = std::sqrt(std::max(0.0, remainder2));
+}
+
+StackedCost::StackedCost(std::vector<std::unique_ptr<CollocationCost>> parts)
+    : parts_(std::move(parts)) {
+  assert(!parts_.empty());
+  *mutable_parameter_block_sizes() = parts_.front()->parameter_block_sizes();
+  int rows = 0;
+  for (const auto& part : parts_) {
+    assert(part->parameter_block_sizes() == parameter_block_sizes());
+    rows += part->num_residuals();
+  }
+  set_num_residuals(rows);
+}
+
+bool StackedCost::Evaluate(double const* const* parameters, double* residuals,
+                           double** jacobians) const {
+  // A block's Jacobian is row-major (rows x size): a part's rows are a contiguous slice.
+  const std::vector<int32_t>& sizes = parameter_block_sizes();
+  const int blocks = static_cast<int>(sizes.size());
+  std::vector<double*> slices;
+  double* slice[BSplineBasis::kMaxDegree + 1];
+  double** part_jacobians = nullptr;
+  if (jacobians) {
+    if (blocks > BSplineBasis::kMaxDegree + 1) {
+      slices.resize(blocks);
+      part_jacobians = slices.data();
+    } else {
+      part_jacobians = slice;
+    }
+  }
+  int row = 0;
+  for (const auto& part : parts_) {
+    if (jacobians) {
+      for (int b = 0; b < blocks; ++b) {
+        part_jacobians[b] = jacobians[b] ? jacobians[b] + row * sizes[b] : nullptr;
+      }
+    }
+    if (!part->Evaluate(parameters, residuals + row, part_jacobians)) return false;
+    row += part->num_residuals();
+  }
+  return true;
 }
 
 }  // namespace ecotraj::ocp

@@ -5,6 +5,7 @@
 #include <ceres/cost_function.h>
 
 #include <Eigen/Core>
+#include <memory>
 #include <vector>
 
 #include "ecotraj/dynamics/data.h"
@@ -139,6 +140,23 @@ class CollocationCost : public ceres::CostFunction {
   mutable Eigen::VectorXd friction_gain_;  // G per friction joint (compressed layout)
 
   void EvaluateCompressedFriction(double* rows) const;  // from v_: rho rows and the remainder
+};
+
+/// Several CollocationCosts over the same parameter blocks (the Gauss nodes of one B-spline
+/// interval share its support) as one residual block: their rows stacked in order. The same
+/// cost, gradient and Gauss-Newton matrix as the parts; Ceres' per-block work (evaluation
+/// bookkeeping, Jacobian writes, the normal matrix's block products) is done once per interval
+/// instead of once per node. The parts stay reachable (parts()) to be re-targeted.
+class StackedCost : public ceres::CostFunction {
+ public:
+  /// Every part has the same parameter block sizes; at least one part.
+  explicit StackedCost(std::vector<std::unique_ptr<CollocationCost>> parts);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+  const std::vector<std::unique_ptr<CollocationCost>>& parts() const { return parts_; }
+
+ private:
+  std::vector<std::unique_ptr<CollocationCost>> parts_;
 };
 
 }  // namespace ecotraj::ocp

@@ -81,13 +81,14 @@ MinEnergyOracle::MinEnergyOracle(const dynamics::Robot& robot, const OracleOptio
   if (!options.IsValid(&why)) throw InvalidArgument(why);
 }
 
-OracleSolution MinEnergyOracle::Solve(const Task& task) const {
+OracleSolution MinEnergyOracle::Solve(const Task& task, OracleWorkspace* workspace) const {
   const int n = robot_.model.nv();
-  return SolveFromCoefficients(task,
-                               Eigen::MatrixXd::Zero(n, options_.segments + options_.degree - 4));
+  return SolveFromCoefficients(
+      task, Eigen::MatrixXd::Zero(n, options_.segments + options_.degree - 4), workspace);
 }
 
-OracleSolution MinEnergyOracle::Solve(const Task& task, const Trajectory& warm_start) const {
+OracleSolution MinEnergyOracle::Solve(const Task& task, const Trajectory& warm_start,
+                                      OracleWorkspace* workspace) const {
   std::string why;
   if (!CheckTask(robot_.model, task, &why)) throw InvalidArgument(why);
   if (warm_start.nv() != robot_.model.nv() ||
@@ -96,7 +97,7 @@ OracleSolution MinEnergyOracle::Solve(const Task& task, const Trajectory& warm_s
   }
   ResidualSplineTrajectory fit(task, options_.degree, options_.segments, options_.knot_grading);
   fit.FitTo(warm_start);
-  return SolveFromCoefficients(task, fit.FreeCoefficients());
+  return SolveFromCoefficients(task, fit.FreeCoefficients(), workspace);
 }
 
 namespace {
@@ -170,6 +171,92 @@ Point MakePoint(const CollocationNode& node, bool energy, int degree, int num_fr
   return p;
 }
 
+// The friction rows a model's costs are built with (CollocationCost): joint i has a viscous
+// (bit 0) and a Coulomb (bit 1) row when its coefficient is positive.
+std::vector<char> FrictionLayout(const dynamics::Model& model) {
+  std::vector<char> layout(model.nv());
+  for (int i = 0; i < model.nv(); ++i) {
+    const dynamics::Actuator& a = model.actuators[i];
+    layout[i] =
+        static_cast<char>((a.viscous_friction > 0.0 ? 1 : 0) | (a.coulomb_friction > 0.0 ? 2 : 0));
+  }
+  return layout;
+}
+
+}  // namespace
+
+struct OracleWorkspace::Impl {
+  // What the problem was built for. The costs read every numerical value of the model live; only
+  // its size and friction layout fix the rows.
+  const dynamics::Model* model = nullptr;
+  std::vector<char> friction;
+  int degree = 0, segments = 0, quadrature = 0;
+  double grading = 0.0;
+
+  std::vector<Point> points;            // the Gauss nodes and their supports
+  Eigen::MatrixXd x;                    // n x num_free; parameter block j is column j
+  std::vector<CollocationCost*> costs;  // every node's, owned by `problem`'s StackedCosts
+  ceres::Problem problem;
+
+  Impl(const dynamics::Model& m, const OracleOptions& o)
+      : model(&m),
+        friction(FrictionLayout(m)),
+        degree(o.degree),
+        segments(o.segments),
+        quadrature(o.QuadraturePoints()),
+        grading(o.knot_grading) {
+    const int n = m.nv();
+    const BSplineBasis basis(degree, segments, grading);
+    const int num_free = basis.num_basis() - 4;
+    x = Eigen::MatrixXd::Zero(n, num_free);
+    Task placeholder;  // re-targeted by SetTask before every solve
+    placeholder.q0 = placeholder.qf = Eigen::VectorXd::Zero(n);
+    placeholder.tf = 1.0;
+    const CollocationGrid grid(basis, quadrature);
+    points.reserve(grid.nodes().size());
+    for (const CollocationNode& node : grid.nodes()) {
+      points.push_back(MakePoint(node, true, degree, num_free));
+    }
+    // One residual block per run of points with the same support (the Gauss nodes of one
+    // interval): StackedCost.
+    std::vector<double*> blocks;
+    for (size_t p = 0; p < points.size();) {
+      size_t end = p + 1;
+      while (end < points.size() && points[end].columns == points[p].columns) ++end;
+      if (!points[p].columns.empty()) {
+        std::vector<std::unique_ptr<CollocationCost>> parts;
+        for (size_t k = p; k < end; ++k) {
+          parts.push_back(std::make_unique<CollocationCost>(
+              m, placeholder, points[k].node, points[k].slots, std::vector<LimitHinge>{}, nullptr,
+              true, /*compressed=*/true));
+          costs.push_back(parts.back().get());
+        }
+        blocks.clear();
+        for (int j : points[p].columns) blocks.push_back(x.col(j).data());
+        problem.AddResidualBlock(new StackedCost(std::move(parts)), nullptr, blocks);
+      }
+      p = end;
+    }
+  }
+
+  bool Matches(const dynamics::Model& m, const OracleOptions& o) const {
+    return model == &m && degree == o.degree && segments == o.segments &&
+           quadrature == o.QuadraturePoints() && grading == o.knot_grading &&
+           friction == FrictionLayout(m);
+  }
+
+  void SetTask(const Task& task) {
+    for (CollocationCost* c : costs) c->SetTask(task);
+  }
+};
+
+OracleWorkspace::OracleWorkspace() = default;
+OracleWorkspace::~OracleWorkspace() = default;
+OracleWorkspace::OracleWorkspace(OracleWorkspace&&) noexcept = default;
+OracleWorkspace& OracleWorkspace::operator=(OracleWorkspace&&) noexcept = default;
+
+namespace {
+
 // One limit g <= 0 at one point (the hinge row without its multiplier).
 struct Constraint {
   int point = 0;
@@ -242,8 +329,8 @@ double KktViolation(const OuterState& st) {
 
 }  // namespace
 
-OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
-                                                      const Eigen::MatrixXd& free) const {
+OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task, const Eigen::MatrixXd& free,
+                                                      OracleWorkspace* workspace) const {
   auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -271,49 +358,59 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
         std::chrono::duration<double>(std::chrono::steady_clock::now() - energy_start).count();
   }
 
-  // Parameter block j is free column j of x (column-major, so contiguous).
-  Eigen::MatrixXd x = free;
-  std::vector<Point> points;
-  const CollocationGrid grid(trajectory->basis(), options_.QuadraturePoints());
-  for (const CollocationNode& node : grid.nodes()) {
-    points.push_back(MakePoint(node, true, options_.degree, num_free));
+  start = std::chrono::steady_clock::now();  // solve_time_s: the set-up, solves, limit checks
+  OracleWorkspace local;
+  OracleWorkspace& ws = workspace ? *workspace : local;
+  if (!ws.impl_ || !ws.impl_->Matches(model, options_)) {
+    ws.impl_.reset();  // a Problem refers to its buffer: never two at once
+    ws.impl_ = std::make_unique<OracleWorkspace::Impl>(model, options_);
+    ++ws.builds_;
   }
+  OracleWorkspace::Impl& kept = *ws.impl_;
+  kept.SetTask(task);
+  // Parameter block j is free column j of x (column-major, so contiguous).
+  Eigen::MatrixXd& x = kept.x;
+  x = free;
+  // The points of the constrained solves: the Gauss nodes, then the breakpoints.
+  std::vector<Point> points;
 
   ceres::Solver::Options solver_options = MakeSolverOptions(options_, n * num_free);
-  // One Ceres solve from x; hinge rows from `st` (nullptr: the unconstrained problem) for the
-  // constraints flagged in `include`.
+  // One Ceres solve from x; hinge rows from `st` (nullptr: the workspace's unconstrained
+  // problem) for the constraints flagged in `include`.
   auto solve = [&](OuterState* st, const std::vector<char>* include) {
-    ceres::Problem problem;
-    std::vector<std::vector<LimitHinge>> hinges(points.size());
+    solver_options.max_solver_time_in_seconds =
+        std::max(1e-3, options_.max_solver_time_s - elapsed());
+    ceres::Problem* problem = &kept.problem;
+    std::unique_ptr<ceres::Problem> constrained;
     if (st) {
+      constrained = std::make_unique<ceres::Problem>();
+      problem = constrained.get();
+      std::vector<std::vector<LimitHinge>> hinges(points.size());
       for (size_t c = 0; c < st->constraints.size(); ++c) {
         if (!(*include)[c]) continue;
         LimitHinge h = st->constraints[c].hinge;
         h.lambda = &st->lambda[c];
         hinges[st->constraints[c].point].push_back(h);
       }
+      for (size_t p = 0; p < points.size(); ++p) {
+        const Point& pt = points[p];
+        if (!pt.energy && hinges[p].empty()) continue;
+        if (pt.columns.empty()) continue;
+        std::vector<double*> blocks;
+        for (int j : pt.columns) blocks.push_back(x.col(j).data());
+        problem->AddResidualBlock(
+            new CollocationCost(model, task, pt.node, pt.slots, std::move(hinges[p]), &st->mu,
+                                pt.energy, /*compressed=*/true),
+            nullptr, blocks);
+      }
     }
-    for (size_t p = 0; p < points.size(); ++p) {
-      const Point& pt = points[p];
-      if (!pt.energy && hinges[p].empty()) continue;
-      if (pt.columns.empty()) continue;
-      std::vector<double*> blocks;
-      for (int j : pt.columns) blocks.push_back(x.col(j).data());
-      problem.AddResidualBlock(
-          new CollocationCost(model, task, pt.node, pt.slots, std::move(hinges[p]),
-                              st ? &st->mu : nullptr, pt.energy, /*compressed=*/true),
-          nullptr, blocks);
-    }
-    solver_options.max_solver_time_in_seconds =
-        std::max(1e-3, options_.max_solver_time_s - elapsed());
     ceres::Solver::Summary summary;
-    ceres::Solve(solver_options, &problem, &summary);
+    ceres::Solve(solver_options, problem, &summary);
     // summary.iterations[0] is the evaluation at the start point, not a step.
     solution.iterations += std::max(0, static_cast<int>(summary.iterations.size()) - 1);
     return summary;
   };
 
-  start = std::chrono::steady_clock::now();  // solve_time_s: the solves and limit checks
   ceres::Solver::Summary summary = solve(nullptr, nullptr);
   solution.message = summary.message;
   solution.initial_cost = summary.initial_cost;
@@ -336,6 +433,7 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task,
       options_.max_iterations > 0) {
     // The augmented-Lagrangian outer loop (min_energy_problem.h).
     const auto& basis = trajectory->basis();
+    points = kept.points;
     for (int s = 0; s <= basis.segments(); ++s) {
       CollocationNode node;
       node.xi = basis.Breakpoint(s);

@@ -126,7 +126,8 @@ struct OracleSolution {
   int iterations = 0;        ///< Levenberg-Marquardt iterations (successful + unsuccessful), all
                              ///< solves
   int outer_iterations = 0;  ///< constrained (augmented-Lagrangian) solves after the first one
-  double solve_time_s = 0;   ///< wall time of the Ceres solves and the limit checks
+  double solve_time_s = 0;   ///< wall time of the problem set-up, the Ceres solves and the
+                             ///< limit checks
   double energy_time_s = 0;  ///< wall time of the reported energies' quadratures
   double initial_cost = 0;   ///< Ceres cost (half the sum of squares) at the start
   double final_cost = 0;
@@ -149,6 +150,40 @@ struct OracleSolution {
   }
 };
 
+class MinEnergyOracle;
+
+/// The unconstrained least-squares problem of one robot at one resolution, kept between solves:
+/// the collocation nodes, their supports, one CollocationCost per node and the ceres::Problem
+/// over a coefficient buffer, built once and re-targeted to each task (prior, time, weights,
+/// signs of motion) instead of rebuilt. Pass one to MinEnergyOracle's Solve calls that solve
+/// many tasks or refine often; without one every call builds its own. The result is the same
+/// either way (tests/ocp/oracle_workspace_test.cc). Ceres still analyses the problem in every
+/// Solve (its preprocessor and linear solver are not kept by Ceres 2.1's API).
+///
+/// A default-constructed workspace is empty; a Solve call builds it for its oracle, and rebuilds
+/// it when an oracle of another model, degree, segment count, knot grading or quadrature uses it.
+/// It refers to the oracle's dynamics::Model, which must outlive its use. Not thread-safe: one
+/// workspace per thread (the oracle itself is shared freely). The augmented-Lagrangian solves of
+/// active limits still build their problems per call (their rows change between iterations).
+class OracleWorkspace {
+ public:
+  OracleWorkspace();
+  ~OracleWorkspace();
+  OracleWorkspace(OracleWorkspace&&) noexcept;
+  OracleWorkspace& operator=(OracleWorkspace&&) noexcept;
+  OracleWorkspace(const OracleWorkspace&) = delete;
+  OracleWorkspace& operator=(const OracleWorkspace&) = delete;
+
+  /// Times it was built (0: empty); a second oracle of another resolution makes it 2.
+  int builds() const { return builds_; }
+
+ private:
+  friend class MinEnergyOracle;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  int builds_ = 0;
+};
+
 class MinEnergyOracle {
  public:
   /// Throws InvalidArgument when !options.IsValid().
@@ -156,13 +191,16 @@ class MinEnergyOracle {
 
   /// Solves from the cubic prior (zero residual). Throws InvalidArgument for a task that
   /// fails CheckTask; numerical trouble is reported in the status.
-  OracleSolution Solve(const Task& task) const;
+  /// `workspace` (optional, see OracleWorkspace) is used and kept for the next call.
+  OracleSolution Solve(const Task& task, OracleWorkspace* workspace = nullptr) const;
 
   /// Solves from a warm start: any trajectory of the same task, projected onto the spline.
-  OracleSolution Solve(const Task& task, const Trajectory& warm_start) const;
+  OracleSolution Solve(const Task& task, const Trajectory& warm_start,
+                       OracleWorkspace* workspace = nullptr) const;
 
   /// Solves from given free coefficients (n x (K-4)), e.g. a previous solution's.
-  OracleSolution SolveFromCoefficients(const Task& task, const Eigen::MatrixXd& free) const;
+  OracleSolution SolveFromCoefficients(const Task& task, const Eigen::MatrixXd& free,
+                                       OracleWorkspace* workspace = nullptr) const;
 
   const OracleOptions& options() const { return options_; }
   const dynamics::Robot& robot() const { return robot_; }

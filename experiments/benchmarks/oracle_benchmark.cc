@@ -5,7 +5,9 @@
 // (problem set-up, Ceres, the limits check and the adaptive energy quadratures of the prior and
 // the optimum), and in the `_core` cases the solve alone (see BM_OracleSolve); counters: mean LM
 // iterations, `ceres_ms` (OracleSolution::solve_time_s), `energy_ms`, `per_it_us` and the share of
-// converged solves.
+// converged solves. The `_kept` cases are the `_core` ones with one ocp::OracleWorkspace kept
+// across the solves (the problem built once and re-targeted to each task); the others build it
+// in every call.
 //
 // Joint limits (BM_OracleLimits): the same 16 UR5e tasks where the limits are active (seeded,
 // each joint within +-0.6 rad of the training home, tf in [0.5, 0.9] s, kept when the
@@ -35,7 +37,7 @@ using namespace ecotraj;
 // energy quadratures, OracleSolution::energy_time_s) and `ceres_ms` (the solve and the limits
 // check, solve_time_s) apart. `per_it_us`: the mean time per LM iteration of the whole call
 // minus the quadratures.
-void BM_OracleSolve(benchmark::State& state, const char* name, bool core) {
+void BM_OracleSolve(benchmark::State& state, const char* name, bool core, bool kept) {
   const dynamics::Robot robot = dynamics::LoadRobot(name);
   experiments::TaskSampler sampler(robot, 42);
   std::vector<ocp::Task> tasks;
@@ -44,10 +46,12 @@ void BM_OracleSolve(benchmark::State& state, const char* name, bool core) {
   options.verify = false;
   if (core) options.limits = options.solution_energy = options.prior_energy = false;
   const ocp::MinEnergyOracle oracle(robot, options);
+  ocp::OracleWorkspace workspace;
   size_t k = 0;
   double iterations = 0, converged = 0, solves = 0, ceres_s = 0, energy_s = 0;
   for (auto _ : state) {
-    const ocp::OracleSolution s = oracle.Solve(tasks[k++ % tasks.size()]);
+    const ocp::OracleSolution s =
+        oracle.Solve(tasks[k++ % tasks.size()], kept ? &workspace : nullptr);
     iterations += s.iterations;
     ceres_s += s.solve_time_s;
     energy_s += s.energy_time_s;
@@ -60,7 +64,9 @@ void BM_OracleSolve(benchmark::State& state, const char* name, bool core) {
   state.counters["energy_ms"] = 1e3 * energy_s / solves;
   state.counters["per_it_us"] = 1e6 * ceres_s / std::max(1.0, iterations);
   state.counters["converged"] = converged / solves;
-  state.SetLabel(std::string(name) + (core ? ", solve only" : ", whole call"));
+  state.SetLabel(std::string(name) + (kept   ? ", solve only, kept workspace"
+                                      : core ? ", solve only"
+                                             : ", whole call"));
 }
 
 // The optima of the benchmark's tasks (tests/ocp/oracle_regression_test.cc holds them to the
@@ -113,12 +119,18 @@ void BM_OracleLimits(benchmark::State& state, bool limits) {
   state.SetLabel(limits ? "ur5e, limits on" : "ur5e, limits off");
 }
 
-BENCHMARK_CAPTURE(BM_OracleSolve, pendulum, "pendulum", false)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_OracleSolve, scara, "scara", false)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_OracleSolve, ur5e, "ur5e", false)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_OracleSolve, pendulum_core, "pendulum", true)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_OracleSolve, scara_core, "scara", true)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_OracleSolve, ur5e_core, "ur5e", true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleSolve, pendulum, "pendulum", false, false)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleSolve, scara, "scara", false, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleSolve, ur5e, "ur5e", false, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleSolve, pendulum_core, "pendulum", true, false)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleSolve, scara_core, "scara", true, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleSolve, ur5e_core, "ur5e", true, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleSolve, pendulum_kept, "pendulum", true, true)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleSolve, scara_kept, "scara", true, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleSolve, ur5e_kept, "ur5e", true, true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_OracleEnergies, ur5e, "ur5e")->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK_CAPTURE(BM_OracleLimits, ur5e_active_unconstrained, false)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_OracleLimits, ur5e_active_constrained, true)->Unit(benchmark::kMillisecond);

@@ -72,7 +72,9 @@ void BM_Oracle(benchmark::State& state, const char* name) {
 // initial weights (see the file comment), so the plan is a poorer start than a trained
 // planner's. Counters: mean LM iterations, and `ocp_share` = mean refined saving / mean OCP
 // saving over the 16 tasks (both against the prior's energy; the OCP solved once beforehand).
-void BM_Refine(benchmark::State& state, const char* name) {
+// The workspace keeps the oracle's problem between refines (PlannerWorkspace::refine); the
+// `_fresh` cases drop it before each refine, as a first refine on a new workspace pays.
+void BM_Refine(benchmark::State& state, const char* name, bool kept = true) {
   const Setup& s = Get(name);
   learning::PlannerOptions o;
   o.samples = 10;
@@ -97,6 +99,7 @@ void BM_Refine(benchmark::State& state, const char* name) {
   for (auto _ : state) {
     const size_t i = k++ % s.tasks.size();
     state.PauseTiming();
+    if (!kept) ws.refine.reset();  // the oracle's problem built in the refine
     if (planner.Plan(s.tasks[i], &ws) != learning::PlanStatus::kOk) {
       state.SkipWithError("plan failed");
       break;
@@ -114,7 +117,7 @@ void BM_Refine(benchmark::State& state, const char* name) {
   }
   state.counters["iterations"] = iterations / std::max(1.0, solves);
   if (k >= s.tasks.size()) state.counters["ocp_share"] = saved / ocp_saved;
-  state.SetLabel(std::string(name) + " NN + refine");
+  state.SetLabel(std::string(name) + (kept ? " NN + refine" : " NN + refine, problem rebuilt"));
 }
 
 }  // namespace
@@ -122,6 +125,8 @@ void BM_Refine(benchmark::State& state, const char* name) {
 BENCHMARK_CAPTURE(BM_Refine, pendulum, "pendulum")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Refine, scara, "scara")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Refine, ur5e, "ur5e")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Refine, ur5e_fresh, "ur5e", false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Refine, pendulum_fresh, "pendulum", false)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Plan, pendulum_nn, "pendulum", false)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Plan, pendulum_gp, "pendulum", true)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Oracle, pendulum, "pendulum")->Unit(benchmark::kMicrosecond);

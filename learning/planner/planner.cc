@@ -11,6 +11,7 @@
 #include "ecotraj/learning/planner/ensemble_predictor.h"
 #include "ecotraj/learning/planner/gp_sample_paths.h"
 #include "ecotraj/learning/quintic_hermite.h"
+#include "ecotraj/ocp/min_energy_problem.h"
 
 namespace ecotraj::learning {
 namespace {
@@ -117,6 +118,10 @@ PlannerWorkspace::PlannerWorkspace(const Planner& planner)
   result.v.resize(n, output);
   result.a.resize(n, output);
 }
+
+PlannerWorkspace::~PlannerWorkspace() = default;
+PlannerWorkspace::PlannerWorkspace(PlannerWorkspace&&) noexcept = default;
+PlannerWorkspace& PlannerWorkspace::operator=(PlannerWorkspace&&) noexcept = default;
 
 std::string Planner::CandidateName(int candidate) const {
   return candidate == kPolished ? "polished" : predictor_->CandidateName(candidate);

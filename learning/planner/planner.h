@@ -40,6 +40,10 @@
 #include "ecotraj/learning/planner/polish.h"
 #include "ecotraj/ocp/task.h"
 
+namespace ecotraj::ocp {
+class OracleWorkspace;
+}  // namespace ecotraj::ocp
+
 namespace ecotraj::learning {
 
 struct PlannerWorkspace;
@@ -108,6 +112,9 @@ class Planner {
 struct PlannerWorkspace {
   /// Sized for `planner` (and its copies); allocates.
   explicit PlannerWorkspace(const Planner& planner);
+  ~PlannerWorkspace();
+  PlannerWorkspace(PlannerWorkspace&&) noexcept;
+  PlannerWorkspace& operator=(PlannerWorkspace&&) noexcept;
 
   PlanResult result;            ///< of the last Plan
   ocp::Task task;               ///< the last valid task planned (the predictions' task)
@@ -120,6 +127,9 @@ struct PlannerWorkspace {
   Eigen::VectorXd xi;           ///< scratch: the points being evaluated (capacity)
   Eigen::MatrixXd q, v, a;      ///< scratch: n x 2 (the returned trajectory's ends)
   const void* owner = nullptr;  ///< identifies the planner it was made for
+  /// The oracle's problem kept for Refine (refine.h), made by the first refine; Plan never
+  /// touches it.
+  std::unique_ptr<ocp::OracleWorkspace> refine;
 };
 
 }  // namespace ecotraj::learning

@@ -21,7 +21,8 @@ ocp::OracleSolution Refine(const dynamics::Robot& robot, const Planner& planner,
   const PlanResult& r = ws->result;
   const std::unique_ptr<ocp::Trajectory> warm = CandidateTrajectory(
       planner, ws, r.returned == Planner::kPolished ? Planner::kPolished : std::max(0, r.best));
-  return oracle.Solve(ws->task, *warm);
+  if (!ws->refine) ws->refine = std::make_unique<ocp::OracleWorkspace>();
+  return oracle.Solve(ws->task, *warm, ws->refine.get());
 }
 
 }  // namespace ecotraj::learning

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -18,6 +19,7 @@
 #include "ecotraj/dynamics/data.h"
 #include "ecotraj/dynamics/rnea.h"
 #include "ecotraj/dynamics/robot_loader.h"
+#include "ecotraj/ocp/bspline.h"
 #include "ecotraj/ocp/residual_spline.h"
 
 namespace ecotraj::ocp {
@@ -275,6 +277,99 @@ TEST(CollocationCost, JacobianMatchesFiniteDifferencesOnShippedRobots) {
         "%.2e, GradientChecker rejected %d; own central difference %.2e)\n",
         c.name, total.probes, total.worst_relative_error, total.worst_raw_relative_error,
         total.raw_flagged, total.worst_own_fd_error);
+  }
+}
+
+TEST(StackedCost, StacksItsPartsRowsAndMatchesFiniteDifferences) {
+  // The Gauss nodes of each interval stacked into one cost (the oracle's residual blocks): its
+  // residuals and Jacobians are its parts' in order, also when Ceres asks for some blocks only;
+  // and, in the full (differentiable) layout, its Jacobian is the central difference of its
+  // residuals.
+  std::mt19937 rng(515);
+  for (const RobotCase& c : Cases()) {
+    const dynamics::Robot robot = dynamics::LoadRobot(c.name);
+    const dynamics::Model& model = robot.model;
+    const int n = model.nv(), degree = 5, segments = 6, points = 4;
+    const Task task = RandomTask(model, c.centre, c.radius, c.tf_lo, c.tf_hi, rng);
+    const BSplineBasis basis(degree, segments);
+    const int num_free = basis.num_basis() - 4;
+    Eigen::MatrixXd free(n, num_free);
+    for (int i = 0; i < free.size(); ++i) free(i) = std::normal_distribution<double>(0, 0.1)(rng);
+    const CollocationGrid grid(basis, points);
+    for (bool compressed : {true, false}) {
+      for (int s = 0; s < segments; ++s) {
+        SCOPED_TRACE(testing::Message()
+                     << c.name << " interval " << s << " compressed " << compressed);
+        std::vector<std::unique_ptr<CollocationCost>> parts;
+        std::vector<const CollocationCost*> alone;
+        const std::vector<int> slots = SlotsOf(grid.nodes()[s * points], degree, num_free);
+        ASSERT_FALSE(slots.empty());
+        for (int g = 0; g < points; ++g) {
+          const CollocationNode& node = grid.nodes()[s * points + g];
+          ASSERT_EQ(SlotsOf(node, degree, num_free), slots);  // one support per interval
+          parts.push_back(std::make_unique<CollocationCost>(
+              model, task, node, slots, std::vector<LimitHinge>{}, nullptr, true, compressed));
+          alone.push_back(
+              new CollocationCost(model, task, node, slots, {}, nullptr, true, compressed));
+        }
+        const StackedCost stacked(std::move(parts));
+        ASSERT_EQ(stacked.parameter_block_sizes().size(), slots.size());
+        const int first = grid.nodes()[s * points].first;
+        std::vector<double*> blocks;
+        for (int k : slots) blocks.push_back(free.col(first + k - 2).data());
+        const int rows = stacked.num_residuals();
+        using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+        std::vector<RowMajor> jac(slots.size(), RowMajor::Constant(rows, n, 7.0));
+        std::vector<double*> jac_ptrs;
+        for (auto& j : jac) jac_ptrs.push_back(j.data());
+        jac_ptrs[1] = nullptr;  // a block held constant: not written
+        std::vector<double> r(rows);
+        ASSERT_TRUE(stacked.Evaluate(blocks.data(), r.data(), jac_ptrs.data()));
+        EXPECT_TRUE((jac[1].array() == 7.0).all());
+        int row = 0;
+        for (const CollocationCost* part : alone) {
+          const int m = part->num_residuals();
+          std::vector<RowMajor> pj(slots.size(), RowMajor(m, n));
+          std::vector<double*> pj_ptrs;
+          for (auto& j : pj) pj_ptrs.push_back(j.data());
+          std::vector<double> pr(m);
+          ASSERT_TRUE(part->Evaluate(blocks.data(), pr.data(), pj_ptrs.data()));
+          for (int k = 0; k < m; ++k) EXPECT_EQ(r[row + k], pr[k]) << "row " << row + k;
+          for (size_t b = 0; b < slots.size(); ++b) {
+            if (b == 1) continue;
+            EXPECT_EQ((jac[b].middleRows(row, m) - pj[b]).cwiseAbs().maxCoeff(), 0.0)
+                << "block " << b << " rows from " << row;
+          }
+          row += m;
+          delete part;
+        }
+        EXPECT_EQ(row, rows);
+        if (compressed) continue;  // its rows are a square root of a model, not derivatives
+        // Central differences of the stacked residuals, row-scaled as ProbeAllNodes does.
+        jac_ptrs[1] = jac[1].data();
+        ASSERT_TRUE(stacked.Evaluate(blocks.data(), r.data(), jac_ptrs.data()));
+        Eigen::VectorXd row_scale = Eigen::VectorXd::Zero(rows);
+        for (const auto& j : jac) row_scale = row_scale.cwiseMax(j.cwiseAbs().rowwise().maxCoeff());
+        row_scale = row_scale.cwiseMax(1e-2 * row_scale.maxCoeff());
+        std::vector<double> rp(rows), rm(rows);
+        const double h = 1e-7;
+        for (size_t b = 0; b < slots.size(); ++b) {
+          for (int col = 0; col < n; ++col) {
+            const double saved = blocks[b][col];
+            blocks[b][col] = saved + h;
+            ASSERT_TRUE(stacked.Evaluate(blocks.data(), rp.data(), nullptr));
+            blocks[b][col] = saved - h;
+            ASSERT_TRUE(stacked.Evaluate(blocks.data(), rm.data(), nullptr));
+            blocks[b][col] = saved;
+            for (int k = 0; k < rows; ++k) {
+              const double fd = (rp[k] - rm[k]) / (2 * h);
+              EXPECT_LE(std::abs(jac[b](k, col) - fd) / row_scale(k), 1e-6)
+                  << "block " << b << " row " << k << " col " << col;
+            }
+          }
+        }
+      }
+    }
   }
 }
 
@@ -577,8 +672,8 @@ TEST(CollocationCost, CompressedLayoutHasTheSameCostGradientAndTheFrictionCurvat
             EXPECT_EQ(jf.bottomRows(2), jc.bottomRows(2));
           }
           const int friction = static_cast<int>(std::count_if(
-              model.actuators.begin(), model.actuators.end(), [](const dynamics::Actuator& a) {
-                return a.viscous_friction > 0.0 || a.coulomb_friction > 0.0;
+              model.actuators.begin(), model.actuators.end(), [](const dynamics::Actuator& act) {
+                return act.viscous_friction > 0.0 || act.coulomb_friction > 0.0;
               }));
           EXPECT_EQ(compressed.num_residuals(),
                     n + friction + (friction > 0 ? 1 : 0) + static_cast<int>(h.size()));

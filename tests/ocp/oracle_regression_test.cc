@@ -1,7 +1,9 @@
 // The oracle's optima on seeded tasks, held to reference energies: the 16 tasks per shipped
 // robot of experiments/benchmarks/oracle_benchmark (TaskSampler seed 42) with the default
 // options, and 24 short, fast UR5e tasks near the training home (seed 7, tf in [0.5, 0.9] s, as
-// BM_OracleLimits draws them) solved with limits off and on, several with active limits. The
+// BM_OracleLimits draws them) solved with limits off and on (none breaks a shipped limit: the
+// limits-on solves show the limits leave feasible optima alone;
+// tests/ocp/oracle_workspace_test.cc drives the constrained path). The
 // references are the energies of the oracle as first released (dense problem set-up per solve,
 // SPARSE_NORMAL_CHOLESKY for the UR5e); a change to the solver's machinery must find the same
 // optima, within 1e-6 relative. ECOTRAJ_PRINT_REFERENCES=1 prints the table instead.
