@@ -289,7 +289,21 @@ void CollocationCost::EvaluateCompressedFriction(double* rows) const {
     rows[f] = rho;
     remainder2 += r2 - rho * rho;
   }
-  if (nf > 0) rows[nf] = std::sqrt(std::max(0.0, remainder2));
+  if (nf == 0) return;
+  if (fold_remainder_) {
+    remainder2_ = std::max(0.0, remainder2);
+  } else {
+    rows[nf] = std::sqrt(std::max(0.0, remainder2));
+  }
+}
+
+bool CollocationCost::FoldRemainderOut() {
+  if (fold_remainder_) return true;
+  if (!energy_ || !compressed_ || friction_joints_.empty()) return false;
+  fold_remainder_ = true;
+  --energy_rows_;
+  set_num_residuals(energy_rows_ + static_cast<int>(hinges_.size()));
+  return true;
 }
 
 StackedCost::StackedCost(std::vector<std::unique_ptr<CollocationCost>> parts)
@@ -299,9 +313,10 @@ StackedCost::StackedCost(std::vector<std::unique_ptr<CollocationCost>> parts)
   int rows = 0;
   for (const auto& part : parts_) {
     assert(part->parameter_block_sizes() == parameter_block_sizes());
+    remainder_ |= part->FoldRemainderOut();
     rows += part->num_residuals();
   }
-  set_num_residuals(rows);
+  set_num_residuals(rows + (remainder_ ? 1 : 0));
 }
 
 bool StackedCost::Evaluate(double const* const* parameters, double* residuals,
@@ -321,6 +336,7 @@ bool StackedCost::Evaluate(double const* const* parameters, double* residuals,
     }
   }
   int row = 0;
+  double remainder2 = 0.0;
   for (const auto& part : parts_) {
     if (jacobians) {
       for (int b = 0; b < blocks; ++b) {
@@ -329,6 +345,15 @@ bool StackedCost::Evaluate(double const* const* parameters, double* residuals,
     }
     if (!part->Evaluate(parameters, residuals + row, part_jacobians)) return false;
     row += part->num_residuals();
+    remainder2 += part->remainder2();
+  }
+  if (remainder_) {
+    residuals[row] = std::sqrt(remainder2);
+    if (jacobians) {
+      for (int b = 0; b < blocks; ++b) {
+        if (jacobians[b]) std::fill_n(jacobians[b] + row * sizes[b], sizes[b], 0.0);
+      }
+    }
   }
   return true;
 }

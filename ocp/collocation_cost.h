@@ -115,6 +115,13 @@ class CollocationCost : public ceres::CostFunction {
   /// layout stays the same, so a Ceres problem built on it can be solved again.
   void SetTask(const Task& task);
 
+  /// Compressed layout with friction: the remainder row (zero Jacobian) left out of the rows;
+  /// its square is kept for remainder2() instead (StackedCost folds the remainders of its parts
+  /// into one row). Call before the cost is used. Returns whether there is a remainder.
+  bool FoldRemainderOut();
+  /// The square of the remainder row at the last Evaluate (after FoldRemainderOut).
+  double remainder2() const { return remainder2_; }
+
  private:
   const dynamics::Model& model_;
   CollocationNode node_;
@@ -138,15 +145,19 @@ class CollocationCost : public ceres::CostFunction {
   mutable Eigen::MatrixXd du_;
   mutable Eigen::VectorXd dphi_;
   mutable Eigen::VectorXd friction_gain_;  // G per friction joint (compressed layout)
+  bool fold_remainder_ = false;
+  mutable double remainder2_ = 0.0;
 
   void EvaluateCompressedFriction(double* rows) const;  // from v_: rho rows and the remainder
 };
 
 /// Several CollocationCosts over the same parameter blocks (the Gauss nodes of one B-spline
-/// interval share its support) as one residual block: their rows stacked in order. The same
-/// cost, gradient and Gauss-Newton matrix as the parts; Ceres' per-block work (evaluation
-/// bookkeeping, Jacobian writes, the normal matrix's block products) is done once per interval
-/// instead of once per node. The parts stay reachable (parts()) to be re-targeted.
+/// interval share its support) as one residual block: their rows stacked in order, except that
+/// the compressed layout's remainder rows (zero Jacobians) are folded into one last row,
+/// sqrt(sum of their squares). The same cost, gradient and Gauss-Newton matrix as the parts;
+/// Ceres' per-block work (evaluation bookkeeping, Jacobian writes, the normal matrix's block
+/// products) is done once per interval instead of once per node, over fewer rows. The parts
+/// stay reachable (parts()) to be re-targeted.
 class StackedCost : public ceres::CostFunction {
  public:
   /// Every part has the same parameter block sizes; at least one part.
@@ -157,6 +168,7 @@ class StackedCost : public ceres::CostFunction {
 
  private:
   std::vector<std::unique_ptr<CollocationCost>> parts_;
+  bool remainder_ = false;  // the last row holds the parts' folded remainders
 };
 
 }  // namespace ecotraj::ocp

@@ -88,6 +88,33 @@ void BM_OracleEnergies(benchmark::State& state, const char* name) {
   state.SetLabel(name);
 }
 
+// All 16 tasks of BM_OracleSolve's `_kept` case in one iteration, in order: a fixed amount of
+// work for instruction counts (valgrind --tool=callgrind) of one change against another.
+// Counters: LM iterations over the 16 solves and their mean final cost.
+void BM_OracleTasks(benchmark::State& state, const char* name) {
+  const dynamics::Robot robot = dynamics::LoadRobot(name);
+  experiments::TaskSampler sampler(robot, 42);
+  std::vector<ocp::Task> tasks;
+  for (int k = 0; k < 16; ++k) tasks.push_back(sampler.Next());
+  ocp::OracleOptions options;
+  options.verify = false;
+  options.limits = options.solution_energy = options.prior_energy = false;
+  const ocp::MinEnergyOracle oracle(robot, options);
+  ocp::OracleWorkspace workspace;
+  double iterations = 0, cost = 0;
+  for (auto _ : state) {
+    iterations = cost = 0;
+    for (const ocp::Task& t : tasks) {
+      const ocp::OracleSolution s = oracle.Solve(t, &workspace);
+      iterations += s.iterations;
+      cost += s.final_cost / tasks.size();
+    }
+  }
+  state.counters["iterations"] = iterations;
+  state.counters["mean_cost"] = cost;
+  state.SetLabel(std::string(name) + ", 16 tasks, kept workspace");
+}
+
 // The UR5e tasks with active limits (see the file comment), chosen once per process.
 const std::vector<ocp::Task>& ActiveLimitTasks(const dynamics::Robot& robot) {
   static const std::vector<ocp::Task> tasks = experiments::DrawActiveLimitTasks(robot, 16);
@@ -131,6 +158,9 @@ BENCHMARK_CAPTURE(BM_OracleSolve, pendulum_kept, "pendulum", true, true)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_OracleSolve, scara_kept, "scara", true, true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_OracleSolve, ur5e_kept, "ur5e", true, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleTasks, pendulum, "pendulum")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleTasks, scara, "scara")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OracleTasks, ur5e, "ur5e")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_OracleEnergies, ur5e, "ur5e")->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK_CAPTURE(BM_OracleLimits, ur5e_active_unconstrained, false)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_OracleLimits, ur5e_active_constrained, true)->Unit(benchmark::kMillisecond);

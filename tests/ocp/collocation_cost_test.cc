@@ -282,7 +282,8 @@ TEST(CollocationCost, JacobianMatchesFiniteDifferencesOnShippedRobots) {
 
 TEST(StackedCost, StacksItsPartsRowsAndMatchesFiniteDifferences) {
   // The Gauss nodes of each interval stacked into one cost (the oracle's residual blocks): its
-  // residuals and Jacobians are its parts' in order, also when Ceres asks for some blocks only;
+  // residuals and Jacobians are its parts' in order (the compressed parts' remainders folded
+  // into one last row: the same sum of squares), also when Ceres asks for some blocks only;
   // and, in the full (differentiable) layout, its Jacobian is the central difference of its
   // residuals.
   std::mt19937 rng(515);
@@ -326,24 +327,49 @@ TEST(StackedCost, StacksItsPartsRowsAndMatchesFiniteDifferences) {
         std::vector<double> r(rows);
         ASSERT_TRUE(stacked.Evaluate(blocks.data(), r.data(), jac_ptrs.data()));
         EXPECT_TRUE((jac[1].array() == 7.0).all());
+        // The compressed layout's remainder rows (the last row of each part, zero Jacobian)
+        // are folded into the stacked cost's last row.
+        const bool folded =
+            compressed && std::any_of(model.actuators.begin(), model.actuators.end(),
+                                      [](const dynamics::Actuator& act) {
+                                        return act.viscous_friction > 0.0 ||
+                                               act.coulomb_friction > 0.0;
+                                      });
         int row = 0;
+        double remainder2 = 0.0, alone_sum2 = 0.0, stacked_sum2 = 0.0;
         for (const CollocationCost* part : alone) {
-          const int m = part->num_residuals();
+          const int m = part->num_residuals(), kept = folded ? m - 1 : m;
           std::vector<RowMajor> pj(slots.size(), RowMajor(m, n));
           std::vector<double*> pj_ptrs;
           for (auto& j : pj) pj_ptrs.push_back(j.data());
           std::vector<double> pr(m);
           ASSERT_TRUE(part->Evaluate(blocks.data(), pr.data(), pj_ptrs.data()));
-          for (int k = 0; k < m; ++k) EXPECT_EQ(r[row + k], pr[k]) << "row " << row + k;
+          for (int k = 0; k < kept; ++k) EXPECT_EQ(r[row + k], pr[k]) << "row " << row + k;
+          for (int k = 0; k < m; ++k) alone_sum2 += pr[k] * pr[k];
+          if (folded) {
+            remainder2 += pr[m - 1] * pr[m - 1];
+            for (const auto& j : pj) EXPECT_EQ(j.row(m - 1).cwiseAbs().maxCoeff(), 0.0);
+          }
           for (size_t b = 0; b < slots.size(); ++b) {
             if (b == 1) continue;
-            EXPECT_EQ((jac[b].middleRows(row, m) - pj[b]).cwiseAbs().maxCoeff(), 0.0)
+            EXPECT_EQ((jac[b].middleRows(row, kept) - pj[b].topRows(kept)).cwiseAbs().maxCoeff(),
+                      0.0)
                 << "block " << b << " rows from " << row;
           }
-          row += m;
+          row += kept;
           delete part;
         }
+        if (folded) {
+          EXPECT_NEAR(r[row], std::sqrt(remainder2), 1e-14 * std::max(1.0, r[row]));
+          for (size_t b = 0; b < slots.size(); ++b) {
+            if (b == 1) continue;
+            EXPECT_EQ(jac[b].row(row).cwiseAbs().maxCoeff(), 0.0);
+          }
+          ++row;
+        }
         EXPECT_EQ(row, rows);
+        for (double x : r) stacked_sum2 += x * x;
+        EXPECT_NEAR(stacked_sum2, alone_sum2, 1e-12 * std::max(1.0, alone_sum2));
         if (compressed) continue;  // its rows are a square root of a model, not derivatives
         // Central differences of the stacked residuals, row-scaled as ProbeAllNodes does.
         jac_ptrs[1] = jac[1].data();
