@@ -44,16 +44,18 @@ double SignedCoulombRoot(double v, double eps, double* derivative) {
 }
 
 void CoulombResidualPair(double v, double eps, double sigma, double residual[2],
-                         double derivative[2]) {
+                         double derivative[2], double* tanh_x) {
   if (sigma == 0.0) {
     residual[0] = SignedCoulombRoot(v, eps, &derivative[0]);
     residual[1] = 0.0;
     derivative[1] = 0.0;
+    if (tanh_x) *tanh_x = std::tanh(v / eps);
     return;
   }
   const double root_eps = std::sqrt(eps);
   const double x = v / eps;
   const double th = std::tanh(x);
+  if (tanh_x) *tanh_x = th;
   const double sech2 = 1.0 - th * th;
   const double g2 = kCoulombCurvature * kCoulombCurvature;
   const double h = x * th - sigma * x + kCoulombPairShift - g2 * th * th;
@@ -206,13 +208,17 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
         jacobians[b], rows, n);
     const int k = slots_[b];
     const double dq = node_.n0[k], dv = node_.n1[k] * inv_tf, da = node_.n2[k] * inv_tf2;
-    if (needs_torque_) {
+    if (energy_ && nh == 0) {
+      // du/dc_k scaled by the torque rows' weights in one pass (no hinge needs du itself).
+      jac.topRows(n).noalias() =
+          sqrt_r_.asDiagonal() * (dq * data_.dtau_dq + dv * data_.dtau_dv + da * data_.M);
+    } else if (needs_torque_) {
       du_.noalias() = dq * data_.dtau_dq;
       du_.noalias() += dv * data_.dtau_dv;
       du_.noalias() += da * data_.M;
     }
     if (energy_) {
-      jac.topRows(n).noalias() = sqrt_r_.asDiagonal() * du_;
+      if (nh > 0) jac.topRows(n).noalias() = sqrt_r_.asDiagonal() * du_;
       jac.middleRows(n, energy_rows_ - n).setZero();
       if (compressed_) {
         for (size_t f = 0; f < friction_joints_.size(); ++f) {
@@ -261,10 +267,12 @@ void CollocationCost::EvaluateCompressedFriction(double* rows) const {
       rd += r * s;
       d2 += s * s;
     }
+    double th = 0.0;  // tanh(v_i / eps), from the pair
     if (coulomb_of_[f] >= 0) {
       const int k = coulomb_of_[f];
       double r[2], d[2];
-      CoulombResidualPair(v_(i), model_.actuators[i].coulomb_smoothing, coulomb_sigma_(k), r, d);
+      CoulombResidualPair(v_(i), model_.actuators[i].coulomb_smoothing, coulomb_sigma_(k), r, d,
+                          &th);
       const double s = sqrt_fc_(k);
       for (int l = 0; l < 2; ++l) {
         r2 += s * s * r[l] * r[l];
@@ -278,7 +286,7 @@ void CollocationCost::EvaluateCompressedFriction(double* rows) const {
       // but at least (sum r d)^2 / sum r^2 (so that rho^2 <= sum r^2).
       const int k = coulomb_of_[f];
       const double eps = model_.actuators[i].coulomb_smoothing;
-      const double x = v_(i) / eps, th = std::tanh(x), sech2 = 1.0 - th * th;
+      const double x = v_(i) / eps, sech2 = 1.0 - th * th;
       double h = sqrt_fc_(k) * sqrt_fc_(k) * sech2 * (1.0 - x * th) / eps;
       if (viscous_of_[f] >= 0) h += sqrt_fv_(viscous_of_[f]) * sqrt_fv_(viscous_of_[f]);
       d2 = std::max(h, r2 > 0.0 ? rd * rd / r2 : 0.0);

@@ -53,8 +53,9 @@ double SignedCoulombRoot(double v, double eps, double* derivative);
 /// curvature where f'(x) = sigma, inside the convex transition |x| < 1.2 where the true
 /// curvature is largest; r_1 restores it and vanishes with it for |x| >> 1. On the UR5e this
 /// halves the Levenberg-Marquardt iterations (experiments/benchmarks/oracle_benchmark).
+/// `tanh_x` (optional) receives tanh(v / eps).
 void CoulombResidualPair(double v, double eps, double sigma, double residual[2],
-                         double derivative[2]);
+                         double derivative[2], double* tanh_x = nullptr);
 constexpr double kCoulombPairShift = 1.0;
 constexpr double kCoulombCurvature = 0.894427190999916;  // gamma = sqrt(0.8)
 

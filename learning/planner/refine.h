@@ -3,7 +3,9 @@
 // a few Levenberg-Marquardt iterations move it toward the optimum of the same task. It runs
 // Ceres and allocates. The oracle holds the robot's joint limits (OracleOptions::limits, on by
 // default), so a plan that exceeds them (PlanStatus::kLimitsViolated, plan_limits.h) is
-// repaired when the returned solution's limits report is feasible.
+// repaired when the returned solution's limits report is feasible. The oracle's problem is kept
+// in the workspace (PlannerWorkspace::refine, ocp::OracleWorkspace) from the first refine on, so
+// later refines on the same workspace only re-target it.
 #pragma once
 
 #include "ecotraj/dynamics/robot_loader.h"

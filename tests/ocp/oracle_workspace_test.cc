@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "ecotraj/dynamics/robot_loader.h"
@@ -88,6 +89,31 @@ TEST(OracleWorkspace, RebuildsForAnotherResolutionOrRobotAndStaysCorrect) {
   OracleWorkspace moved = std::move(workspace);
   ExpectSameSolution(pendulum_fine.Solve(task), pendulum_fine.Solve(task, &moved));
   EXPECT_EQ(moved.builds(), expected_builds + 1);
+}
+
+TEST(OracleWorkspace, OneWorkspacePerThreadSharesTheOracle) {
+  // Two threads, one const oracle, a workspace each: every solve as the serial fresh one.
+  const dynamics::Robot robot = dynamics::LoadRobot("scara");
+  OracleOptions options;
+  options.verify = false;
+  const MinEnergyOracle oracle(robot, options);
+  experiments::TaskSampler sampler(robot, 21);
+  std::vector<Task> tasks;
+  for (int k = 0; k < 12; ++k) tasks.push_back(sampler.Next());
+  std::vector<OracleSolution> serial, parallel(tasks.size());
+  for (const Task& t : tasks) serial.push_back(oracle.Solve(t));
+  std::vector<std::thread> threads;
+  for (int w = 0; w < 2; ++w) {
+    threads.emplace_back([&, w] {
+      OracleWorkspace workspace;
+      for (size_t k = w; k < tasks.size(); k += 2) parallel[k] = oracle.Solve(tasks[k], &workspace);
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  for (size_t k = 0; k < tasks.size(); ++k) {
+    SCOPED_TRACE(testing::Message() << "task " << k);
+    ExpectSameSolution(serial[k], parallel[k]);
+  }
 }
 
 TEST(OracleWorkspace, ActiveLimitsSolveTheSameWithAKeptProblem) {

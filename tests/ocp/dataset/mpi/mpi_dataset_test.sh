@@ -26,7 +26,11 @@ same() {  # same DIR_A DIR_B
   cmp "$1/meta.json" "$2/meta.json" || fail "meta.json of $2 differs from $1"
 }
 
-for robot in scara ur5e; do
+# Under the sanitizers (ECOTRAJ_SANITIZED, .ci/sanitizer_env.sh) the SCARA grid only: the UR5e's
+# Cartesian grid takes the ranks through no other code and costs minutes there.
+robots="scara ur5e"
+if [ -n "${ECOTRAJ_SANITIZED:-}" ]; then robots="scara"; fi
+for robot in $robots; do
   "$ecotraj" dataset --robot $robot --config "$configs/${robot}_grid.json" --sets grid \
     --threads 1 --out single_$robot > /dev/null 2>&1 || fail "single-process $robot run"
   ranks "$ecotraj" dataset --robot $robot --config "$configs/${robot}_grid.json" --sets grid \
