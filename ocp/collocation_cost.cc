@@ -208,17 +208,13 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
         jacobians[b], rows, n);
     const int k = slots_[b];
     const double dq = node_.n0[k], dv = node_.n1[k] * inv_tf, da = node_.n2[k] * inv_tf2;
-    if (energy_ && nh == 0) {
-      // du/dc_k scaled by the torque rows' weights in one pass (no hinge needs du itself).
-      jac.topRows(n).noalias() =
-          sqrt_r_.asDiagonal() * (dq * data_.dtau_dq + dv * data_.dtau_dv + da * data_.M);
-    } else if (needs_torque_) {
+    if (needs_torque_) {
       du_.noalias() = dq * data_.dtau_dq;
       du_.noalias() += dv * data_.dtau_dv;
       du_.noalias() += da * data_.M;
     }
     if (energy_) {
-      if (nh > 0) jac.topRows(n).noalias() = sqrt_r_.asDiagonal() * du_;
+      jac.topRows(n).noalias() = sqrt_r_.asDiagonal() * du_;
       jac.middleRows(n, energy_rows_ - n).setZero();
       if (compressed_) {
         for (size_t f = 0; f < friction_joints_.size(); ++f) {
@@ -318,6 +314,8 @@ StackedCost::StackedCost(std::vector<std::unique_ptr<CollocationCost>> parts)
     : parts_(std::move(parts)) {
   assert(!parts_.empty());
   *mutable_parameter_block_sizes() = parts_.front()->parameter_block_sizes();
+  // A node's blocks are basis slots in its support: at most degree + 1.
+  assert(parameter_block_sizes().size() <= BSplineBasis::kMaxDegree + 1);
   int rows = 0;
   for (const auto& part : parts_) {
     assert(part->parameter_block_sizes() == parameter_block_sizes());
@@ -332,17 +330,8 @@ bool StackedCost::Evaluate(double const* const* parameters, double* residuals,
   // A block's Jacobian is row-major (rows x size): a part's rows are a contiguous slice.
   const std::vector<int32_t>& sizes = parameter_block_sizes();
   const int blocks = static_cast<int>(sizes.size());
-  std::vector<double*> slices;
   double* slice[BSplineBasis::kMaxDegree + 1];
-  double** part_jacobians = nullptr;
-  if (jacobians) {
-    if (blocks > BSplineBasis::kMaxDegree + 1) {
-      slices.resize(blocks);
-      part_jacobians = slices.data();
-    } else {
-      part_jacobians = slice;
-    }
-  }
+  double** part_jacobians = jacobians ? slice : nullptr;
   int row = 0;
   double remainder2 = 0.0;
   for (const auto& part : parts_) {

@@ -161,7 +161,8 @@ class CollocationCost : public ceres::CostFunction {
 /// stay reachable (parts()) to be re-targeted.
 class StackedCost : public ceres::CostFunction {
  public:
-  /// Every part has the same parameter block sizes; at least one part.
+  /// Every part has the same parameter blocks (at most BSplineBasis::kMaxDegree + 1, as every
+  /// CollocationCost has); at least one part.
   explicit StackedCost(std::vector<std::unique_ptr<CollocationCost>> parts);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;

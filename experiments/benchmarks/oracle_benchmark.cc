@@ -32,6 +32,14 @@ namespace {
 
 using namespace ecotraj;
 
+// The 16 seeded benchmark tasks of a robot (TaskSampler seed 42; the regression test's too).
+std::vector<ocp::Task> BenchmarkTasks(const dynamics::Robot& robot) {
+  experiments::TaskSampler sampler(robot, 42);
+  std::vector<ocp::Task> tasks;
+  for (int k = 0; k < 16; ++k) tasks.push_back(sampler.Next());
+  return tasks;
+}
+
 // `core`: the solve alone (OracleOptions::limits, solution_energy and prior_energy off: Ceres
 // and the problem set-up); otherwise the whole default Solve call, with `energy_ms` (the two
 // energy quadratures, OracleSolution::energy_time_s) and `ceres_ms` (the solve and the limits
@@ -39,9 +47,7 @@ using namespace ecotraj;
 // minus the quadratures.
 void BM_OracleSolve(benchmark::State& state, const char* name, bool core, bool kept) {
   const dynamics::Robot robot = dynamics::LoadRobot(name);
-  experiments::TaskSampler sampler(robot, 42);
-  std::vector<ocp::Task> tasks;
-  for (int k = 0; k < 16; ++k) tasks.push_back(sampler.Next());
+  const std::vector<ocp::Task> tasks = BenchmarkTasks(robot);
   ocp::OracleOptions options;
   options.verify = false;
   if (core) options.limits = options.solution_energy = options.prior_energy = false;
@@ -73,9 +79,7 @@ void BM_OracleSolve(benchmark::State& state, const char* name, bool core, bool k
 // first release's energies within 1e-6): the mean energy over the 16 tasks as a counter.
 void BM_OracleEnergies(benchmark::State& state, const char* name) {
   const dynamics::Robot robot = dynamics::LoadRobot(name);
-  experiments::TaskSampler sampler(robot, 42);
-  std::vector<ocp::Task> tasks;
-  for (int k = 0; k < 16; ++k) tasks.push_back(sampler.Next());
+  const std::vector<ocp::Task> tasks = BenchmarkTasks(robot);
   ocp::OracleOptions options;
   options.verify = false;
   const ocp::MinEnergyOracle oracle(robot, options);
@@ -93,9 +97,7 @@ void BM_OracleEnergies(benchmark::State& state, const char* name) {
 // Counters: LM iterations over the 16 solves and their mean final cost.
 void BM_OracleTasks(benchmark::State& state, const char* name) {
   const dynamics::Robot robot = dynamics::LoadRobot(name);
-  experiments::TaskSampler sampler(robot, 42);
-  std::vector<ocp::Task> tasks;
-  for (int k = 0; k < 16; ++k) tasks.push_back(sampler.Next());
+  const std::vector<ocp::Task> tasks = BenchmarkTasks(robot);
   ocp::OracleOptions options;
   options.verify = false;
   options.limits = options.solution_energy = options.prior_energy = false;
