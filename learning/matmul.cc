@@ -1,6 +1,7 @@
 #include "ecotraj/learning/matmul.h"
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
@@ -51,6 +52,41 @@ void EigenTanhLayer(T* z, T* dz, T* ddz, long size) {
 }
 
 #ifdef ECOTRAJ_HAVE_AVX2_KERNEL
+// 1/n!, n = 0 .. 13 (the exp polynomial), and the Taylor coefficients of sin(r)/r and cos(r) in
+// z = r^2, (-1)^n / (2n+1)! and (-1)^n / (2n)!, n = 0 .. 8.
+constexpr double kInvFactorial[14] = {1.0,
+                                      1.0,
+                                      1.0 / 2,
+                                      1.0 / 6,
+                                      1.0 / 24,
+                                      1.0 / 120,
+                                      1.0 / 720,
+                                      1.0 / 5040,
+                                      1.0 / 40320,
+                                      1.0 / 362880,
+                                      1.0 / 3628800,
+                                      1.0 / 39916800,
+                                      1.0 / 479001600,
+                                      1.0 / 6227020800.0};
+constexpr double kSinTaylor[9] = {1.0,
+                                  -1.0 / 6,
+                                  1.0 / 120,
+                                  -1.0 / 5040,
+                                  1.0 / 362880,
+                                  -1.0 / 39916800,
+                                  1.0 / 6227020800.0,
+                                  -1.0 / 1307674368000.0,
+                                  1.0 / 355687428096000.0};
+constexpr double kCosTaylor[9] = {1.0,
+                                  -1.0 / 2,
+                                  1.0 / 24,
+                                  -1.0 / 720,
+                                  1.0 / 40320,
+                                  -1.0 / 3628800,
+                                  1.0 / 479001600,
+                                  -1.0 / 87178291200.0,
+                                  1.0 / 20922789888000.0};
+
 // tanh of 4 doubles: (1 - e) / (1 + e) with e = exp(-2|x|) = 2^k exp(r), k = round(y / ln 2),
 // r = y - k ln 2 in [-ln2 / 2, ln2 / 2] (ln 2 in two parts), exp(r) by its Taylor polynomial of
 // degree 13 (truncation below 1e-17), the sign of x put back at the end. |x| is capped at 20,
@@ -65,20 +101,6 @@ __attribute__((target("avx2,fma"))) inline __m256d Avx2Tanh(__m256d x) {
   __m256d r = _mm256_fnmadd_pd(k, _mm256_set1_pd(6.93147180369123816490e-01), y);
   r = _mm256_fnmadd_pd(k, _mm256_set1_pd(1.90821492927058770002e-10), r);
   // Horner on 1/n!, n = 13 .. 0.
-  static constexpr double kInvFactorial[14] = {1.0,
-                                               1.0,
-                                               1.0 / 2,
-                                               1.0 / 6,
-                                               1.0 / 24,
-                                               1.0 / 120,
-                                               1.0 / 720,
-                                               1.0 / 5040,
-                                               1.0 / 40320,
-                                               1.0 / 362880,
-                                               1.0 / 3628800,
-                                               1.0 / 39916800,
-                                               1.0 / 479001600,
-                                               1.0 / 6227020800.0};
   __m256d p = _mm256_set1_pd(kInvFactorial[13]);
   for (int n = 12; n >= 0; --n) p = _mm256_fmadd_pd(p, r, _mm256_set1_pd(kInvFactorial[n]));
   // 2^k from the exponent bits (k in [-58, 0]).
@@ -109,19 +131,115 @@ __attribute__((target("avx2,fma"))) void Avx2TanhLayer(double* z, double* dz, do
   ScalarTanhLayer(z, dz, ddz, i, size);
 }
 
-// Blocks of 8 rows x 4 columns of C in eight 4-wide accumulators; rows left over in a 4-row
-// block and then one at a time, columns left over one at a time.
+// exp of 4 doubles, as in Avx2Tanh: x = k ln 2 + r, exp(r) by its Taylor polynomial of degree 13,
+// 2^k from the exponent bits. x is clamped to [-700, 700]; below -700 the result is 0, NaN stays.
+__attribute__((target("avx2,fma"))) inline __m256d Avx2Exp(__m256d x) {
+  const __m256d lo = _mm256_set1_pd(-700.0), in = x;
+  const __m256d underflow = _mm256_cmp_pd(x, lo, _CMP_LT_OQ);
+  const __m256d nan = _mm256_cmp_pd(x, x, _CMP_UNORD_Q);
+  x = _mm256_min_pd(_mm256_max_pd(x, lo), _mm256_set1_pd(700.0));
+  const __m256d k = _mm256_round_pd(_mm256_mul_pd(x, _mm256_set1_pd(1.4426950408889634)),
+                                    _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+  __m256d r = _mm256_fnmadd_pd(k, _mm256_set1_pd(0.6931471805599453), x);
+  r = _mm256_fnmadd_pd(k, _mm256_set1_pd(2.3190468138462996e-17), r);
+  __m256d p = _mm256_set1_pd(kInvFactorial[13]);
+  for (int n = 12; n >= 0; --n) p = _mm256_fmadd_pd(p, r, _mm256_set1_pd(kInvFactorial[n]));
+  const __m256i ki = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(k));
+  const __m256d two_k =
+      _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_add_epi64(ki, _mm256_set1_epi64x(1023)), 52));
+  return _mm256_blendv_pd(_mm256_andnot_pd(underflow, _mm256_mul_pd(p, two_k)), in, nan);
+}
+
+__attribute__((target("avx2,fma"))) void Avx2Exp(double* x, long size) {
+  long i = 0;
+  for (; i + 4 <= size; i += 4) _mm256_storeu_pd(x + i, Avx2Exp(_mm256_loadu_pd(x + i)));
+  if (i < size) {  // the last size % 4 entries through the same vector code, padded
+    double pad[4] = {0.0, 0.0, 0.0, 0.0};
+    std::copy(x + i, x + size, pad);
+    _mm256_storeu_pd(pad, Avx2Exp(_mm256_loadu_pd(pad)));
+    std::copy(pad, pad + (size - i), x + i);
+  }
+}
+
+// sin and cos of 4 doubles: x = k pi/2 + r (pi/2 in three parts, each product exact in an FMA),
+// |r| <= pi/4, sin r and cos r by their Taylor polynomials to r^17 and r^16 (truncation below
+// 1e-17), then the quadrant k mod 4 swaps and negates them. A vector with an entry beyond
+// |x| = 1e5 (or not finite) is left to the C library.
+// One vector of 4; false (nothing written) when an entry is beyond |x| = 1e5 or not finite.
+__attribute__((target("avx2,fma"))) inline bool Avx2SinCos4(const double* x, double* sn,
+                                                            double* cs) {
+  const __m256d v = _mm256_loadu_pd(x);
+  const __m256d abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+  // Not (|v| <= 1e5) catches NaN too.
+  if (_mm256_movemask_pd(
+          _mm256_cmp_pd(_mm256_and_pd(v, abs_mask), _mm256_set1_pd(1e5), _CMP_NLE_UQ)) != 0) {
+    return false;
+  }
+  const __m256i one = _mm256_set1_epi64x(1), two = _mm256_set1_epi64x(2);
+  const __m256d k = _mm256_round_pd(_mm256_mul_pd(v, _mm256_set1_pd(0.6366197723675814)),
+                                    _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+  __m256d r = _mm256_fnmadd_pd(k, _mm256_set1_pd(1.5707963267948966), v);
+  r = _mm256_fnmadd_pd(k, _mm256_set1_pd(6.123233995736766e-17), r);
+  r = _mm256_fnmadd_pd(k, _mm256_set1_pd(-1.4973849048591698e-33), r);
+  const __m256d z = _mm256_mul_pd(r, r);
+  // sin r = r (1 - z/3! + z^2/5! - ... + z^8/17!), cos r = 1 - z/2! + ... + z^8/16!.
+  __m256d ps = _mm256_set1_pd(kSinTaylor[8]), pc = _mm256_set1_pd(kCosTaylor[8]);
+  for (int n = 7; n >= 0; --n) {
+    ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(kSinTaylor[n]));
+    pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(kCosTaylor[n]));
+  }
+  const __m256d sin_r = _mm256_mul_pd(ps, r), cos_r = pc;
+  const __m256i q = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(k));
+  const __m256d swap = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(q, one), one));
+  // Quadrants 2, 3 negate the sine; 1, 2 the cosine (bit 1 of q and of q + 1).
+  const __m256d sin_sign = _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_and_si256(q, two), 62));
+  const __m256d cos_sign =
+      _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_and_si256(_mm256_add_epi64(q, one), two), 62));
+  _mm256_storeu_pd(sn, _mm256_xor_pd(_mm256_blendv_pd(sin_r, cos_r, swap), sin_sign));
+  _mm256_storeu_pd(cs, _mm256_xor_pd(_mm256_blendv_pd(cos_r, sin_r, swap), cos_sign));
+  return true;
+}
+
+__attribute__((target("avx2,fma"))) void Avx2SinCos(const double* x, double* sn, double* cs,
+                                                    long size) {
+  long i = 0;
+  for (; i + 4 <= size; i += 4) {
+    if (!Avx2SinCos4(x + i, sn + i, cs + i)) {
+      for (long e = i; e < i + 4; ++e) ::sincos(x[e], sn + e, cs + e);
+    }
+  }
+  if (i < size) {  // the last size % 4 entries through the same vector code, padded
+    double pad[4] = {0.0, 0.0, 0.0, 0.0}, pad_sn[4], pad_cs[4];
+    std::copy(x + i, x + size, pad);
+    if (Avx2SinCos4(pad, pad_sn, pad_cs)) {
+      std::copy(pad_sn, pad_sn + (size - i), sn + i);
+      std::copy(pad_cs, pad_cs + (size - i), cs + i);
+    } else {
+      for (long e = i; e < size; ++e) ::sincos(x[e], sn + e, cs + e);
+    }
+  }
+}
+
+// Blocks of 8 rows x 4 columns of C in eight 4-wide accumulators, then blocks of 4 rows, then
+// the last m % 4 rows by masked loads and stores (a 50-row layer or a 6-row output stays
+// vectorised); columns left over one at a time.
 __attribute__((target("avx2,fma"))) void Avx2MatMul(const double* a, int lda, const double* b,
                                                     int ldb, double* c, int ldc, int m, int k,
                                                     int n) {
+  const int tail = m % 4;
+  alignas(32) long long mask_bits[4];
+  for (int r = 0; r < 4; ++r) mask_bits[r] = r < tail ? -1 : 0;
+  const __m256i mask = _mm256_load_si256(reinterpret_cast<const __m256i*>(mask_bits));
+  const int m4 = m - tail;
   int j = 0;
   for (; j + 4 <= n; j += 4) {
     const double* b0 = b + static_cast<long>(j) * ldb;
     const double* b1 = b0 + ldb;
     const double* b2 = b1 + ldb;
     const double* b3 = b2 + ldb;
+    double* cj = c + static_cast<long>(j) * ldc;
     int i = 0;
-    for (; i + 8 <= m; i += 8) {
+    for (; i + 8 <= m4; i += 8) {
       __m256d c00 = _mm256_setzero_pd(), c01 = c00, c02 = c00, c03 = c00;
       __m256d c10 = c00, c11 = c00, c12 = c00, c13 = c00;
       for (int p = 0; p < k; ++p) {
@@ -140,63 +258,55 @@ __attribute__((target("avx2,fma"))) void Avx2MatMul(const double* a, int lda, co
         c03 = _mm256_fmadd_pd(a0, w, c03);
         c13 = _mm256_fmadd_pd(a1, w, c13);
       }
-      double* cj = c + static_cast<long>(j) * ldc + i;
-      _mm256_storeu_pd(cj, c00);
-      _mm256_storeu_pd(cj + 4, c10);
-      _mm256_storeu_pd(cj + ldc, c01);
-      _mm256_storeu_pd(cj + ldc + 4, c11);
-      _mm256_storeu_pd(cj + 2 * ldc, c02);
-      _mm256_storeu_pd(cj + 2 * ldc + 4, c12);
-      _mm256_storeu_pd(cj + 3 * ldc, c03);
-      _mm256_storeu_pd(cj + 3 * ldc + 4, c13);
+      _mm256_storeu_pd(cj + i, c00);
+      _mm256_storeu_pd(cj + i + 4, c10);
+      _mm256_storeu_pd(cj + ldc + i, c01);
+      _mm256_storeu_pd(cj + ldc + i + 4, c11);
+      _mm256_storeu_pd(cj + 2 * ldc + i, c02);
+      _mm256_storeu_pd(cj + 2 * ldc + i + 4, c12);
+      _mm256_storeu_pd(cj + 3 * ldc + i, c03);
+      _mm256_storeu_pd(cj + 3 * ldc + i + 4, c13);
     }
-    for (; i + 4 <= m; i += 4) {
+    for (; i < m; i += 4) {
+      const bool masked = i >= m4;
       __m256d c0 = _mm256_setzero_pd(), c1 = c0, c2 = c0, c3 = c0;
       for (int p = 0; p < k; ++p) {
-        const __m256d a0 = _mm256_loadu_pd(a + static_cast<long>(p) * lda + i);
+        const double* ap = a + static_cast<long>(p) * lda + i;
+        const __m256d a0 = masked ? _mm256_maskload_pd(ap, mask) : _mm256_loadu_pd(ap);
         c0 = _mm256_fmadd_pd(a0, _mm256_broadcast_sd(b0 + p), c0);
         c1 = _mm256_fmadd_pd(a0, _mm256_broadcast_sd(b1 + p), c1);
         c2 = _mm256_fmadd_pd(a0, _mm256_broadcast_sd(b2 + p), c2);
         c3 = _mm256_fmadd_pd(a0, _mm256_broadcast_sd(b3 + p), c3);
       }
-      double* cj = c + static_cast<long>(j) * ldc + i;
-      _mm256_storeu_pd(cj, c0);
-      _mm256_storeu_pd(cj + ldc, c1);
-      _mm256_storeu_pd(cj + 2 * ldc, c2);
-      _mm256_storeu_pd(cj + 3 * ldc, c3);
-    }
-    for (; i < m; ++i) {
-      double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-      for (int p = 0; p < k; ++p) {
-        const double ap = a[static_cast<long>(p) * lda + i];
-        s0 += ap * b0[p];
-        s1 += ap * b1[p];
-        s2 += ap * b2[p];
-        s3 += ap * b3[p];
+      if (masked) {
+        _mm256_maskstore_pd(cj + i, mask, c0);
+        _mm256_maskstore_pd(cj + ldc + i, mask, c1);
+        _mm256_maskstore_pd(cj + 2 * ldc + i, mask, c2);
+        _mm256_maskstore_pd(cj + 3 * ldc + i, mask, c3);
+      } else {
+        _mm256_storeu_pd(cj + i, c0);
+        _mm256_storeu_pd(cj + ldc + i, c1);
+        _mm256_storeu_pd(cj + 2 * ldc + i, c2);
+        _mm256_storeu_pd(cj + 3 * ldc + i, c3);
       }
-      double* cj = c + static_cast<long>(j) * ldc + i;
-      cj[0] = s0;
-      cj[ldc] = s1;
-      cj[2 * ldc] = s2;
-      cj[3 * ldc] = s3;
     }
   }
   for (; j < n; ++j) {
     const double* bj = b + static_cast<long>(j) * ldb;
     double* cj = c + static_cast<long>(j) * ldc;
-    int i = 0;
-    for (; i + 4 <= m; i += 4) {
+    for (int i = 0; i < m; i += 4) {
+      const bool masked = i >= m4;
       __m256d s = _mm256_setzero_pd();
       for (int p = 0; p < k; ++p) {
-        s = _mm256_fmadd_pd(_mm256_loadu_pd(a + static_cast<long>(p) * lda + i),
-                            _mm256_broadcast_sd(bj + p), s);
+        const double* ap = a + static_cast<long>(p) * lda + i;
+        const __m256d a0 = masked ? _mm256_maskload_pd(ap, mask) : _mm256_loadu_pd(ap);
+        s = _mm256_fmadd_pd(a0, _mm256_broadcast_sd(bj + p), s);
       }
-      _mm256_storeu_pd(cj + i, s);
-    }
-    for (; i < m; ++i) {
-      double s = 0;
-      for (int p = 0; p < k; ++p) s += a[static_cast<long>(p) * lda + i] * bj[p];
-      cj[i] = s;
+      if (masked) {
+        _mm256_maskstore_pd(cj + i, mask, s);
+      } else {
+        _mm256_storeu_pd(cj + i, s);
+      }
     }
   }
 }
@@ -212,10 +322,10 @@ __attribute__((target("avx2,fma"))) inline __m256 Avx2TanhF(__m256 x) {
                                    _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
   __m256 r = _mm256_fnmadd_ps(k, _mm256_set1_ps(0.693145752f), y);  // ln 2 in two parts
   r = _mm256_fnmadd_ps(k, _mm256_set1_ps(1.42860677e-6f), r);
-  static constexpr float kInvFactorial[8] = {1.0f,      1.0f,       1.0f / 2,   1.0f / 6,
-                                             1.0f / 24, 1.0f / 120, 1.0f / 720, 1.0f / 5040};
-  __m256 p = _mm256_set1_ps(kInvFactorial[7]);
-  for (int n = 6; n >= 0; --n) p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(kInvFactorial[n]));
+  static constexpr float kInvFactorialF[8] = {1.0f,      1.0f,       1.0f / 2,   1.0f / 6,
+                                              1.0f / 24, 1.0f / 120, 1.0f / 720, 1.0f / 5040};
+  __m256 p = _mm256_set1_ps(kInvFactorialF[7]);
+  for (int n = 6; n >= 0; --n) p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(kInvFactorialF[n]));
   // 2^k from the exponent bits (k in [-29, 0]).
   const __m256i ki = _mm256_cvtps_epi32(k);
   const __m256 two_k =
@@ -360,6 +470,26 @@ void TanhLayer(double* z, double* dz, double* ddz, long size) {
   }
 #endif
   EigenTanhLayer(z, dz, ddz, size);
+}
+
+void Exp(double* x, long size) {
+#ifdef ECOTRAJ_HAVE_AVX2_KERNEL
+  if (MatMulUsesAvx2()) {
+    Avx2Exp(x, size);
+    return;
+  }
+#endif
+  for (long i = 0; i < size; ++i) x[i] = x[i] < -700.0 ? 0.0 : std::exp(std::min(x[i], 700.0));
+}
+
+void SinCos(const double* x, double* sin, double* cos, long size) {
+#ifdef ECOTRAJ_HAVE_AVX2_KERNEL
+  if (MatMulUsesAvx2()) {
+    Avx2SinCos(x, sin, cos, size);
+    return;
+  }
+#endif
+  for (long i = 0; i < size; ++i) ::sincos(x[i], sin + i, cos + i);
 }
 
 void TanhLayer(float* z, float* dz, float* ddz, long size) {

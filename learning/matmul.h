@@ -1,12 +1,14 @@
-// The two kernels of the batched forward mode through a network (Mlp::ForwardAlongInput, the
-// planner's candidate evaluation), for column-major doubles:
-//   MatMul     C = A B (one layer's pre-activations and their xi-derivatives);
-//   TanhLayer  the tanh activation in forward mode: h = tanh z with dh, ddh from dz, ddz.
+// The kernels of the planner's candidate evaluation, for column-major doubles:
+//   MatMul     C = A B (one network layer's pre-activations and their xi-derivatives,
+//              Mlp::ForwardAlongInput; the GP's kernel rows times its weights);
+//   TanhLayer  the tanh activation in forward mode: h = tanh z with dh, ddh from dz, ddz;
+//   Exp        the GP's kernel values (gp_sample_paths.h);
+//   SinCos     the GP prior samples' random Fourier features.
 // On CPUs with AVX2 and FMA (checked once at run time) hand-vectorised kernels are used (unless
-// the environment variable ECOTRAJ_NO_AVX2 is set); otherwise Eigen. Both paths agree up to the
-// order of summation (MatMul) and a few units in the last place (TanhLayer: the vector tanh is
-// (1 - e) / (1 + e), e = exp(-2|z|), by a degree-13 polynomial after range reduction; absolute
-// error below 5e-16 on both paths). Allocates nothing.
+// the environment variable ECOTRAJ_NO_AVX2 is set); otherwise Eigen and the C library. Both paths
+// agree up to the order of summation (MatMul) and a few units in the last place (TanhLayer: the
+// vector tanh is (1 - e) / (1 + e), e = exp(-2|z|), by a degree-13 polynomial after range
+// reduction; absolute error below 5e-16 on both paths). Allocates nothing.
 #pragma once
 
 namespace ecotraj::learning {
@@ -19,6 +21,16 @@ void MatMul(const double* a, int lda, const double* b, int ldb, double* c, int l
 /// In place over `size` entries: h = tanh(z); dh = (1 - h^2) dz;
 /// ddh = (1 - h^2) ddz - 2 h (1 - h^2) dz^2 (the arrays must not overlap).
 void TanhLayer(double* z, double* dz, double* ddz, long size);
+
+/// In place over `size` entries: x = exp(x) for x in [-700, 700] (relative error below 1e-15 on
+/// the AVX2 path); entries below -700 give 0, above 700 exp(700), NaN gives NaN. Every entry
+/// takes the same path whatever its position (a batch gives the values one at a time would).
+void Exp(double* x, long size);
+
+/// sin and cos of `size` entries (the outputs must not overlap x or each other); absolute error
+/// below 1e-15 for |x| <= 1e5 on the AVX2 path, entries beyond it (and non-finite ones) through
+/// the C library. Every entry takes the same path whatever its position, as for Exp.
+void SinCos(const double* x, double* sin, double* cos, long size);
 
 /// The same in single precision (the planner's float32 inference, PlannerOptions::float32):
 /// MatMul up to the order of summation; TanhLayer's tanh within 2e-7 absolute of the exact one.

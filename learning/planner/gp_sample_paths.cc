@@ -6,6 +6,7 @@
 #include <random>
 
 #include "ecotraj/dynamics/base/error.h"
+#include "ecotraj/learning/matmul.h"
 #include "ecotraj/ocp/prior.h"
 
 namespace ecotraj::learning {
@@ -20,6 +21,8 @@ struct GpWorkspace final : PredictorWorkspace {
   std::vector<Joint> joints;
   Eigen::MatrixXd out, dout, ddout;  // capacity x (S + 1): one joint's normalised outputs
   Eigen::MatrixXd kp;                // capacity x max M
+  Eigen::VectorXd theta, sn, cs;     // S F: one point's prior-feature phases, sin, cos
+  Eigen::MatrixXd scaling;           // capacity x 3: s(xi) and its two xi-derivatives
 };
 
 // Input i (1..d-1) of a task: q0, qf, tf.
@@ -77,6 +80,8 @@ GpSamplePaths::GpSamplePaths(const GpRegressor& gp, int samples, int prior_featu
       j.phase(r) = angle(rng);
     }
     j.amplitude = f > 0 ? std::sqrt(j.sf2 * 2.0 / f) : 0.0;
+    j.om_xi = j.omega.col(0) * j.w(0);
+    j.om_xi2 = j.om_xi.array().square().matrix();
     for (int c = 1; c <= samples; ++c) {
       Eigen::VectorXd eps(mm);
       for (int m = 0; m < mm; ++m) eps(m) = normal(rng);
@@ -118,6 +123,10 @@ std::unique_ptr<PredictorWorkspace> GpSamplePaths::MakeWorkspace(int capacity) c
   ws->dout.resize(capacity, samples_ + 1);
   ws->ddout.resize(capacity, samples_ + 1);
   ws->kp.resize(capacity, max_inducing);
+  ws->scaling.resize(capacity, 3);
+  ws->theta.resize(samples_ * features_);
+  ws->sn.resize(samples_ * features_);
+  ws->cs.resize(samples_ * features_);
   return ws;
 }
 
@@ -145,54 +154,70 @@ void GpSamplePaths::Evaluate(int only, const double* xi, int count, PredictorWor
     const Joint& j = joints_[i];
     GpWorkspace::Joint& w = gw.joints[i];
     const int mm = static_cast<int>(j.u.rows());
+    const int cap = static_cast<int>(w.k.rows());
     const double w0 = j.w(0);
+    double* sv = gw.scaling.col(0).data();
+    double* sd1 = gw.scaling.col(1).data();
+    double* sd2 = gw.scaling.col(2).data();
     for (int g = 0; g < count; ++g) {
       const ocp::Derivatives2 s =
           j.boundary ? ocp::BoundaryScaling(xi[g]) : ocp::Derivatives2{1.0, 0.0, 0.0};
-      const double a = xi[g] * w0;
-      for (int m = 0; m < mm; ++m) {
-        const double diff = a - j.u(m, 0);
-        const double e = j.cz(m) * std::exp(-0.5 * (diff * diff + w.dist(m)));
-        const double gam = -diff * w0;  // d exponent / d xi
-        const double de = e * gam, dde = e * (gam * gam - w0 * w0);
-        w.k(g, m) = s.value * e;
-        w.dk(g, m) = s.d1 * e + s.value * de;
-        w.ddk(g, m) = s.d2 * e + 2.0 * s.d1 * de + s.value * dde;
+      sv[g] = s.value;
+      sd1[g] = s.d1;
+      sd2[g] = s.d2;
+    }
+    // Kernel rows, an inducing point (column) at a time: the exponents, exp in one pass, then
+    // the values and their xi-derivatives.
+    for (int m = 0; m < mm; ++m) {
+      double* e = w.k.col(m).data();
+      for (int g = 0; g < count; ++g) {
+        const double diff = xi[g] * w0 - j.u(m, 0);
+        e[g] = -0.5 * (diff * diff + w.dist(m));
+      }
+      Exp(e, count);
+      double* dk = w.dk.col(m).data();
+      double* ddk = w.ddk.col(m).data();
+      const double cz = j.cz(m), um = j.u(m, 0);
+      for (int g = 0; g < count; ++g) {
+        const double em = cz * e[g];
+        const double gam = -(xi[g] * w0 - um) * w0;  // d exponent / d xi
+        const double de = em * gam, dde = em * (gam * gam - w0 * w0);
+        e[g] = sv[g] * em;
+        dk[g] = sd1[g] * em + sv[g] * de;
+        ddk[g] = sd2[g] * em + 2.0 * sd1[g] * de + sv[g] * dde;
       }
     }
     const int first = only < 0 ? 0 : only;
     const int cols = only < 0 ? samples_ + 1 : 1;
-    gw.out.topLeftCorner(count, cols).noalias() =
-        w.k.topRows(count) * j.aug.middleCols(first, cols);
-    gw.dout.topLeftCorner(count, cols).noalias() =
-        w.dk.topRows(count) * j.aug.middleCols(first, cols);
-    gw.ddout.topLeftCorner(count, cols).noalias() =
-        w.ddk.topRows(count) * j.aug.middleCols(first, cols);
-    // Prior-sample parts of the sample candidates (c >= 1).
-    for (int c = 0; c < cols && features_ > 0; ++c) {
-      const int sample = first + c;
-      if (sample == 0) continue;
-      const int f0 = (sample - 1) * features_;
+    const double* aug = j.aug.col(first).data();
+    const int ldo = static_cast<int>(gw.out.rows());
+    MatMul(w.k.data(), cap, aug, mm, gw.out.data(), ldo, count, mm, cols);
+    MatMul(w.dk.data(), cap, aug, mm, gw.dout.data(), ldo, count, mm, cols);
+    MatMul(w.ddk.data(), cap, aug, mm, gw.ddout.data(), ldo, count, mm, cols);
+    // Prior-sample parts of the sample candidates (c >= 1): every feature of the samples asked
+    // for at one point in one SinCos pass.
+    const int s0 = std::max(first, 1), s1 = first + cols;  // samples s0 .. s1 - 1
+    if (features_ > 0 && s0 < s1) {
+      const int q0 = (s0 - 1) * features_, nq = (s1 - s0) * features_;
+      const double* om0 = j.omega.col(0).data();
+      const double* phase = w.task_phase.data();
+      double* theta = gw.theta.data();
       for (int g = 0; g < count; ++g) {
         const double a = xi[g] * w0;
-        double h = 0.0, dh = 0.0, ddh = 0.0;
-        for (int q = f0; q < f0 + features_; ++q) {
-          const double om = j.omega(q, 0) * w0;  // d theta / d xi
-          const double theta = j.omega(q, 0) * a + w.task_phase(q);
-          double sn, cs;
-          ::sincos(theta, &sn, &cs);
-          h += cs;
-          dh -= om * sn;
-          ddh -= om * om * cs;
+        for (int q = 0; q < nq; ++q) theta[q] = om0[q0 + q] * a + phase[q0 + q];
+        SinCos(theta, gw.sn.data(), gw.cs.data(), nq);
+        for (int sample = s0; sample < s1; ++sample) {
+          const int qs = (sample - s0) * features_, qg = q0 + qs;
+          const auto cs = gw.cs.segment(qs, features_);
+          const double h = j.amplitude * cs.sum();
+          const double dh =
+              -j.amplitude * j.om_xi.segment(qg, features_).dot(gw.sn.segment(qs, features_));
+          const double ddh = -j.amplitude * j.om_xi2.segment(qg, features_).dot(cs);
+          const int c = sample - first;
+          gw.out(g, c) += sv[g] * h;
+          gw.dout(g, c) += sd1[g] * h + sv[g] * dh;
+          gw.ddout(g, c) += sd2[g] * h + 2.0 * sd1[g] * dh + sv[g] * ddh;
         }
-        h *= j.amplitude;
-        dh *= j.amplitude;
-        ddh *= j.amplitude;
-        const ocp::Derivatives2 sx =
-            j.boundary ? ocp::BoundaryScaling(xi[g]) : ocp::Derivatives2{1.0, 0.0, 0.0};
-        gw.out(g, c) += sx.value * h;
-        gw.dout(g, c) += sx.d1 * h + sx.value * dh;
-        gw.ddout(g, c) += sx.d2 * h + 2.0 * sx.d1 * dh + sx.value * ddh;
       }
     }
     const double sh = output_.shift(i), sc = output_.scale(i);
@@ -215,7 +240,8 @@ void GpSamplePaths::StdDev(const double* xi, int count, PredictorWorkspace* ws,
     const GpWorkspace::Joint& w = gw.joints[i];
     const int mm = static_cast<int>(j.u.rows());
     auto kp = gw.kp.topLeftCorner(count, mm);
-    kp.noalias() = w.k.topRows(count) * j.p;
+    MatMul(w.k.data(), static_cast<int>(w.k.rows()), j.p.data(), mm, gw.kp.data(),
+           static_cast<int>(gw.kp.rows()), count, mm, mm);
     for (int g = 0; g < count; ++g) {
       const double s = j.boundary ? ocp::BoundaryScaling(xi[g]).value : 1.0;
       const double var = j.sf2 * s * s - kp.row(g).dot(w.k.row(g));

@@ -45,14 +45,15 @@ class GpSamplePaths final : public CandidatePredictor {
   struct Joint {
     bool boundary = true;
     double sf2 = 1.0;
-    Eigen::ArrayXd w;        // 1 / (input scale * lengthscale), per input column
-    Eigen::MatrixXd u;       // M x d: scaled inducing inputs
-    Eigen::VectorXd cz;      // sf2 s(xi_z)
-    Eigen::MatrixXd aug;     // M x (S + 1): alpha, alpha + W eps_s - Kmm^-1 g_s(Z)
-    Eigen::MatrixXd p;       // Kmm^-1 - Sigma^-1
-    Eigen::MatrixXd omega;   // (S F) x d: prior-sample frequencies (scaled inputs)
-    Eigen::VectorXd phase;   // S F
-    double amplitude = 0.0;  // sf sqrt(2 / F)
+    Eigen::ArrayXd w;               // 1 / (input scale * lengthscale), per input column
+    Eigen::MatrixXd u;              // M x d: scaled inducing inputs
+    Eigen::VectorXd cz;             // sf2 s(xi_z)
+    Eigen::MatrixXd aug;            // M x (S + 1): alpha, alpha + W eps_s - Kmm^-1 g_s(Z)
+    Eigen::MatrixXd p;              // Kmm^-1 - Sigma^-1
+    Eigen::MatrixXd omega;          // (S F) x d: prior-sample frequencies (scaled inputs)
+    Eigen::VectorXd phase;          // S F
+    Eigen::VectorXd om_xi, om_xi2;  // S F: d theta / d xi = omega(:, 0) w(0), and its square
+    double amplitude = 0.0;         // sf sqrt(2 / F)
   };
 
   void Evaluate(int only, const double* xi, int count, PredictorWorkspace* ws,
