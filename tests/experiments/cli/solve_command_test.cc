@@ -181,14 +181,13 @@ TEST(SolveCommand, StoppingEarlyIsExitStatus3WithTheResult) {
   EXPECT_NE(text.out.find("NOT an optimum"), std::string::npos) << text.out;
 }
 
-// Joint limits: the UR5e's base turning 2 rad in 0.5 s needs an average 4 rad/s, beyond its
-// pi rad/s: "infeasible", exit 3, with the smallest violation reached; --limits off solves the
-// unconstrained OCP (no "limits").
+// Joint limits: the SCARA's elbow turning 5.6 rad in 0.5 s needs an average 11.2 rad/s, beyond
+// its 10 rad/s: "infeasible", exit 3, with the smallest violation reached; --limits off solves
+// the unconstrained OCP (no "limits").
 TEST(SolveCommand, AnInfeasibleTaskIsExitStatus3WithItsViolation) {
-  const std::vector<std::string> task = {
-      "--q0",  "0,-1.57,1.57,-1.57,-1.57,0", "--qf", "2,-1.57,1.57,-1.57,-1.57,0", "--tf", "0.5",
-      "--json"};
-  std::vector<std::string> args = {"solve", "--robot", "ur5e"};
+  const std::vector<std::string> task = {"--q0", "0,-2.8", "--qf",  "0,2.8",
+                                         "--tf", "0.5",    "--json"};
+  std::vector<std::string> args = {"solve", "--robot", "scara"};
   args.insert(args.end(), task.begin(), task.end());
   const Result r = RunCli(args);
   EXPECT_EQ(r.code, 3);
@@ -339,10 +338,9 @@ TEST(SolveCommand, IpoptStoppingEarlyIsExitStatus3WithTheResult) {
   EXPECT_EQ(j["status"], "no_convergence");
   EXPECT_EQ(j["iterations"], 1);
   EXPECT_NE(j["message"].get<std::string>().find("Maximum_Iterations_Exceeded"), std::string::npos);
-  // Infeasible (the UR5e's base 2 rad in 0.5 s, above its pi rad/s) is exit status 3 as well.
-  const Result inf = RunCli({"solve", "--robot", "ur5e", "--q0", "0,-1.57,1.57,-1.57,-1.57,0",
-                             "--qf", "2,-1.57,1.57,-1.57,-1.57,0", "--tf", "0.5", "--solver",
-                             "ipopt", "--ipopt-intervals", "20", "--json"});
+  // Infeasible (the SCARA's elbow 5.6 rad in 0.5 s, above its 10 rad/s) is exit status 3 as well.
+  const Result inf = RunCli({"solve", "--robot", "scara", "--q0", "0,-2.8", "--qf", "0,2.8", "--tf",
+                             "0.5", "--solver", "ipopt", "--ipopt-intervals", "20", "--json"});
   EXPECT_EQ(inf.code, 3);
   const nlohmann::json ji = test::ParseJson(inf.out);
   EXPECT_FALSE(ji["converged"].get<bool>());

@@ -26,10 +26,17 @@ same() {  # same DIR_A DIR_B
   cmp "$1/meta.json" "$2/meta.json" || fail "meta.json of $2 differs from $1"
 }
 
-# Under the sanitizers (ECOTRAJ_SANITIZED, .ci/sanitizer_env.sh) the SCARA grid only: the UR5e's
-# Cartesian grid takes the ranks through no other code and costs minutes there.
+# Under the sanitizers (ECOTRAJ_SANITIZED, .ci/sanitizer_env.sh) the SCARA grid only, and the
+# resumed run on one final time instead of three (90 trajectories, not 270): the UR5e's Cartesian
+# grid and the larger set take the ranks through no other code and cost minutes there.
 robots="scara ur5e"
-if [ -n "${ECOTRAJ_SANITIZED:-}" ]; then robots="scara"; fi
+resume_config="$configs/scara_resume.json"
+if [ -n "${ECOTRAJ_SANITIZED:-}" ]; then
+  robots="scara"
+  resume_config=scara_resume_one_time.json
+  sed 's/"samples": 3/"samples": 1/' "$configs/scara_resume.json" > "$resume_config"
+  grep -q '"samples": 1' "$resume_config" || fail "the one-time resume config"
+fi
 for robot in $robots; do
   "$ecotraj" dataset --robot $robot --config "$configs/${robot}_grid.json" --sets grid \
     --threads 1 --out single_$robot > /dev/null 2>&1 || fail "single-process $robot run"
@@ -42,7 +49,7 @@ for robot in $robots; do
 done
 
 # A rank killed mid-run, then resumed.
-config="$configs/scara_resume.json"
+config="$resume_config"
 "$ecotraj" dataset --robot scara --config "$config" --sets grid --threads 2 --out reference \
   > reference.txt 2>&1 || fail "reference run"
 total=$(sed -n 's/^scara grid: \([0-9]*\) trajectories.*/\1/p' reference.txt)
@@ -54,8 +61,8 @@ for _ in $(seq 1 3000); do  # up to 30 s for a few stored trajectories
   stored=$(ls resumed/.partial 2>/dev/null | grep -c '^traj_.*\.json$' || true)
   if [ "$stored" -ge 3 ]; then
     for p in /proc/[0-9]*; do
-      if tr '\0' '\n' < "$p/environ" 2>/dev/null | grep -qx 'OMPI_COMM_WORLD_RANK=1' &&
-         tr '\0' ' ' < "$p/cmdline" 2>/dev/null | grep -q -- '--out resumed'; then
+      if { tr '\0' '\n' < "$p/environ"; } 2>/dev/null | grep -qx 'OMPI_COMM_WORLD_RANK=1' &&
+         { tr '\0' ' ' < "$p/cmdline"; } 2>/dev/null | grep -q -- '--out resumed'; then
         victim=${p#/proc/}
         break
       fi
