@@ -163,18 +163,16 @@ __attribute__((target("avx2,fma"))) void Avx2Exp(double* x, long size) {
 
 // sin and cos of 4 doubles: x = k pi/2 + r (pi/2 in three parts, each product exact in an FMA),
 // |r| <= pi/4, sin r and cos r by their Taylor polynomials to r^17 and r^16 (truncation below
-// 1e-17), then the quadrant k mod 4 swaps and negates them. A vector with an entry beyond
-// |x| = 1e5 (or not finite) is left to the C library.
-// One vector of 4; false (nothing written) when an entry is beyond |x| = 1e5 or not finite.
-__attribute__((target("avx2,fma"))) inline bool Avx2SinCos4(const double* x, double* sn,
+// 1e-17), then the quadrant k mod 4 swaps and negates them. An entry beyond |x| = 1e5 (or not
+// finite) is left to the C library, lane by lane, so every entry gets the same value whatever
+// its neighbours.
+__attribute__((target("avx2,fma"))) inline void Avx2SinCos4(const double* x, double* sn,
                                                             double* cs) {
-  const __m256d v = _mm256_loadu_pd(x);
   const __m256d abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
-  // Not (|v| <= 1e5) catches NaN too.
-  if (_mm256_movemask_pd(
-          _mm256_cmp_pd(_mm256_and_pd(v, abs_mask), _mm256_set1_pd(1e5), _CMP_NLE_UQ)) != 0) {
-    return false;
-  }
+  __m256d v = _mm256_loadu_pd(x);
+  // Not (|v| <= 1e5) catches NaN too; those lanes are computed from 0, then replaced.
+  const __m256d far = _mm256_cmp_pd(_mm256_and_pd(v, abs_mask), _mm256_set1_pd(1e5), _CMP_NLE_UQ);
+  v = _mm256_andnot_pd(far, v);
   const __m256i one = _mm256_set1_epi64x(1), two = _mm256_set1_epi64x(2);
   const __m256d k = _mm256_round_pd(_mm256_mul_pd(v, _mm256_set1_pd(0.6366197723675814)),
                                     _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
@@ -197,26 +195,22 @@ __attribute__((target("avx2,fma"))) inline bool Avx2SinCos4(const double* x, dou
       _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_and_si256(_mm256_add_epi64(q, one), two), 62));
   _mm256_storeu_pd(sn, _mm256_xor_pd(_mm256_blendv_pd(sin_r, cos_r, swap), sin_sign));
   _mm256_storeu_pd(cs, _mm256_xor_pd(_mm256_blendv_pd(cos_r, sin_r, swap), cos_sign));
-  return true;
+  const int lanes = _mm256_movemask_pd(far);
+  for (int e = 0; e < 4; ++e) {
+    if (lanes & (1 << e)) ::sincos(x[e], sn + e, cs + e);
+  }
 }
 
 __attribute__((target("avx2,fma"))) void Avx2SinCos(const double* x, double* sn, double* cs,
                                                     long size) {
   long i = 0;
-  for (; i + 4 <= size; i += 4) {
-    if (!Avx2SinCos4(x + i, sn + i, cs + i)) {
-      for (long e = i; e < i + 4; ++e) ::sincos(x[e], sn + e, cs + e);
-    }
-  }
+  for (; i + 4 <= size; i += 4) Avx2SinCos4(x + i, sn + i, cs + i);
   if (i < size) {  // the last size % 4 entries through the same vector code, padded
     double pad[4] = {0.0, 0.0, 0.0, 0.0}, pad_sn[4], pad_cs[4];
     std::copy(x + i, x + size, pad);
-    if (Avx2SinCos4(pad, pad_sn, pad_cs)) {
-      std::copy(pad_sn, pad_sn + (size - i), sn + i);
-      std::copy(pad_cs, pad_cs + (size - i), cs + i);
-    } else {
-      for (long e = i; e < size; ++e) ::sincos(x[e], sn + e, cs + e);
-    }
+    Avx2SinCos4(pad, pad_sn, pad_cs);
+    std::copy(pad_sn, pad_sn + (size - i), sn + i);
+    std::copy(pad_cs, pad_cs + (size - i), cs + i);
   }
 }
 

@@ -24,12 +24,13 @@ void TanhLayer(double* z, double* dz, double* ddz, long size);
 
 /// In place over `size` entries: x = exp(x) for x in [-700, 700] (relative error below 1e-15 on
 /// the AVX2 path); entries below -700 give 0, above 700 exp(700), NaN gives NaN. Every entry
-/// takes the same path whatever its position (a batch gives the values one at a time would).
+/// takes the same path whatever its position (a batch gives what each entry gives alone).
 void Exp(double* x, long size);
 
 /// sin and cos of `size` entries (the outputs must not overlap x or each other); absolute error
 /// below 1e-15 for |x| <= 1e5 on the AVX2 path, entries beyond it (and non-finite ones) through
-/// the C library. Every entry takes the same path whatever its position, as for Exp.
+/// the C library, entry by entry. Every entry takes the same path whatever its position and its
+/// neighbours, as for Exp.
 void SinCos(const double* x, double* sin, double* cos, long size);
 
 /// The same in single precision (the planner's float32 inference, PlannerOptions::float32):

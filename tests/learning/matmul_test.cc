@@ -90,12 +90,14 @@ TEST(Exp, MatchesStdExp) {
 }
 
 // A batch gives each entry what it gives alone (the planner's batched limits check relies on
-// it): Exp and SinCos of every prefix of a seeded array, entry by entry, bit for bit.
+// it): Exp and SinCos of a seeded array against each entry alone, bit for bit, with one entry
+// that the vector path leaves to the C library.
 TEST(Exp, BatchIsEntryByEntry) {
   std::mt19937 rng(13);
   std::uniform_real_distribution<double> u(-30.0, 30.0);
   Eigen::ArrayXd x(11);
   for (long i = 0; i < x.size(); ++i) x(i) = u(rng);
+  x(1) = 3e7;  // beyond SinCos's vector range: its neighbours must not follow it to libm
   Eigen::ArrayXd all = x, sn(x.size()), cs(x.size());
   Exp(all.data(), all.size());
   SinCos(x.data(), sn.data(), cs.data(), x.size());
