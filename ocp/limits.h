@@ -10,6 +10,17 @@
 // oracle's default resolution (12 spline intervals of 4 Gauss nodes) that is more than 10 samples
 // per interval between collocation nodes.
 //
+// A screen comes first: the same check at `screen_stride` times the dense spacing (every piece at
+// least 3 samples), which also takes, per joint and quantity (u_i / effort_i, v_i / velocity_i,
+// q_i), the largest second difference D of consecutive samples within a piece. Between two
+// samples H apart a smooth f exceeds the larger of them by at most H^2 max|f''| / 8 ~ D / 8; the
+// screen decides alone when every limit is clear of its active band by D (eight times that
+// estimate): peak + D < 1 - active_band (positions: excursion + D < -active_band). Then no
+// limit is active or violated, and the report's peaks are the screen's (below the dense pass's by
+// about D / 8 at most; LimitsReport::screened, samples). Otherwise, or when a sample is not
+// finite, the dense pass decides and reports. For the oracle's default resolution the screen
+// is a sixth of the dense pass's work.
+//
 // Tolerance: a limit counts as held when exceeded by at most `relative_tolerance` (0.1 %) of it,
 // i.e. |u_i| <= (1 + 1e-3) effort_i and |v_i| <= (1 + 1e-3) velocity_i, and a position limit when
 // exceeded by at most `position_tolerance_rad`.
@@ -48,6 +59,8 @@ struct LimitCheckOptions {
   /// A limit is listed as active when its ratio is >= 1 - active_band (positions: excursion
   /// >= -active_band rad).
   double active_band = 1e-3;
+  /// The screen's spacing in dense spacings (>= 1; 1: no screen, the dense pass always).
+  int screen_stride = 6;
 
   bool IsValid(std::string* error) const;
 };
@@ -60,6 +73,12 @@ struct LimitsReport {
   double max_position_violation_rad = 0.0;  ///< max(0, largest excursion past a bound)
   std::vector<ActiveLimit> active;          ///< joint by joint, torque, velocity, position
   int samples = 0;                          ///< times checked
+  /// The screen decided (every limit clear of its band by the margin; the file comment): the
+  /// peaks are the screen's samples' and `samples` its count.
+  bool screened = false;
+  /// When screened: the largest second difference D of the screen over the limited
+  /// quantities (ratios and rad); the dense peaks exceed the screen's by about D / 8 at most.
+  double screen_margin = 0.0;
 
   /// The largest excess over any limit, in the tolerance's units (0 when all hold):
   /// max(max_torque_ratio - 1, max_velocity_ratio - 1, max_position_violation_rad, 0).

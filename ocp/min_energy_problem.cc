@@ -96,7 +96,7 @@ OracleSolution MinEnergyOracle::Solve(const Task& task, const Trajectory& warm_s
     throw InvalidArgument("warm start does not match the task (size or tf)");
   }
   ResidualSplineTrajectory fit(task, options_.degree, options_.segments, options_.knot_grading);
-  fit.FitTo(warm_start);
+  fit.FitTo(warm_start, /*samples_per_segment=*/3);
   return SolveFromCoefficients(task, fit.FreeCoefficients(), workspace);
 }
 

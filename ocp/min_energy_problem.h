@@ -194,7 +194,10 @@ class MinEnergyOracle {
   /// `workspace` (optional, see OracleWorkspace) is used and kept for the next call.
   OracleSolution Solve(const Task& task, OracleWorkspace* workspace = nullptr) const;
 
-  /// Solves from a warm start: any trajectory of the same task, projected onto the spline.
+  /// Solves from a warm start: any trajectory of the same task, projected onto the spline (a
+  /// least-squares fit to its positions at 3 points per spline interval,
+  /// ResidualSplineTrajectory::FitTo: 3 times the free coefficients; 8 points fit a learned plan
+  /// to the same energy after the solve, at 2.7 times the cost of evaluating it).
   OracleSolution Solve(const Task& task, const Trajectory& warm_start,
                        OracleWorkspace* workspace = nullptr) const;
 

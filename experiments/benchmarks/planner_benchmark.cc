@@ -19,6 +19,7 @@
 #include "ecotraj/experiments/benchmarks/benchmark_models.h"
 #include "ecotraj/learning/planner/planner.h"
 #include "ecotraj/learning/planner/refine.h"
+#include "ecotraj/ocp/energy.h"
 #include "ecotraj/ocp/min_energy_problem.h"
 
 namespace {
@@ -68,11 +69,13 @@ void BM_Oracle(benchmark::State& state, const char* name) {
 }
 
 // Refine (learning/planner/refine.h, its default budget of 10 iterations, verify off) from the
-// NN plan of each task; the time is the Refine call alone. The networks keep their seeded
-// initial weights (see the file comment), so the plan is a poorer start than a trained
-// planner's. Counters: mean LM iterations, and `ocp_share` = mean refined saving / mean OCP
-// saving over the 16 tasks (both against the prior's energy; the OCP solved once beforehand).
-// The workspace keeps the oracle's problem between refines (PlannerWorkspace::refine); the
+// NN plan of each task; the time is the Refine call alone, without the energy quadratures (the
+// refined trajectory's energy is computed after it, untimed, as reproduce's refine table does). The
+// networks keep their seeded initial weights (see the file comment), so the plan is a poorer start
+// than a trained planner's. Counters: mean LM iterations, and `ocp_share` = mean refined saving /
+// mean OCP saving over the 16 tasks (both against the prior's energy; the OCP solved once
+// beforehand). The workspace keeps the oracle's problem between refines (PlannerWorkspace::refine);
+// the
 // `_fresh` cases drop it before each refine, as a first refine on a new workspace pays.
 void BM_Refine(benchmark::State& state, const char* name, bool kept = true) {
   const Setup& s = Get(name);
@@ -93,6 +96,7 @@ void BM_Refine(benchmark::State& state, const char* name, bool kept = true) {
   }
   learning::RefineOptions ro;
   ro.oracle.verify = false;
+  ro.oracle.prior_energy = ro.oracle.solution_energy = false;
   size_t k = 0;
   double iterations = 0, solves = 0;
   std::vector<double> refined(s.tasks.size(), 0.0);
@@ -106,9 +110,11 @@ void BM_Refine(benchmark::State& state, const char* name, bool kept = true) {
     }
     state.ResumeTiming();
     const ocp::OracleSolution sol = learning::Refine(s.robot, planner, &ws, ro);
+    state.PauseTiming();
     iterations += sol.iterations;
     solves += 1;
-    refined[i] = sol.energy.energy_j;
+    refined[i] = ocp::EvaluateEnergy(s.robot.model, *sol.trajectory).energy_j;
+    state.ResumeTiming();
   }
   double saved = 0, ocp_saved = 0;
   for (size_t i = 0; i < s.tasks.size(); ++i) {

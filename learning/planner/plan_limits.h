@@ -1,7 +1,8 @@
 // The joint-limit check of a plan: the returned trajectory (polished or best candidate) checked
 // densely against the robot's torque, velocity and position limits by the same function the
 // oracle uses (ocp/limits.h: ocp::CheckLimits, 0.1 % tolerance). Outside the real-time path
-// (Plan stays allocation-free; this evaluates the trajectory at >= 1000 samples and allocates).
+// (Plan stays allocation-free; this evaluates the trajectory at the check's screen or dense
+// samples, in batches, and allocates).
 //
 //     if (planner.Plan(task, &ws) == PlanStatus::kOk &&
 //         CheckPlanLimits(planner, &ws) == PlanStatus::kLimitsViolated) {

@@ -64,6 +64,76 @@ TEST(CheckLimits, MeasuresPeaksAndFlagsViolations) {
   EXPECT_STREQ(ToString(LimitKind::kVelocity), "velocity");
 }
 
+// The screen (limits.h) decides alone only when the dense pass would find no limit active: on
+// seeded random SCARA and UR5e splines with every limit set at a random factor in [0.99, 1.4]
+// of its dense peak (and a random residual), a screened report has no active limit, the dense pass
+// on the same trajectory none either, and the screen's peaks are below the dense ones by at most an
+// eighth of the margin it reports (above them by no more than the dense pass's own sampling error);
+// limits within the active band are always left to the dense pass.
+TEST(CheckLimits, TheScreenDecidesOnlyWhatTheDensePassWould) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0), factor(0.99, 1.4);
+  LimitCheckOptions dense;
+  dense.screen_stride = 1;
+  int screened = 0, left_to_dense = 0;
+  for (const char* name : {"scara", "ur5e"}) {
+    const dynamics::Robot robot = dynamics::LoadRobot(name);
+    const int n = robot.model.nv();
+    for (int trial = 0; trial < 40; ++trial) {
+      Task task;
+      task.q0 = task.qf = Eigen::VectorXd::Zero(n);
+      for (int i = 0; i < n; ++i) {
+        const dynamics::JointLimits& l = robot.model.limits[i];
+        const double lo = l.has_lower() ? l.lower : -3.0, hi = l.has_upper() ? l.upper : 3.0;
+        task.q0(i) = 0.5 * (lo + hi) + 0.3 * (hi - lo) * uni(rng);
+        task.qf(i) = 0.5 * (lo + hi) + 0.3 * (hi - lo) * uni(rng);
+      }
+      task.tf = 1.0 + 2.0 * (uni(rng) + 1.0);
+      ResidualSplineTrajectory spline(task, 5, 12, 0.9);
+      Eigen::MatrixXd free(n, spline.num_free());
+      for (int k = 0; k < free.size(); ++k) free(k) = 0.05 * uni(rng);
+      spline.SetFreeCoefficients(free);
+      ASSERT_TRUE(std::isfinite(CheckLimits(robot.model, spline, dense).max_torque_ratio));
+      // Every limit at its own factor of this trajectory's dense peak.
+      dynamics::Model model = robot.model;
+      for (int i = 0; i < n; ++i) {
+        dynamics::JointLimits& l = model.limits[i];
+        // Joint i's own peaks: its limits alone.
+        dynamics::Model alone = robot.model;
+        for (int j = 0; j < n; ++j) {
+          if (j != i) alone.limits[j] = dynamics::JointLimits{};
+        }
+        const LimitsReport own = CheckLimits(alone, spline, dense);
+        if (l.has_effort()) l.effort *= own.max_torque_ratio * factor(rng);
+        if (l.has_velocity()) l.velocity *= own.max_velocity_ratio * factor(rng);
+      }
+      const LimitsReport full = CheckLimits(model, spline, dense);
+      const LimitsReport fast = CheckLimits(model, spline);
+      EXPECT_FALSE(full.screened);
+      if (!fast.screened) {
+        ++left_to_dense;
+        EXPECT_EQ(fast.samples, full.samples);
+        EXPECT_EQ(fast.max_torque_ratio, full.max_torque_ratio);
+        EXPECT_EQ(fast.active.size(), full.active.size());
+        continue;
+      }
+      ++screened;
+      EXPECT_TRUE(fast.feasible);
+      EXPECT_TRUE(fast.active.empty());
+      EXPECT_TRUE(full.feasible) << name << " trial " << trial;
+      EXPECT_TRUE(full.active.empty()) << name << " trial " << trial;
+      EXPECT_LT(fast.samples, full.samples / 5);
+      EXPECT_GT(fast.screen_margin, 0.0);
+      EXPECT_LE(full.max_torque_ratio - fast.max_torque_ratio, fast.screen_margin / 8);
+      EXPECT_LE(fast.max_torque_ratio, full.max_torque_ratio + 1e-6);
+      EXPECT_LE(full.max_velocity_ratio - fast.max_velocity_ratio, fast.screen_margin / 8);
+      EXPECT_LE(fast.max_velocity_ratio, full.max_velocity_ratio + 1e-6);
+    }
+  }
+  EXPECT_GT(screened, 10);
+  EXPECT_GT(left_to_dense, 10);
+}
+
 // Central differences of a CollocationCost with hinge rows, against its analytic Jacobian; rows
 // within 1e-5 of their kink (g + lambda / mu = 0) are skipped.
 void ExpectHingeJacobiansMatch(const dynamics::Model& model, const Task& task, bool energy,

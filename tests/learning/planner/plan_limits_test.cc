@@ -91,10 +91,26 @@ TEST_F(PlanLimitsTest, RefineRepairsAViolatingPlan) {
   EXPECT_LE(free.energy.energy_j, s.energy.energy_j);
 }
 
-// CheckPlanLimits evaluates the regressor once per batch of check times; the report must be
-// that of the oracle's check on the trajectory evaluated one time at a time, field by field,
-// for every kind of returned trajectory (polished, a candidate, the GP's) and for check options
-// whose times are not a multiple of the planner's batch.
+// CheckPlanLimits evaluates the regressor once per batch of check times (the check's
+// Trajectory::EvaluateMany); the report must be that of the check on the trajectory evaluated one
+// time at a time, field by field, for every kind of returned trajectory (polished, a candidate,
+// the GP's), for check options whose times are not a multiple of the planner's batch, and with
+// and without the screen.
+class OneTimeAtATime final : public ocp::Trajectory {
+ public:
+  explicit OneTimeAtATime(const ocp::Trajectory& inner) : inner_(inner) {}
+  int nv() const override { return inner_.nv(); }
+  double tf() const override { return inner_.tf(); }
+  std::vector<double> Breakpoints() const override { return inner_.Breakpoints(); }
+  void Evaluate(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v,
+                Eigen::Ref<Eigen::VectorXd> a) const override {
+    inner_.Evaluate(t, q, v, a);
+  }  // EvaluateMany: the default, Evaluate at each time
+
+ private:
+  const ocp::Trajectory& inner_;
+};
+
 void ExpectSameReport(const ocp::LimitsReport& a, const ocp::LimitsReport& b) {
   EXPECT_EQ(a.feasible, b.feasible);
   EXPECT_EQ(a.samples, b.samples);
@@ -115,6 +131,9 @@ TEST_F(PlanLimitsTest, TheBatchedCheckIsTheOneTimeAtATimeCheck) {
   odd.min_samples = 1237;
   ocp::LimitCheckOptions coarse;
   coarse.min_samples = 2;  // 64 samples: the per-piece count
+  ocp::LimitCheckOptions dense;
+  dense.screen_stride = 1;
+  int screened = 0, dense_decided = 0;  // with the screen on
   for (const bool gp : {false, true}) {
     for (const int polish : {1, 0}) {
       PlannerOptions o;
@@ -124,18 +143,26 @@ TEST_F(PlanLimitsTest, TheBatchedCheckIsTheOneTimeAtATimeCheck) {
       for (const double tf : {1.2, 0.3}) {
         ocp::Task task = kTask;
         task.tf = tf;
-        for (const ocp::LimitCheckOptions& options : {ocp::LimitCheckOptions{}, odd, coarse}) {
+        for (const ocp::LimitCheckOptions& options :
+             {ocp::LimitCheckOptions{}, odd, coarse, dense}) {
           ASSERT_EQ(p.Plan(task), PlanStatus::kOk);
+          const std::unique_ptr<ocp::Trajectory> returned = p.Candidate(p.result().returned);
           const ocp::LimitsReport direct =
-              ocp::CheckLimits(robot_->model, *p.Candidate(p.result().returned), options);
+              ocp::CheckLimits(robot_->model, OneTimeAtATime(*returned), options);
           const PlanStatus status = CheckPlanLimits(p.planner, &p.ws, options);
           EXPECT_EQ(status, direct.feasible ? PlanStatus::kOk : PlanStatus::kLimitsViolated);
-          EXPECT_EQ(p.result().limits.samples, std::max(options.min_samples, 64));
+          const int all = std::max(options.min_samples, 64);  // one piece
+          EXPECT_EQ(p.result().limits.samples,
+                    p.result().limits.screened ? (all - 2) / options.screen_stride + 2 : all);
+          EXPECT_EQ(p.result().limits.screened, direct.screened);
+          if (options.screen_stride > 1) (direct.screened ? screened : dense_decided) += 1;
           ExpectSameReport(p.result().limits, direct);
         }
       }
     }
   }
+  EXPECT_GT(screened, 0);  // both ways of deciding were compared
+  EXPECT_GT(dense_decided, 0);
 }
 
 // Each kind of limit is caught by the batched check: a velocity limit and a position bound
@@ -144,7 +171,9 @@ TEST_F(PlanLimitsTest, TheBatchedCheckIsTheOneTimeAtATimeCheck) {
 TEST_F(PlanLimitsTest, AVelocityOrPositionExcessIsCaught) {
   TestPlanner probe(Planner(robot_->model, *ensemble_));
   ASSERT_EQ(probe.Plan(kTask), PlanStatus::kOk);
-  ASSERT_EQ(CheckPlanLimits(probe.planner, &probe.ws), PlanStatus::kOk);
+  ocp::LimitCheckOptions dense;  // the peak itself, not the screen's (limits.h)
+  dense.screen_stride = 1;
+  ASSERT_EQ(CheckPlanLimits(probe.planner, &probe.ws, dense), PlanStatus::kOk);
   const ocp::LimitsReport base = probe.result().limits;
   ASSERT_GT(base.max_velocity_ratio, 0.0);
   for (const double factor : {0.99, 1.0}) {
