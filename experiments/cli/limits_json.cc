@@ -18,6 +18,8 @@ nlohmann::ordered_json LimitsJson(const ocp::LimitsReport& report) {
   j["max_velocity_ratio"] = report.max_velocity_ratio;
   j["max_position_violation_rad"] = report.max_position_violation_rad;
   j["active"] = active;
+  j["samples"] = report.samples;
+  j["screened"] = report.screened;
   return j;
 }
 

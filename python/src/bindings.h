@@ -54,7 +54,7 @@ void Warn(const std::string& message);
 
 /// The ocp::LimitsReport as the command line's JSON "limits" object: a dict of feasible,
 /// max_torque_ratio, max_velocity_ratio, max_position_violation_rad, active (list of dicts of
-/// joint, kind, peak, violated).
+/// joint, kind, peak, violated), samples, screened.
 py::dict LimitsDict(const ocp::LimitsReport& report);
 
 /// A robot's trajectory sampled at times t: q, v, a, and the inverse-dynamics torque u and the

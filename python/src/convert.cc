@@ -75,6 +75,8 @@ py::dict LimitsDict(const ocp::LimitsReport& report) {
   j["max_velocity_ratio"] = report.max_velocity_ratio;
   j["max_position_violation_rad"] = report.max_position_violation_rad;
   j["active"] = active;
+  j["samples"] = report.samples;
+  j["screened"] = report.screened;
   return j;
 }
 

@@ -99,7 +99,8 @@ void RegisterSolve(py::module_& m) {
             return LimitsDict(x.s.limits);
           },
           "The dense joint-limit check as a dict (feasible, max_torque_ratio, "
-          "max_velocity_ratio, max_position_violation_rad, active), None when limits were off "
+          "max_velocity_ratio, max_position_violation_rad, active, samples, screened), None when "
+          "limits were off "
           "or the robot has none.")
       .def_property_readonly(
           "tf", [](const Solution& x) { return x.task.tf; }, "The task's duration, s.")

@@ -196,9 +196,12 @@ TEST(SolveCommand, AnInfeasibleTaskIsExitStatus3WithItsViolation) {
   EXPECT_EQ(j["status"], "infeasible");
   EXPECT_FALSE(j["converged"].get<bool>());
   EXPECT_NE(j["message"].get<std::string>().find("smallest violation"), std::string::npos);
-  ASSERT_TRUE(test::HasKeys(j["limits"], {"feasible", "max_torque_ratio", "max_velocity_ratio",
-                                          "max_position_violation_rad", "active"}));
+  ASSERT_TRUE(
+      test::HasKeys(j["limits"], {"feasible", "max_torque_ratio", "max_velocity_ratio",
+                                  "max_position_violation_rad", "active", "samples", "screened"}));
   EXPECT_FALSE(j["limits"]["feasible"].get<bool>());
+  EXPECT_FALSE(j["limits"]["screened"].get<bool>());  // a violated limit is the dense pass's
+  EXPECT_GE(j["limits"]["samples"].get<int>(), 1000);
   EXPECT_GT(j["limits"]["max_velocity_ratio"].get<double>(), 1.001);
   bool velocity_violated = false;
   for (const nlohmann::json& a : j["limits"]["active"]) {
