@@ -19,9 +19,10 @@
 // limit is active or violated, and the report's peaks are the screen's (below the dense pass's by
 // about D / 8 at most; LimitsReport::screened, samples). Otherwise, or when a sample is not
 // finite, the dense pass decides and reports. For the oracle's default resolution the screen
-// is a sixth of the dense pass's work (so a check it cannot decide costs 7/6 of the dense pass). The estimate assumes the quantities vary smoothly on the
-// screen's spacing (a spline piece gets >= 15 screen samples at the defaults, a one-piece learned
-// candidate 167): for a trajectory that may oscillate faster, set screen_stride = 1.
+// is a sixth of the dense pass's work (so a check it cannot decide costs 7/6 of the dense pass).
+// The estimate assumes the quantities vary smoothly on the screen's spacing (a spline piece gets >=
+// 15 screen samples at the defaults, a one-piece learned candidate 167): for a trajectory that may
+// oscillate faster, set screen_stride = 1.
 //
 // Tolerance: a limit counts as held when exceeded by at most `relative_tolerance` (0.1 %) of it,
 // i.e. |u_i| <= (1 + 1e-3) effort_i and |v_i| <= (1 + 1e-3) velocity_i, and a position limit when
