@@ -51,6 +51,12 @@ void EigenTanhLayer(T* z, T* dz, T* ddz, long size) {
   d = (T(1) - h.square()) * d;
 }
 
+template <typename T>
+void EigenTanh(T* z, long size) {
+  Eigen::Map<Eigen::Array<T, Eigen::Dynamic, 1>> h(z, size);
+  h = T(1) - T(2) / ((T(2) * h).exp() + T(1));
+}
+
 #ifdef ECOTRAJ_HAVE_AVX2_KERNEL
 // 1/n!, n = 0 .. 13 (the exp polynomial), and the Taylor coefficients of sin(r)/r and cos(r) in
 // z = r^2, (-1)^n / (2n+1)! and (-1)^n / (2n)!, n = 0 .. 8.
@@ -129,6 +135,13 @@ __attribute__((target("avx2,fma"))) void Avx2TanhLayer(double* z, double* dz, do
     _mm256_storeu_pd(z + i, h);
   }
   ScalarTanhLayer(z, dz, ddz, i, size);
+}
+
+// Avx2TanhLayer's values alone (its tail through std::tanh too).
+__attribute__((target("avx2,fma"))) void Avx2TanhValues(double* z, long size) {
+  long i = 0;
+  for (; i + 4 <= size; i += 4) _mm256_storeu_pd(z + i, Avx2Tanh(_mm256_loadu_pd(z + i)));
+  for (; i < size; ++i) z[i] = std::tanh(z[i]);
 }
 
 // exp of 4 doubles, as in Avx2Tanh: x = k ln 2 + r, exp(r) by its Taylor polynomial of degree 13,
@@ -464,6 +477,16 @@ void TanhLayer(double* z, double* dz, double* ddz, long size) {
   }
 #endif
   EigenTanhLayer(z, dz, ddz, size);
+}
+
+void Tanh(double* z, long size) {
+#ifdef ECOTRAJ_HAVE_AVX2_KERNEL
+  if (MatMulUsesAvx2()) {
+    Avx2TanhValues(z, size);
+    return;
+  }
+#endif
+  EigenTanh(z, size);
 }
 
 void Exp(double* x, long size) {

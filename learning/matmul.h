@@ -22,6 +22,10 @@ void MatMul(const double* a, int lda, const double* b, int ldb, double* c, int l
 /// ddh = (1 - h^2) ddz - 2 h (1 - h^2) dz^2 (the arrays must not overlap).
 void TanhLayer(double* z, double* dz, double* ddz, long size);
 
+/// In place over `size` entries: z = tanh(z), the same values as TanhLayer's h over `size`
+/// entries (for a forward pass that needs no derivatives).
+void Tanh(double* z, long size);
+
 /// In place over `size` entries: x = exp(x) for x in [-700, 700] (relative error below 1e-15 on
 /// the AVX2 path); entries below -700 give 0, above 700 exp(700), NaN gives NaN. Every entry
 /// takes the same path whatever its position (a batch gives what each entry gives alone).

@@ -129,7 +129,7 @@ void Mlp::FirstLayerBase(const Eigen::Ref<const Eigen::VectorXd>& params,
 void Mlp::ForwardAlongInput(const Eigen::Ref<const Eigen::VectorXd>& params,
                             const Eigen::Ref<const Eigen::VectorXd>& base, int input, double shift,
                             double gain, const double* t, int count, ForwardModeWorkspace* ws,
-                            const float* params_f) const {
+                            const float* params_f, bool derivatives) const {
   assert(count <= ws->capacity);
   // First layer: z = base + w_in x(t), dz/dt = w_in gain (constant), d2z/dt2 = 0.
   const Eigen::Map<const Eigen::MatrixXd> w1(params.data() + weight_offset_[0], sizes_[1],
@@ -149,11 +149,13 @@ void Mlp::ForwardAlongInput(const Eigen::Ref<const Eigen::VectorXd>& params,
   }
   Eigen::MatrixXd& a = ws->layers[0];
   for (int g = 0; g < count; ++g) a.col(g) = base + w1.col(input) * ((t[g] - shift) * gain);
-  for (int g = 0; g < count; ++g) {
-    a.col(count + g) = w1.col(input) * gain;
-    a.col(2 * count + g).setZero();
+  if (derivatives) {
+    for (int g = 0; g < count; ++g) {
+      a.col(count + g) = w1.col(input) * gain;
+      a.col(2 * count + g).setZero();
+    }
   }
-  ForwardModeLayers(params, count, ws);
+  ForwardModeLayers(params, count, ws, derivatives);
 }
 
 void Mlp::ForwardModeLayersFloat(const Eigen::Ref<const Eigen::VectorXd>& params,
@@ -186,26 +188,30 @@ void Mlp::ForwardModeLayersFloat(const Eigen::Ref<const Eigen::VectorXd>& params
 }
 
 void Mlp::ForwardModeLayers(const Eigen::Ref<const Eigen::VectorXd>& params, int count,
-                            ForwardModeWorkspace* ws) const {
+                            ForwardModeWorkspace* ws, bool derivatives) const {
   // Each layer's activations are [h, dh/dt, d2h/dt2] side by side (3 count columns), so the
   // pre-activations of the next layer are one matrix product; its bias enters the values only.
+  // Without derivatives, the value blocks alone (the same products on their columns).
   const int layers = static_cast<int>(sizes_.size()) - 1;
+  const int columns = derivatives ? 3 * count : count;
   std::vector<Eigen::MatrixXd>& act = ws->layers;
-  if (layers > 1) {
-    const long size = static_cast<long>(sizes_[1]) * count;
-    double* a = act[0].data();
-    TanhLayer(a, a + size, a + 2 * size, size);
-  }
+  const auto activate = [&](double* a, long size) {
+    if (derivatives) {
+      TanhLayer(a, a + size, a + 2 * size, size);
+    } else {
+      Tanh(a, size);
+    }
+  };
+  if (layers > 1) activate(act[0].data(), static_cast<long>(sizes_[1]) * count);
   for (int l = 2; l <= layers; ++l) {
     const int rows = sizes_[l], cols = sizes_[l - 1];
     const Eigen::Map<const Eigen::VectorXd> b(params.data() + bias_offset_[l - 1], rows);
     Eigen::MatrixXd& out = act[l - 1];
     MatMul(params.data() + weight_offset_[l - 1], rows, act[l - 2].data(), cols, out.data(), rows,
-           rows, cols, 3 * count);
+           rows, cols, columns);
     out.leftCols(count).colwise() += b;
     if (l == layers) break;
-    const long size = static_cast<long>(rows) * count;
-    TanhLayer(out.data(), out.data() + size, out.data() + 2 * size, size);
+    activate(out.data(), static_cast<long>(rows) * count);
   }
 }
 

@@ -87,15 +87,20 @@ class Mlp {
   /// layers run in single precision (matmul.h's float kernels) from the first layer's
   /// pre-activations, computed in double and rounded, and the output layer's bias is added in
   /// double. Needs a workspace made with float32.
+  ///
+  /// derivatives = false (double precision only; the float path ignores it): only the outputs,
+  /// columns [0, count), are computed (a third of the work); the derivative columns are left as
+  /// they were. The outputs are those of the full pass.
   void ForwardAlongInput(const Eigen::Ref<const Eigen::VectorXd>& params,
                          const Eigen::Ref<const Eigen::VectorXd>& base, int input, double shift,
                          double gain, const double* t, int count, ForwardModeWorkspace* ws,
-                         const float* params_f = nullptr) const;
+                         const float* params_f = nullptr, bool derivatives = true) const;
 
  private:
   // Layers 1..L of the forward mode from the first layer's [z | dz | ddz] in ws->layers[0].
+  // derivatives = false: the value blocks alone.
   void ForwardModeLayers(const Eigen::Ref<const Eigen::VectorXd>& params, int count,
-                         ForwardModeWorkspace* ws) const;
+                         ForwardModeWorkspace* ws, bool derivatives = true) const;
   // The same in float from ws->layers_f[0]; the output into ws->layers.back() in double.
   void ForwardModeLayersFloat(const Eigen::Ref<const Eigen::VectorXd>& params,
                               const float* params_f, int count, ForwardModeWorkspace* ws) const;

@@ -71,23 +71,27 @@ void ResidualNetwork::PredictAlongXi(const Eigen::Ref<const Eigen::VectorXd>& ba
                                      const double* xi, int count, Mlp::ForwardModeWorkspace* ws,
                                      Eigen::Ref<Eigen::MatrixXd> y,
                                      Eigen::Ref<Eigen::MatrixXd> dy_dxi,
-                                     Eigen::Ref<Eigen::MatrixXd> ddy_dxi,
-                                     const float* params_f) const {
+                                     Eigen::Ref<Eigen::MatrixXd> ddy_dxi, const float* params_f,
+                                     bool derivatives) const {
   mlp_.ForwardAlongInput(parameters, base, 0, input.shift(0), 1.0 / input.scale(0), xi, count, ws,
-                         params_f);
+                         params_f, derivatives);
   const Eigen::MatrixXd& o = ws->layers.back();
   const auto sigma = output.scale.array();
   for (int g = 0; g < count; ++g) {
     const auto so = sigma * o.col(g).array();
+    if (kind_ == TargetKind::kNaive) {
+      y.col(g) = output.shift + so.matrix();
+    } else {
+      y.col(g) = (ocp::BoundaryScaling(xi[g]).value * so).matrix();
+    }
+    if (!derivatives) continue;
     const auto sdo = sigma * o.col(count + g).array();
     const auto sddo = sigma * o.col(2 * count + g).array();
     if (kind_ == TargetKind::kNaive) {
-      y.col(g) = output.shift + so.matrix();
       dy_dxi.col(g) = sdo.matrix();
       ddy_dxi.col(g) = sddo.matrix();
     } else {
       const ocp::Derivatives2 s = ocp::BoundaryScaling(xi[g]);
-      y.col(g) = (s.value * so).matrix();
       dy_dxi.col(g) = (s.d1 * so + s.value * sdo).matrix();
       ddy_dxi.col(g) = (s.d2 * so + 2.0 * s.d1 * sdo + s.value * sddo).matrix();
     }

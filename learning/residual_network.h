@@ -61,11 +61,12 @@ class ResidualNetwork {
   ///   naive:    y = mu + sigma o,  y' = sigma o',  y'' = sigma o''.
   /// count <= ws->capacity (mlp().MakeForwardModeWorkspace); allocates nothing. params_f: the
   /// parameters rounded to float for single-precision layers (Mlp::ForwardAlongInput); the
-  /// chain rule above stays in double.
+  /// chain rule above stays in double. derivatives = false: y alone (dy_dxi and ddy_dxi are
+  /// not written; the double-precision layers then do a third of the work), the same y.
   void PredictAlongXi(const Eigen::Ref<const Eigen::VectorXd>& base, const double* xi, int count,
                       Mlp::ForwardModeWorkspace* ws, Eigen::Ref<Eigen::MatrixXd> y,
                       Eigen::Ref<Eigen::MatrixXd> dy_dxi, Eigen::Ref<Eigen::MatrixXd> ddy_dxi,
-                      const float* params_f = nullptr) const;
+                      const float* params_f = nullptr, bool derivatives = true) const;
 
   /// Batched prediction for dataset inputs (N x (2n + 2)); N x n.
   Eigen::MatrixXd PredictBatch(const Eigen::MatrixXd& inputs) const;

@@ -76,8 +76,8 @@ void ResidualSplineTrajectory::FitTo(const Trajectory& other, int samples_per_se
     t[s] = xi[s] * tf();
   }
   // All samples of `other` at once (a learned candidate evaluates them as one batch).
-  Eigen::MatrixXd q(n, samples), v(n, samples), a(n, samples);
-  other.EvaluateMany(t.data(), samples, q, v, a);
+  Eigen::MatrixXd q(n, samples);
+  other.EvaluatePositions(t.data(), samples, q);
   double n0[BSplineBasis::kMaxDegree + 1];
   for (int s = 0; s < samples; ++s) {
     const int first = basis_.Evaluate(xi[s], n0, nullptr, nullptr);

@@ -44,7 +44,8 @@ class ResidualSplineTrajectory : public Trajectory {
   Eigen::MatrixXd FreeCoefficients() const { return coefficients_.middleCols(2, num_free()); }
 
   /// Least-squares fit of the free coefficients to another trajectory's residual q - p, sampled
-  /// at `samples_per_segment` points per segment (a warm start from any trajectory).
+  /// at `samples_per_segment` points per segment (a warm start from any trajectory; its
+  /// positions alone, Trajectory::EvaluatePositions, in one batch).
   void FitTo(const Trajectory& other, int samples_per_segment = 8);
 
  private:

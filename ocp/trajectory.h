@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cassert>
 #include <vector>
 
 namespace ecotraj::ocp {
@@ -23,6 +24,17 @@ class Trajectory {
   virtual void EvaluateMany(const double* t, int count, Eigen::Ref<Eigen::MatrixXd> q,
                             Eigen::Ref<Eigen::MatrixXd> v, Eigen::Ref<Eigen::MatrixXd> a) const {
     for (int g = 0; g < count; ++g) Evaluate(t[g], q.col(g), v.col(g), a.col(g));
+  }
+  /// The positions alone at t[0..count) into column g of q (nv x count or wider): the same q as
+  /// EvaluateMany's. The default evaluates all three at each time (nv <= kMaxPositionsNv); a
+  /// trajectory whose positions cost less than its derivatives (a learned candidate) overrides
+  /// it. Same contract: no allocation, no throw.
+  static constexpr int kMaxPositionsNv = 64;
+  virtual void EvaluatePositions(const double* t, int count, Eigen::Ref<Eigen::MatrixXd> q) const {
+    const int n = nv();
+    assert(n <= kMaxPositionsNv);
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxPositionsNv, 1> v(n), a(n);
+    for (int g = 0; g < count; ++g) Evaluate(t[g], q.col(g), v, a);
   }
   /// Increasing times 0 = t_0 < ... < t_m = tf between which the trajectory is smooth (a
   /// spline's breakpoints); quadratures align their intervals with them.

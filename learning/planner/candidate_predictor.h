@@ -23,6 +23,10 @@
 
 namespace ecotraj::learning {
 
+/// What an evaluation must produce: y alone (dy and ddy may be left as they were; a predictor
+/// may still write them) or y with its two xi-derivatives.
+enum class PredictionParts { kValues, kValuesAndDerivatives };
+
 /// A prediction at `capacity` points: y and its xi-derivatives dy, ddy (n x capacity each).
 struct Prediction {
   Prediction(int n, int capacity) : y(Eigen::MatrixXd::Zero(n, capacity)), dy(y), ddy(y) {}
@@ -63,15 +67,15 @@ class CandidatePredictor {
   virtual void SetTask(const ocp::Task& task, PredictorWorkspace* ws) const noexcept = 0;
   /// Every candidate at xi[0..count) into the prediction columns [first, first + count)
   /// (first + count <= capacity), after SetTask; the other columns are left as they are.
-  void EvaluateAll(const double* xi, int count, PredictorWorkspace* ws,
-                   int first = 0) const noexcept {
-    Evaluate(kEveryCandidate, xi, count, ws, first);
+  void EvaluateAll(const double* xi, int count, PredictorWorkspace* ws, int first = 0,
+                   PredictionParts parts = PredictionParts::kValuesAndDerivatives) const noexcept {
+    Evaluate(kEveryCandidate, xi, count, ws, first, parts);
   }
   /// Candidate c at xi[0..count) into columns [first, first + count) of ws->candidates[c];
   /// other candidates' predictions may be overwritten there too.
-  void EvaluateOne(int c, const double* xi, int count, PredictorWorkspace* ws,
-                   int first = 0) const noexcept {
-    Evaluate(c, xi, count, ws, first);
+  void EvaluateOne(int c, const double* xi, int count, PredictorWorkspace* ws, int first = 0,
+                   PredictionParts parts = PredictionParts::kValuesAndDerivatives) const noexcept {
+    Evaluate(c, xi, count, ws, first, parts);
   }
   /// The regressor's standard deviation (n x count, rad) at the points xi[0..count) of the last
   /// EvaluateAll (same xi and count, first = 0): across members, or the exact GP posterior one.
@@ -85,9 +89,9 @@ class CandidatePredictor {
 
   static constexpr int kEveryCandidate = -1;
   /// Candidate `only` (every candidate for kEveryCandidate) at xi[0..count) into the
-  /// prediction columns [first, first + count), after SetTask.
-  virtual void Evaluate(int only, const double* xi, int count, PredictorWorkspace* ws,
-                        int first) const noexcept = 0;
+  /// prediction columns [first, first + count), after SetTask; `parts` as PredictionParts says.
+  virtual void Evaluate(int only, const double* xi, int count, PredictorWorkspace* ws, int first,
+                        PredictionParts parts) const noexcept = 0;
 
  private:
   int nv_;

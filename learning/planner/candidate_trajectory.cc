@@ -26,32 +26,54 @@ void PredictionToTrajectory(const ocp::Task& task, bool residual, const double* 
   }
 }
 
-void EvaluateCandidate(const Planner& planner, PlannerWorkspace* ws, int candidate, const double* t,
-                       int count, Eigen::Ref<Eigen::MatrixXd> q, Eigen::Ref<Eigen::MatrixXd> v,
-                       Eigen::Ref<Eigen::MatrixXd> a) noexcept {
+namespace {
+
+// The prediction of candidate c at t[0..count) (xi in ws->xi), with `parts`.
+const Prediction& Predict(const Planner& planner, PlannerWorkspace* ws, int candidate,
+                          const double* t, int count, PredictionParts parts) noexcept {
   assert(count <= planner.capacity());
   const double tf = ws->task.tf;
   double* xi = ws->xi.data();
   for (int g = 0; g < count; ++g) xi[g] = std::min(1.0, std::max(0.0, t[g] / tf));
   const CandidatePredictor& predictor = planner.predictor();
-  const Prediction* p = nullptr;
-  if (candidate == Planner::kPolished) {
-    // The combination needs the best candidate, and the others only as polish directions.
-    if (planner.polish_directions().span()) {
-      predictor.EvaluateAll(xi, count, ws->prediction.get());
-    } else {
-      predictor.EvaluateOne(ws->result.best, xi, count, ws->prediction.get());
-    }
-    CombinePolished(planner, ws, xi, count);
-    p = &ws->polish.combination;
-  } else {
-    predictor.EvaluateOne(candidate, xi, count, ws->prediction.get());
-    p = &ws->prediction->candidates[candidate];
+  if (candidate != Planner::kPolished) {
+    predictor.EvaluateOne(candidate, xi, count, ws->prediction.get(), 0, parts);
+    return ws->prediction->candidates[candidate];
   }
-  q.leftCols(count) = p->y.leftCols(count);
-  v.leftCols(count) = p->dy.leftCols(count);
-  a.leftCols(count) = p->ddy.leftCols(count);
-  PredictionToTrajectory(ws->task, planner.residual(), xi, count, q, v, a);
+  // The combination needs the best candidate, and the others only as polish directions.
+  if (planner.polish_directions().span()) {
+    predictor.EvaluateAll(xi, count, ws->prediction.get(), 0, parts);
+  } else {
+    predictor.EvaluateOne(ws->result.best, xi, count, ws->prediction.get(), 0, parts);
+  }
+  CombinePolished(planner, ws, xi, count, parts);
+  return ws->polish.combination;
+}
+
+}  // namespace
+
+void EvaluateCandidate(const Planner& planner, PlannerWorkspace* ws, int candidate, const double* t,
+                       int count, Eigen::Ref<Eigen::MatrixXd> q, Eigen::Ref<Eigen::MatrixXd> v,
+                       Eigen::Ref<Eigen::MatrixXd> a) noexcept {
+  const Prediction& p =
+      Predict(planner, ws, candidate, t, count, PredictionParts::kValuesAndDerivatives);
+  q.leftCols(count) = p.y.leftCols(count);
+  v.leftCols(count) = p.dy.leftCols(count);
+  a.leftCols(count) = p.ddy.leftCols(count);
+  PredictionToTrajectory(ws->task, planner.residual(), ws->xi.data(), count, q, v, a);
+}
+
+void EvaluateCandidatePositions(const Planner& planner, PlannerWorkspace* ws, int candidate,
+                                const double* t, int count,
+                                Eigen::Ref<Eigen::MatrixXd> q) noexcept {
+  const Prediction& p = Predict(planner, ws, candidate, t, count, PredictionParts::kValues);
+  q.leftCols(count) = p.y.leftCols(count);
+  if (!planner.residual()) return;
+  const ocp::Task& task = ws->task;
+  const double* xi = ws->xi.data();
+  for (int g = 0; g < count; ++g) {
+    q.col(g) += task.q0 + ocp::CubicBlend(xi[g]).value * (task.qf - task.q0);
+  }
 }
 
 namespace {
@@ -77,6 +99,13 @@ class CandidateTrajectoryView final : public ocp::Trajectory {
       const int m = std::min(batch, count - first);
       EvaluateCandidate(*planner_, ws_, candidate_, t + first, m, q.middleCols(first, m),
                         v.middleCols(first, m), a.middleCols(first, m));
+    }
+  }
+  void EvaluatePositions(const double* t, int count, Eigen::Ref<Eigen::MatrixXd> q) const override {
+    const int batch = std::max(1, planner_->capacity());
+    for (int first = 0; first < count; first += batch) {
+      const int m = std::min(batch, count - first);
+      EvaluateCandidatePositions(*planner_, ws_, candidate_, t + first, m, q.middleCols(first, m));
     }
   }
 

@@ -30,9 +30,15 @@ void EvaluateCandidate(const Planner& planner, PlannerWorkspace* ws, int candida
                        int count, Eigen::Ref<Eigen::MatrixXd> q, Eigen::Ref<Eigen::MatrixXd> v,
                        Eigen::Ref<Eigen::MatrixXd> a) noexcept;
 
+/// The positions alone (the same q as EvaluateCandidate's): the network layers do a third of
+/// the work (the GP's sample paths the same work).
+void EvaluateCandidatePositions(const Planner& planner, PlannerWorkspace* ws, int candidate,
+                                const double* t, int count, Eigen::Ref<Eigen::MatrixXd> q) noexcept;
+
 /// Candidate c (or Planner::kPolished) of the last plan on ws as a trajectory (any sample
-/// rate; see above for its lifetime). Throws InvalidArgument for a candidate index out of range
-/// or a workspace without a successful plan of this planner.
+/// rate; see above for its lifetime; its EvaluatePositions is EvaluateCandidatePositions). Throws
+/// InvalidArgument for a candidate index out of range or a workspace without a successful plan of
+/// this planner.
 std::unique_ptr<ocp::Trajectory> CandidateTrajectory(const Planner& planner, PlannerWorkspace* ws,
                                                      int candidate);
 

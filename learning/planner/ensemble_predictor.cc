@@ -45,30 +45,35 @@ void EnsemblePredictor::SetTask(const ocp::Task& task, PredictorWorkspace* ws) c
 }
 
 void EnsemblePredictor::EvaluateMember(int k, const double* xi, int count, PredictorWorkspace* ws,
-                                       int first) const noexcept {
+                                       int first, PredictionParts parts) const noexcept {
   EnsembleWorkspace& w = ws->As<EnsembleWorkspace>();
   Prediction& p = w.candidates[k + 1];
   members_[k].PredictAlongXi(w.base[k], xi, count, &w.layers, p.y.middleCols(first, count),
                              p.dy.middleCols(first, count), p.ddy.middleCols(first, count),
-                             params_f_.empty() ? nullptr : params_f_[k].data());
+                             params_f_.empty() ? nullptr : params_f_[k].data(),
+                             parts == PredictionParts::kValuesAndDerivatives);
 }
 
 void EnsemblePredictor::Evaluate(int only, const double* xi, int count, PredictorWorkspace* ws,
-                                 int first) const noexcept {
+                                 int first, PredictionParts parts) const noexcept {
   if (only > 0) {
-    EvaluateMember(only - 1, xi, count, ws, first);
+    EvaluateMember(only - 1, xi, count, ws, first, parts);
     return;
   }
   // Every candidate: the members, then their mean.
   const int m = static_cast<int>(members_.size());
-  for (int k = 0; k < m; ++k) EvaluateMember(k, xi, count, ws, first);
+  for (int k = 0; k < m; ++k) EvaluateMember(k, xi, count, ws, first, parts);
   std::vector<Prediction>& c = ws->candidates;
   const double inv = 1.0 / static_cast<double>(m);
+  const bool derivatives = parts == PredictionParts::kValuesAndDerivatives;
   c[0].y.middleCols(first, count).setZero();
-  c[0].dy.middleCols(first, count).setZero();
-  c[0].ddy.middleCols(first, count).setZero();
+  if (derivatives) {
+    c[0].dy.middleCols(first, count).setZero();
+    c[0].ddy.middleCols(first, count).setZero();
+  }
   for (int k = 1; k <= m; ++k) {
     c[0].y.middleCols(first, count) += inv * c[k].y.middleCols(first, count);
+    if (!derivatives) continue;
     c[0].dy.middleCols(first, count) += inv * c[k].dy.middleCols(first, count);
     c[0].ddy.middleCols(first, count) += inv * c[k].ddy.middleCols(first, count);
   }

@@ -27,10 +27,10 @@ class EnsemblePredictor final : public CandidatePredictor {
               Eigen::Ref<Eigen::MatrixXd> std_dev) const noexcept override;
 
  private:
-  void Evaluate(int only, const double* xi, int count, PredictorWorkspace* ws,
-                int first) const noexcept override;
-  void EvaluateMember(int k, const double* xi, int count, PredictorWorkspace* ws,
-                      int first) const noexcept;
+  void Evaluate(int only, const double* xi, int count, PredictorWorkspace* ws, int first,
+                PredictionParts parts) const noexcept override;
+  void EvaluateMember(int k, const double* xi, int count, PredictorWorkspace* ws, int first,
+                      PredictionParts parts) const noexcept;
 
   std::vector<ResidualNetwork> members_;
   std::vector<Eigen::VectorXf> params_f_;  // per member with float32, else empty

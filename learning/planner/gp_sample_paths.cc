@@ -147,8 +147,9 @@ void GpSamplePaths::SetTask(const ocp::Task& task, PredictorWorkspace* ws) const
   }
 }
 
+// `parts` is not used: the sample paths' derivatives share their features with the values.
 void GpSamplePaths::Evaluate(int only, const double* xi, int count, PredictorWorkspace* ws,
-                             int first_col) const noexcept {
+                             int first_col, PredictionParts /*parts*/) const noexcept {
   GpWorkspace& gw = ws->As<GpWorkspace>();
   for (int i = 0; i < nv(); ++i) {
     const Joint& j = joints_[i];

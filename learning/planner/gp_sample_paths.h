@@ -56,8 +56,8 @@ class GpSamplePaths final : public CandidatePredictor {
     double amplitude = 0.0;         // sf sqrt(2 / F)
   };
 
-  void Evaluate(int only, const double* xi, int count, PredictorWorkspace* ws,
-                int first) const noexcept override;
+  void Evaluate(int only, const double* xi, int count, PredictorWorkspace* ws, int first,
+                PredictionParts parts) const noexcept override;
 
   int samples_, features_;
   Normalizer output_;

@@ -138,14 +138,16 @@ PolishWorkspace::PolishWorkspace(const PolishDirections& directions, int nv, int
   weight = Eigen::VectorXd::Zero(candidates);
 }
 
-void CombinePolished(const Planner& planner, PlannerWorkspace* ws, const double* xi,
-                     int count) noexcept {
+void CombinePolished(const Planner& planner, PlannerWorkspace* ws, const double* xi, int count,
+                     PredictionParts parts_wanted) noexcept {
   const PolishWorkspace& p = ws->polish;
   const std::vector<Prediction>& c = ws->prediction->candidates;
   Prediction& out = ws->polish.combination;
   const int b = ws->result.best, basis = planner.polish_directions().basis();
   Eigen::MatrixXd Prediction::*parts[3] = {&Prediction::y, &Prediction::dy, &Prediction::ddy};
-  for (Eigen::MatrixXd Prediction::*part : parts) {
+  const int num_parts = parts_wanted == PredictionParts::kValues ? 1 : 3;
+  for (int r = 0; r < num_parts; ++r) {
+    Eigen::MatrixXd Prediction::*part = parts[r];
     Eigen::MatrixXd& o = out.*part;
     o.leftCols(count) = p.scale.asDiagonal() * (c[b].*part).leftCols(count);
     for (int k = 0; k < planner.num_candidates(); ++k) {
@@ -158,7 +160,7 @@ void CombinePolished(const Planner& planner, PlannerWorkspace* ws, const double*
   double d[3][kMaxPolishBasis];
   for (int g = 0; g < count; ++g) {
     PolishBasis(xi[g], basis, d[0], d[1], d[2]);
-    for (int r = 0; r < 3; ++r) {
+    for (int r = 0; r < num_parts; ++r) {
       for (int k = 0; k < basis; ++k) (out.*parts[r]).col(g) += d[r][k] * p.basis.col(k);
     }
   }

@@ -67,9 +67,10 @@ struct PolishWorkspace {
 void PolishBest(const Planner& planner, PlannerWorkspace* ws) noexcept;
 
 /// The combination for the coefficients in ws->polish at xi[0..count), from the candidates'
-/// predictions at the same points (ws->prediction), into ws->polish.combination.
-void CombinePolished(const Planner& planner, PlannerWorkspace* ws, const double* xi,
-                     int count) noexcept;
+/// predictions at the same points (ws->prediction), into ws->polish.combination; with
+/// PredictionParts::kValues its y alone (from the candidates' y).
+void CombinePolished(const Planner& planner, PlannerWorkspace* ws, const double* xi, int count,
+                     PredictionParts parts = PredictionParts::kValuesAndDerivatives) noexcept;
 
 /// For tests and diagnostics (they allocate; the workspace's result stays as it was): the
 /// energy score of the last plan's combination r(x) (NaN for a wrong size of x, a naive model

@@ -168,6 +168,29 @@ TEST(MatMulFloat, MatchesEigenOnRandomSizesAndStrides) {
   }
 }
 
+// Tanh (values alone) gives TanhLayer's h exactly, on the same seeded inputs and sizes.
+TEST(Tanh, IsTanhLayersValue) {
+  std::mt19937 rng(13);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> exponent(-12.0, 1.6);
+  for (int trial = 0; trial < 200; ++trial) {
+    const long size = 1 + trial % 67;
+    Eigen::ArrayXd z(size), dz = Eigen::ArrayXd::Random(size), ddz = Eigen::ArrayXd::Random(size);
+    for (long i = 0; i < size; ++i) {
+      z(i) = (normal(rng) < 0 ? -1.0 : 1.0) * std::pow(10.0, exponent(rng));
+    }
+    if (size > 2) z(0) = 0.0, z(1) = -0.0, z(2) = 40.0;
+    Eigen::ArrayXd h = z;
+    Tanh(h.data(), size);
+    Eigen::ArrayXd want = z;
+    TanhLayer(want.data(), dz.data(), ddz.data(), size);
+    for (long i = 0; i < size; ++i) {
+      ASSERT_EQ(h(i), want(i)) << "z = " << z(i) << ", size " << size;
+      ASSERT_EQ(std::signbit(h(i)), std::signbit(want(i)));
+    }
+  }
+}
+
 TEST(TanhLayerFloat, MatchesStdTanhAndItsDerivatives) {
   std::mt19937 rng(10);
   std::normal_distribution<double> normal;

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -90,6 +92,76 @@ TEST_F(CandidateTrajectoryTest, BatchedEvaluationMatchesPointwise) {
         EXPECT_LE((a.col(g) - ag).cwiseAbs().maxCoeff(), 1e-10 * (1.0 + ag.norm()));
       }
     }
+  }
+}
+
+// EvaluatePositions (the network's value blocks alone) gives EvaluateMany's q, for the NN
+// (double and float32 layers), naive and GP planners, every candidate and the polished one,
+// over more times than one batch holds; the velocities and accelerations evaluated after it are
+// still right (the positions-only pass leaves nothing stale behind).
+TEST_F(CandidateTrajectoryTest, PositionsAloneAreTheBatchedPositions) {
+  PlannerOptions o;
+  o.samples = 3;
+  PlannerOptions f;
+  f.float32 = true;
+  TestPlanner gp(Planner(robot_->model, *gp_, o));
+  TestPlanner nn(Planner(robot_->model, *ensemble_));
+  TestPlanner nn32(Planner(robot_->model, *ensemble_, f));
+  TestPlanner naive(Planner(robot_->model, *naive_));
+  std::mt19937 rng(11);
+  int polished = 0;
+  for (const ocp::Task& task : Tasks(6, 1.5, 47)) {
+    for (TestPlanner* p : {&nn, &nn32, &naive, &gp}) {
+      ASSERT_EQ(p->Plan(task), PlanStatus::kOk);
+      std::vector<int> candidates = {p->result().returned};
+      for (int c = 0; c < p->planner.num_candidates(); ++c) candidates.push_back(c);
+      polished += p->result().returned == Planner::kPolished;
+      for (int c : candidates) {
+        const std::unique_ptr<ocp::Trajectory> view = p->Candidate(c);
+        const int count = p->planner.capacity() + 5;
+        std::uniform_real_distribution<double> time(0.0, task.tf);
+        std::vector<double> t(count);
+        for (double& x : t) x = time(rng);
+        t[0] = 0.0;
+        t[count - 1] = task.tf;
+        Eigen::MatrixXd q(2, count), v(2, count), a(2, count), qp(2, count);
+        view->EvaluateMany(t.data(), count, q, v, a);
+        qp.setConstant(std::numeric_limits<double>::quiet_NaN());
+        view->EvaluatePositions(t.data(), count, qp);
+        EXPECT_LE((qp - q).cwiseAbs().maxCoeff(), 1e-13) << "candidate " << c;
+        Eigen::MatrixXd q2(2, count), v2(2, count), a2(2, count);
+        view->EvaluateMany(t.data(), count, q2, v2, a2);
+        EXPECT_EQ(q2, q);
+        EXPECT_EQ(v2, v);
+        EXPECT_EQ(a2, a);
+      }
+    }
+  }
+  EXPECT_GT(polished, 0) << "no plan was polished: the combination's path is not covered";
+}
+
+// The default EvaluatePositions (a trajectory that does not override it) is Evaluate's q.
+TEST(TrajectoryPositions, DefaultGivesTheEvaluatedPositions) {
+  class Sine final : public ocp::Trajectory {
+   public:
+    int nv() const override { return 3; }
+    double tf() const override { return 2.0; }
+    void Evaluate(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v,
+                  Eigen::Ref<Eigen::VectorXd> a) const override {
+      for (Eigen::Index i = 0; i < q.size(); ++i) {
+        q(i) = std::sin((i + 1.0) * t);
+        v(i) = (i + 1.0) * std::cos((i + 1.0) * t);
+        a(i) = -(i + 1.0) * (i + 1.0) * q(i);
+      }
+    }
+  } sine;
+  const std::vector<double> t = {0.0, 0.25, 1.0, 1.9, 2.0};
+  Eigen::MatrixXd q(3, 5);
+  sine.EvaluatePositions(t.data(), 5, q);
+  Eigen::VectorXd qg(3), vg(3), ag(3);
+  for (int g = 0; g < 5; ++g) {
+    sine.Evaluate(t[g], qg, vg, ag);
+    EXPECT_EQ(q.col(g), qg);
   }
 }
 
