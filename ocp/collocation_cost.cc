@@ -141,6 +141,15 @@ void CollocationCost::SetTask(const Task& task) {
 
 bool CollocationCost::Evaluate(double const* const* parameters, double* residuals,
                                double** jacobians) const {
+  if (jacobians != nullptr && skip_ != nullptr && skip_->skip()) {
+    // The solve's last Jacobian, which nothing reads (FinalJacobianSkip): residuals alone.
+    if (!Evaluate(parameters, residuals, nullptr)) return false;
+    const std::vector<int32_t>& sizes = parameter_block_sizes();
+    for (size_t b = 0; b < sizes.size(); ++b) {
+      if (jacobians[b]) std::fill_n(jacobians[b], num_residuals() * sizes[b], 0.0);
+    }
+    return true;
+  }
   const int n = model_.nv();
   const double inv_tf = 1.0 / tf_;
   const double inv_tf2 = inv_tf * inv_tf;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <ceres/cost_function.h>
+#include <ceres/evaluation_callback.h>
 
 #include <Eigen/Core>
 #include <memory>
@@ -76,6 +77,42 @@ struct LimitHinge {
 /// At most 6 hinge rows (two sides of three kinds) per joint, for dynamics::kMaxMovableJoints.
 constexpr int kMaxHingeRows = 6 * 64;
 
+/// The oracle's problems' evaluation callback (ceres::Problem::Options::evaluation_callback):
+/// it spots the Jacobian Ceres asks for after the last iteration a solve's budget allows, which
+/// nothing uses, so that the costs skip it. Ceres' trust-region loop (Levenberg-Marquardt, no
+/// inner iterations, no line search: the oracle's settings) evaluates at most one candidate per
+/// iteration, the cost alone (PrepareForEvaluation(false, true)), and after an accepted step the
+/// Jacobian there (PrepareForEvaluation(true, false)); then it checks the iteration budget first
+/// and stops, using that Jacobian only for the last iteration's gradient norm in its summary.
+/// So once `max_iterations` candidates have been evaluated, a Jacobian request is the last one:
+/// skip() is true for it, and a CollocationCost attached to this callback (SetFinalJacobianSkip)
+/// then evaluates its residuals alone and writes zero Jacobians. The solve's iterations, steps,
+/// final point and cost are the same (tests/ocp/collocation_cost_test.cc solves with and without
+/// it); the summary's last gradient norm reads 0. A solve that converges before its budget never
+/// skips. One callback per problem; Reset before every solve.
+class FinalJacobianSkip final : public ceres::EvaluationCallback {
+ public:
+  /// Before a solve with this iteration budget (Solver::Options::max_num_iterations; <= 0:
+  /// never skip).
+  void Reset(int max_iterations) {
+    budget_ = max_iterations;
+    candidates_ = 0;
+    skip_ = false;
+  }
+  void PrepareForEvaluation(bool evaluate_jacobians, bool new_evaluation_point) override {
+    if (!evaluate_jacobians && new_evaluation_point) ++candidates_;
+    skip_ = evaluate_jacobians && budget_ > 0 && candidates_ >= budget_;
+    skipped_ += skip_;
+  }
+  bool skip() const { return skip_; }
+  /// Jacobian evaluations skipped since construction.
+  int skipped() const { return skipped_; }
+
+ private:
+  int budget_ = 0, candidates_ = 0, skipped_ = 0;
+  bool skip_ = false;
+};
+
 /// Residuals of one node for the free coefficient columns in its support. Parameter block b is
 /// the n-vector c_j of basis slot slots[b] (j = node.first + slots[b]). Residual layout: n torque
 /// rows sqrt(w r_i) u_i (u = RNEA + friction), then one row sqrt(w f_v,i) v_i per joint with
@@ -123,6 +160,10 @@ class CollocationCost : public ceres::CostFunction {
   /// The square of the remainder row at the last Evaluate (after FoldRemainderOut).
   double remainder2() const { return remainder2_; }
 
+  /// Skip the Jacobians `skip` flags (nullptr: never skip; the default). `skip` must be the
+  /// evaluation callback of the problem this cost is in, and outlive the cost's use.
+  void SetFinalJacobianSkip(const FinalJacobianSkip* skip) { skip_ = skip; }
+
  private:
   const dynamics::Model& model_;
   CollocationNode node_;
@@ -148,6 +189,7 @@ class CollocationCost : public ceres::CostFunction {
   mutable Eigen::VectorXd friction_gain_;  // G per friction joint (compressed layout)
   bool fold_remainder_ = false;
   mutable double remainder2_ = 0.0;
+  const FinalJacobianSkip* skip_ = nullptr;
 
   void EvaluateCompressedFriction(double* rows) const;  // from v_: rho rows and the remainder
 };

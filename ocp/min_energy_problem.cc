@@ -196,7 +196,16 @@ struct OracleWorkspace::Impl {
   std::vector<Point> points;            // the Gauss nodes and their supports
   Eigen::MatrixXd x;                    // n x num_free; parameter block j is column j
   std::vector<CollocationCost*> costs;  // every node's, owned by `problem`'s StackedCosts
+  // The evaluation callback of `problem` and of the constrained solves' problems (one solve at a
+  // time): their costs skip the Jacobian after a budget-limited solve's last iteration.
+  FinalJacobianSkip skip;
   ceres::Problem problem;
+
+  static ceres::Problem::Options ProblemOptions(FinalJacobianSkip* skip) {
+    ceres::Problem::Options options;
+    options.evaluation_callback = skip;
+    return options;
+  }
 
   Impl(const dynamics::Model& m, const OracleOptions& o)
       : model(&m),
@@ -204,7 +213,8 @@ struct OracleWorkspace::Impl {
         degree(o.degree),
         segments(o.segments),
         quadrature(o.QuadraturePoints()),
-        grading(o.knot_grading) {
+        grading(o.knot_grading),
+        problem(ProblemOptions(&skip)) {
     const int n = m.nv();
     const BSplineBasis basis(degree, segments, grading);
     const int num_free = basis.num_basis() - 4;
@@ -229,6 +239,7 @@ struct OracleWorkspace::Impl {
           parts.push_back(std::make_unique<CollocationCost>(
               m, placeholder, points[k].node, points[k].slots, std::vector<LimitHinge>{}, nullptr,
               true, /*compressed=*/true));
+          parts.back()->SetFinalJacobianSkip(&skip);
           costs.push_back(parts.back().get());
         }
         blocks.clear();
@@ -383,7 +394,8 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task, const Ei
     ceres::Problem* problem = &kept.problem;
     std::unique_ptr<ceres::Problem> constrained;
     if (st) {
-      constrained = std::make_unique<ceres::Problem>();
+      constrained =
+          std::make_unique<ceres::Problem>(OracleWorkspace::Impl::ProblemOptions(&kept.skip));
       problem = constrained.get();
       std::vector<std::vector<LimitHinge>> hinges(points.size());
       for (size_t c = 0; c < st->constraints.size(); ++c) {
@@ -398,13 +410,14 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task, const Ei
         if (pt.columns.empty()) continue;
         std::vector<double*> blocks;
         for (int j : pt.columns) blocks.push_back(x.col(j).data());
-        problem->AddResidualBlock(
-            new CollocationCost(model, task, pt.node, pt.slots, std::move(hinges[p]), &st->mu,
-                                pt.energy, /*compressed=*/true),
-            nullptr, blocks);
+        auto* cost = new CollocationCost(model, task, pt.node, pt.slots, std::move(hinges[p]),
+                                         &st->mu, pt.energy, /*compressed=*/true);
+        cost->SetFinalJacobianSkip(&kept.skip);
+        problem->AddResidualBlock(cost, nullptr, blocks);
       }
     }
     ceres::Solver::Summary summary;
+    kept.skip.Reset(solver_options.max_num_iterations);
     ceres::Solve(solver_options, problem, &summary);
     // summary.iterations[0] is the evaluation at the start point, not a step.
     solution.iterations += std::max(0, static_cast<int>(summary.iterations.size()) - 1);

@@ -6,6 +6,8 @@
 
 #include <ceres/gradient_checker.h>
 #include <ceres/manifold.h>
+#include <ceres/problem.h>
+#include <ceres/solver.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -432,6 +434,77 @@ TEST(CollocationCost, CoulombBothSigmaCasesOnUr5e) {
       "(entrywise %.2e, GradientChecker rejected %d; own central difference %.2e)\n",
       total.probes, total.worst_relative_error, total.worst_raw_relative_error, total.raw_flagged,
       total.worst_own_fd_error);
+}
+
+// A budget-limited Levenberg-Marquardt solve of the oracle's unconstrained problem (one
+// compressed cost per Gauss node, every robot, seeded random tasks and starts) ends at the
+// same point, cost, iteration count and termination with the costs skipping its last Jacobian
+// (FinalJacobianSkip) as without: the skip fires exactly once per solve that used its whole
+// budget with an accepted last step, never in a solve that converged earlier.
+TEST(FinalJacobianSkip, ABudgetLimitedSolveEndsWhereItWouldWithoutIt) {
+  std::mt19937 rng(919);
+  int fired = 0, converged = 0;
+  for (const RobotCase& c : Cases()) {
+    const dynamics::Robot robot = dynamics::LoadRobot(c.name);
+    const dynamics::Model& model = robot.model;
+    const int n = model.nv(), degree = 5, segments = 6;
+    const BSplineBasis basis(degree, segments);
+    const int num_free = basis.num_basis() - 4;
+    const CollocationGrid grid(basis, 4);
+    for (int trial = 0; trial < 4; ++trial) {
+      const Task task = RandomTask(model, c.centre, c.radius, c.tf_lo, c.tf_hi, rng);
+      Eigen::MatrixXd start(n, num_free);
+      for (int i = 0; i < start.size(); ++i) {
+        start(i) = std::normal_distribution<double>(0, 0.05)(rng);
+      }
+      for (int budget : {1, 2, 3, 100}) {
+        SCOPED_TRACE(testing::Message() << c.name << " trial " << trial << " budget " << budget);
+        Eigen::MatrixXd x[2];
+        ceres::Solver::Summary summary[2];
+        FinalJacobianSkip skip[2];
+        for (int with : {0, 1}) {
+          ceres::Problem::Options po;
+          po.evaluation_callback = &skip[with];
+          ceres::Problem problem(po);
+          x[with] = start;
+          for (const CollocationNode& node : grid.nodes()) {
+            const std::vector<int> slots = SlotsOf(node, degree, num_free);
+            auto* cost = new CollocationCost(model, task, node, slots, {}, nullptr, true,
+                                             /*compressed=*/true);
+            if (with) cost->SetFinalJacobianSkip(&skip[with]);
+            std::vector<double*> blocks;
+            for (int k : slots) blocks.push_back(x[with].col(node.first + k - 2).data());
+            problem.AddResidualBlock(cost, nullptr, blocks);
+          }
+          ceres::Solver::Options so;
+          so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+          so.max_num_iterations = budget;
+          so.function_tolerance = 1e-10;
+          so.gradient_tolerance = 1e-12;
+          so.parameter_tolerance = 1e-10;
+          so.logging_type = ceres::SILENT;
+          skip[with].Reset(budget);
+          ceres::Solve(so, &problem, &summary[with]);
+        }
+        EXPECT_EQ(x[1], x[0]);
+        // The cost there from the residuals alone (RNEA, not its derivatives' pass): the same up
+        // to rounding.
+        EXPECT_NEAR(summary[1].final_cost, summary[0].final_cost, 1e-13 * summary[0].final_cost);
+        EXPECT_EQ(summary[1].termination_type, summary[0].termination_type);
+        EXPECT_EQ(summary[1].iterations.size(), summary[0].iterations.size());
+        EXPECT_EQ(summary[1].num_successful_steps, summary[0].num_successful_steps);
+        // The callbacks saw the same evaluations; skip() was raised the same way in both.
+        EXPECT_EQ(skip[1].skipped(), skip[0].skipped());
+        const bool budget_used = summary[0].termination_type == ceres::NO_CONVERGENCE;
+        const bool last_accepted = summary[0].iterations.back().step_is_successful;
+        EXPECT_EQ(skip[1].skipped(), budget_used && last_accepted ? 1 : 0);
+        fired += skip[1].skipped();
+        converged += summary[0].termination_type == ceres::CONVERGENCE;
+      }
+    }
+  }
+  EXPECT_GT(fired, 10);
+  EXPECT_GT(converged, 0);
 }
 
 TEST(CollocationCost, GridHasTheGaussNodesOfEveryInterval) {
