@@ -215,4 +215,83 @@ void Mlp::ForwardModeLayers(const Eigen::Ref<const Eigen::VectorXd>& params, int
   }
 }
 
+void Mlp::ForwardAlongInputTaped(const Eigen::Ref<const Eigen::VectorXd>& params,
+                                 const Eigen::Ref<const Eigen::MatrixXd>& x, int input, double gain,
+                                 AlongInputTape* tape) const {
+  const int layers = static_cast<int>(sizes_.size()) - 1;
+  const int count = static_cast<int>(x.cols());
+  assert(x.rows() == sizes_[0] && input >= 0 && input < sizes_[0]);
+  tape->a.resize(layers + 1);
+  tape->dz.resize(layers);
+  Eigen::MatrixXd& a0 = tape->a[0];
+  a0.resize(sizes_[0], 3 * count);
+  a0.leftCols(count) = x;
+  a0.rightCols(2 * count).setZero();
+  a0.row(input).segment(count, count).setConstant(gain);
+  for (int l = 1; l <= layers; ++l) {
+    const Eigen::Map<const Eigen::MatrixXd> w(params.data() + weight_offset_[l - 1], sizes_[l],
+                                              sizes_[l - 1]);
+    const Eigen::Map<const Eigen::VectorXd> b(params.data() + bias_offset_[l - 1], sizes_[l]);
+    Eigen::MatrixXd& out = tape->a[l];
+    out.resize(sizes_[l], 3 * count);
+    out.noalias() = w * tape->a[l - 1];  // [z | z' | z''] (the bias enters z alone)
+    out.leftCols(count).colwise() += b;
+    if (l == layers) break;
+    // h = tanh z, h' = t' z', h'' = t'' z'^2 + t' z'', with t' = 1 - h^2, t'' = -2 h t'.
+    Eigen::MatrixXd& dz = tape->dz[l];
+    dz = out.rightCols(2 * count);
+    auto h = out.leftCols(count).array();
+    h = 1.0 - 2.0 / (1.0 + (2.0 * h).exp());
+    const auto z1 = dz.leftCols(count).array();
+    const auto z2 = dz.rightCols(count).array();
+    out.middleCols(count, count).array() = (1.0 - h.square()) * z1;
+    out.rightCols(count).array() = (1.0 - h.square()) * (z2 - 2.0 * h * z1.square());
+  }
+}
+
+void Mlp::BackwardAlongInput(const Eigen::Ref<const Eigen::VectorXd>& params,
+                             const Eigen::Ref<const Eigen::MatrixXd>& dl, AlongInputTape* tape,
+                             Eigen::Ref<Eigen::VectorXd> gradient) const {
+  const int layers = static_cast<int>(sizes_.size()) - 1;
+  const int count = static_cast<int>(tape->a[0].cols()) / 3;
+  assert(dl.rows() == sizes_[layers] && dl.cols() == 3 * count);
+  tape->seed.resize(layers + 1);
+  tape->seed[layers] = dl;  // dL/d[z | z' | z''] of the linear output layer
+  for (int l = layers; l >= 1; --l) {
+    const Eigen::MatrixXd& seed = tape->seed[l];
+    Eigen::Map<Eigen::MatrixXd> gw(gradient.data() + weight_offset_[l - 1], sizes_[l],
+                                   sizes_[l - 1]);
+    Eigen::Map<Eigen::VectorXd> gb(gradient.data() + bias_offset_[l - 1], sizes_[l]);
+    // z = W a + b, z' = W a', z'' = W a'': dW += [gz | gz' | gz''] [a | a' | a'']^T.
+    gw.noalias() += seed * tape->a[l - 1].transpose();
+    gb += seed.leftCols(count).rowwise().sum();
+    if (l == 1) break;
+    const Eigen::Map<const Eigen::MatrixXd> w(params.data() + weight_offset_[l - 1], sizes_[l],
+                                              sizes_[l - 1]);
+    Eigen::MatrixXd& prev = tape->seed[l - 1];
+    prev.resize(sizes_[l - 1], 3 * count);
+    prev.noalias() = w.transpose() * seed;  // dL/d[h | h' | h''] of layer l - 1
+    // Through h = tanh z, h' = t1 z', h'' = t2 z'^2 + t1 z'' (t1, t2, t3 the first three
+    // derivatives of tanh: t1 = 1 - h^2, t2 = -2 h t1, t3 = t1 (6 h^2 - 2)):
+    //   gz'' = gh'' t1,  gz' = gh' t1 + 2 gh'' t2 z',
+    //   gz = gh t1 + gh' t2 z' + gh'' (t3 z'^2 + t2 z'').
+    const auto h = tape->a[l - 1].leftCols(count).array();
+    const Eigen::MatrixXd& dz = tape->dz[l - 1];
+    const auto z1 = dz.leftCols(count).array();
+    const auto z2 = dz.rightCols(count).array();
+    for (int c = 0; c < count; ++c) {
+      for (int i = 0; i < sizes_[l - 1]; ++i) {
+        const double hi = h(i, c), t1 = 1.0 - hi * hi, t2 = -2.0 * hi * t1,
+                     t3 = t1 * (6.0 * hi * hi - 2.0), d1 = z1(i, c), d2 = z2(i, c);
+        double& g0 = prev(i, c);
+        double& g1 = prev(i, count + c);
+        double& g2 = prev(i, 2 * count + c);
+        g0 = g0 * t1 + g1 * t2 * d1 + g2 * (t3 * d1 * d1 + t2 * d2);
+        g1 = g1 * t1 + 2.0 * g2 * t2 * d1;
+        g2 = g2 * t1;
+      }
+    }
+  }
+}
+
 }  // namespace ecotraj::learning

@@ -96,6 +96,27 @@ class Mlp {
                          double gain, const double* t, int count, ForwardModeWorkspace* ws,
                          const float* params_f = nullptr, bool derivatives = true) const;
 
+  /// The forward mode along one input kept for its reverse: training on the outputs' first
+  /// two derivatives with respect to an input t (e.g. an energy of the trajectory the outputs
+  /// describe). The network at the columns of x (inputs x count, already normalised), with
+  /// dx/dt = gain e_input (the other inputs fixed, d2x/dt2 = 0). a[l] = [h | h' | h''] of layer
+  /// l (' = d/dt; a[0] = [x | gain e_input | 0], a[L] = [y | y' | y''], outputs x 3 count);
+  /// dz[l] = [z' | z''] of hidden layer l's pre-activations (the reverse needs them).
+  struct AlongInputTape {
+    std::vector<Eigen::MatrixXd> a, dz, seed;
+  };
+  /// Fills `tape` (resizing its matrices; nothing once sized for this count). The outputs and
+  /// derivatives are ForwardAlongInput's to rounding.
+  void ForwardAlongInputTaped(const Eigen::Ref<const Eigen::VectorXd>& params,
+                              const Eigen::Ref<const Eigen::MatrixXd>& x, int input, double gain,
+                              AlongInputTape* tape) const;
+  /// After ForwardAlongInputTaped on the same tape: gradient += d(sum(dl . [y | y' | y'']))/d
+  /// params, dl (outputs x 3 count) the derivative of a loss with respect to the outputs and
+  /// their t-derivatives (reverse mode through the forward mode).
+  void BackwardAlongInput(const Eigen::Ref<const Eigen::VectorXd>& params,
+                          const Eigen::Ref<const Eigen::MatrixXd>& dl, AlongInputTape* tape,
+                          Eigen::Ref<Eigen::VectorXd> gradient) const;
+
  private:
   // Layers 1..L of the forward mode from the first layer's [z | dz | ddz] in ws->layers[0].
   // derivatives = false: the value blocks alone.

@@ -9,6 +9,19 @@
 // loss are kept; training stops at an evaluation `patience` or more iterations after the best one.
 // Training can start from given parameters (fine-tuning); the normalisers are then kept.
 //
+// The energy term (beyond the paper; residual models): with energy_weight mu > 0 the objective
+// adds what the planner scores a member by,
+//     mu (1 + sum_k (E_k(w) - P_k) / sum_k S_k),
+// over the tasks k of the training rows' trajectories: E_k the electrical energy of the prior
+// plus the network's residual, P_k the prior's, both by the planner score's identity
+// (planner/energy_score.h: int u^T R u + v^T tau_friction dt on energy_intervals Gauss intervals
+// of 8 nodes; the potential-energy terms are the same for both and cancel), and S_k the OCP's
+// saving over the prior (ResidualDataset::saving_j). The term is mu (1 - the share of the OCP's
+// saving the member's own plan reaches on those tasks); its gradient is exact (the analytic
+// inverse-dynamics derivatives, through the network's forward mode in xi by
+// Mlp::BackwardAlongInput). Early stopping then compares the test rows' data term plus the
+// same term over the test rows' tasks.
+//
 // Subsampling: the samples along one trajectory are dense in xi (100 Hz or 50 Hz) and strongly
 // correlated, so with max_samples_per_trajectory = K > 0 the data term runs over at most K rows
 // per trajectory, drawn by SubsampleTrajectories with the member's seed (so ensemble members see
@@ -21,6 +34,10 @@
 
 #include "ecotraj/learning/residual_dataset.h"
 #include "ecotraj/learning/residual_network.h"
+
+namespace ecotraj::dynamics {
+struct Model;
+}
 
 namespace ecotraj::learning {
 
@@ -35,10 +52,15 @@ struct NnTrainOptions {
   /// Rows per trajectory the data term uses (SubsampleTrajectories, seeded by `seed`, also when
   /// fine-tuning); 0 uses every training row.
   int max_samples_per_trajectory = 0;
+  /// The energy term's weight mu (0: the paper's data-only training), its Gauss intervals and
+  /// the robot's dynamics (needed when mu > 0; must outlive the training).
+  double energy_weight = 0.0;
+  int energy_intervals = 2;
+  const dynamics::Model* energy_model = nullptr;
 
-  /// False (with a message naming the field) unless weight_decay is finite and >= 0,
-  /// max_iterations, test_interval and lbfgs_rank >= 1, and patience and
-  /// max_samples_per_trajectory >= 0.
+  /// False (with a message naming the field) unless weight_decay and energy_weight are finite
+  /// and >= 0, max_iterations, test_interval, lbfgs_rank and energy_intervals >= 1, patience and
+  /// max_samples_per_trajectory >= 0, and energy_model is given when energy_weight > 0.
   bool IsValid(std::string* error) const;
 };
 
@@ -50,6 +72,9 @@ struct NnTrainReport {
   int train_samples = 0;    ///< rows in the data term (after subsampling)
   double train_rmse = 0.0;  ///< of the prediction (rad), best parameters
   double test_rmse = 0.0;
+  /// With the energy term: the share of the OCP's saving the member's plan reaches on the
+  /// training and the test rows' tasks (1 - term / mu), best parameters; NaN without it.
+  double train_share = 0.0, test_share = 0.0;
   double time_s = 0.0;
   std::string message;  ///< Ceres' termination message
 };
@@ -72,5 +97,19 @@ std::vector<int> SubsampleTrajectories(const ResidualDataset& data, int max_per_
 /// The data term and its gradient for given parameters (exposed for gradient tests).
 double NetworkLoss(const ResidualNetwork& network, const ResidualDataset& data, double weight_decay,
                    const Eigen::VectorXd& parameters, Eigen::VectorXd* gradient);
+
+/// The whole objective TrainNetwork minimises on `data` (every row: no subsampling), with the
+/// energy term when options.energy_weight > 0, and its gradient (exposed for gradient tests).
+/// Throws InvalidArgument as TrainNetwork does.
+double NetworkObjective(const ResidualNetwork& network, const ResidualDataset& data,
+                        const NnTrainOptions& options, const Eigen::VectorXd& parameters,
+                        Eigen::VectorXd* gradient);
+
+/// The share of the OCP's saving the network's own plan (the prior plus its residual) reaches
+/// on the tasks of `data`'s trajectories, by the energy term's rule (options.energy_intervals,
+/// options.energy_model): sum_k (P_k - E_k) / sum_k S_k. Throws InvalidArgument without a
+/// model, for a naive network, or without the savings of the trajectories.
+double NetworkEnergyShare(const ResidualNetwork& network, const ResidualDataset& data,
+                          const NnTrainOptions& options);
 
 }  // namespace ecotraj::learning

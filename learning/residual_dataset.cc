@@ -18,6 +18,10 @@ ResidualDataset ResidualDataset::Subset(const std::vector<int>& rows) const {
   out.robot = robot;
   out.robot_files = robot_files;
   out.hash = hash;
+  for (int row : rows) {
+    const auto it = saving_j.find(trajectory[row]);
+    if (it != saving_j.end()) out.saving_j.insert(*it);
+  }
   out.inputs.resize(rows.size(), inputs.cols());
   out.residual.resize(rows.size(), residual.cols());
   out.q.resize(rows.size(), q.cols());
@@ -41,6 +45,9 @@ ResidualDataset LoadResidualDataset(const std::string& dir) {
     data.robot = meta.robot;
     data.robot_files = {meta.identity.urdf_hash, meta.identity.actuators_hash};
     data.hash = file.hash;
+    for (const ocp::TrajectoryRecord& r : meta.records) {
+      if (r.ok() && r.samples > 0) data.saving_j[r.traj] = r.prior_energy_j - r.energy_j;
+    }
     return data;
   } catch (const ocp::DatasetError& e) {
     throw LearningDataError(e.what());

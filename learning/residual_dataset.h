@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -37,6 +38,10 @@ struct ResidualDataset {
   Eigen::MatrixXd residual;     ///< N x n
   Eigen::MatrixXd q;            ///< N x n: the optimum
   std::vector<int> trajectory;  ///< N: the `traj` column
+  /// Per trajectory id, the OCP's saving over the cubic prior (meta.json's prior_energy_j -
+  /// energy_j, J) of the trajectories that have rows; empty when unknown (rows not loaded from
+  /// a dataset directory). The NN trainer's energy term normalises by it (nn_trainer.h).
+  std::map<int, double> saving_j;
 
   int size() const { return static_cast<int>(inputs.rows()); }
   /// Rows `rows` of this dataset (same metadata).

@@ -2,6 +2,7 @@ set(_libs ecotraj::learning ecotraj::ocp ecotraj::dynamics Ceres::ceres nlohmann
 ecotraj_add_test(mlp_test SOURCES mlp_test.cc LIBS ${_libs})
 ecotraj_add_test(residual_network_test SOURCES residual_network_test.cc LIBS ${_libs})
 ecotraj_add_test(nn_trainer_test SOURCES nn_trainer_test.cc LIBS ${_libs})
+ecotraj_add_test(nn_energy_term_test SOURCES nn_energy_term_test.cc LIBS ${_libs})
 ecotraj_add_test(residual_dataset_test SOURCES residual_dataset_test.cc LIBS ${_libs})
 ecotraj_add_test(nn_ensemble_test SOURCES nn_ensemble_test.cc LIBS ${_libs})
 ecotraj_add_test(svgp_test SOURCES svgp_test.cc LIBS ${_libs})

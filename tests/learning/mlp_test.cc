@@ -370,5 +370,98 @@ TEST(Mlp, ForwardAlongInputInFloatMatchesTheDoubleOne) {
   }
 }
 
+// The taped forward mode (training on the outputs' input derivatives): its outputs and
+// derivatives are the one-point forward mode's, the derivatives scaled by gain and gain^2.
+TEST(Mlp, TapedForwardModeIsTheForwardMode) {
+  std::mt19937 rng(31);
+  for (const auto& sizes : kArchitectures) {
+    const Mlp mlp(sizes);
+    const Eigen::VectorXd p = RandomVector(mlp.num_parameters(), rng, 0.8);
+    const int input = static_cast<int>(rng() % mlp.inputs()), count = 5;
+    const double gain = 1.3;
+    const Eigen::MatrixXd x = RandomMatrix(mlp.inputs(), count, rng);
+    Mlp::AlongInputTape tape;
+    mlp.ForwardAlongInputTaped(p, x, input, gain, &tape);
+    const Eigen::MatrixXd& out = tape.a.back();
+    ASSERT_EQ(out.rows(), mlp.outputs());
+    ASSERT_EQ(out.cols(), 3 * count);
+    const int n = mlp.outputs();
+    for (int g = 0; g < count; ++g) {
+      SCOPED_TRACE(testing::Message()
+                   << "inputs " << sizes.front() << ", " << sizes.size() << " layers, point " << g);
+      Eigen::VectorXd y(n), dy(n), ddy(n);
+      mlp.ForwardWithInputDerivatives(p, x.col(g), input, y, dy, ddy);
+      const double scale = std::max(1.0, ddy.cwiseAbs().maxCoeff() * gain * gain);
+      EXPECT_LE((out.col(g) - y).cwiseAbs().maxCoeff(), 1e-13 * scale);
+      EXPECT_LE((out.col(count + g) - gain * dy).cwiseAbs().maxCoeff(), 1e-13 * scale);
+      EXPECT_LE((out.col(2 * count + g) - gain * gain * ddy).cwiseAbs().maxCoeff(), 1e-13 * scale);
+    }
+  }
+}
+
+// L(p) = sum(dl .* [y | y' | y'']) of the taped forward mode.
+double WeightedAlongInput(const Mlp& mlp, const Eigen::VectorXd& p, const Eigen::MatrixXd& x,
+                          int input, double gain, const Eigen::MatrixXd& dl) {
+  Mlp::AlongInputTape tape;
+  mlp.ForwardAlongInputTaped(p, x, input, gain, &tape);
+  return (dl.array() * tape.a.back().array()).sum();
+}
+
+// The reverse through the forward mode against central finite differences of the parameters,
+// seeds on each of the three blocks alone and on all together, and its accumulation (+=).
+TEST(Mlp, BackwardAlongInputMatchesCentralFiniteDifferences) {
+  std::mt19937 rng(2025);
+  for (const auto& sizes : kArchitectures) {
+    for (int block = 0; block < 4; ++block) {  // 0..2: y, y', y'' alone; 3: all three
+      SCOPED_TRACE(testing::Message() << "inputs " << sizes.front() << ", " << sizes.size()
+                                      << " layers, seed block " << block);
+      const Mlp mlp(sizes);
+      const int count = 4, input = static_cast<int>(rng() % mlp.inputs());
+      const double gain = 0.7;
+      const Eigen::VectorXd p = RandomVector(mlp.num_parameters(), rng, 0.6);
+      const Eigen::MatrixXd x = RandomMatrix(mlp.inputs(), count, rng);
+      Eigen::MatrixXd dl = RandomMatrix(mlp.outputs(), 3 * count, rng);
+      for (int b = 0; b < 3; ++b) {
+        if (block < 3 && b != block) dl.middleCols(b * count, count).setZero();
+      }
+      Mlp::AlongInputTape tape;
+      mlp.ForwardAlongInputTaped(p, x, input, gain, &tape);
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(mlp.num_parameters());
+      mlp.BackwardAlongInput(p, dl, &tape, g);
+      if (sizes.size() == 2 && block == 2) {  // a linear network has y'' = 0 for any parameters
+        EXPECT_EQ(g.cwiseAbs().maxCoeff(), 0.0);
+        continue;
+      }
+
+      Eigen::VectorXd fd(mlp.num_parameters());
+      const double h = 1e-5;
+      Eigen::VectorXd q = p;
+      for (int j = 0; j < mlp.num_parameters(); ++j) {
+        q(j) = p(j) + h;
+        const double plus = WeightedAlongInput(mlp, q, x, input, gain, dl);
+        q(j) = p(j) - h;
+        const double minus = WeightedAlongInput(mlp, q, x, input, gain, dl);
+        q(j) = p(j);
+        fd(j) = (plus - minus) / (2 * h);
+      }
+      const double scale = fd.cwiseAbs().maxCoeff();
+      ASSERT_GT(scale, 1e-3);
+      int bad = 0;
+      for (int j = 0; j < mlp.num_parameters(); ++j) {
+        const double err = std::abs(g(j) - fd(j));
+        if (err > 1e-6 * std::max(std::abs(fd(j)), 1e-2 * scale) && ++bad <= 5) {
+          ADD_FAILURE() << "parameter " << j << ": reverse " << g(j) << ", finite differences "
+                        << fd(j);
+        }
+      }
+      EXPECT_EQ(bad, 0);
+      Eigen::VectorXd twice = g;
+      mlp.ForwardAlongInputTaped(p, x, input, gain, &tape);
+      mlp.BackwardAlongInput(p, dl, &tape, twice);
+      EXPECT_LE((twice - 2 * g).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, scale));
+    }
+  }
+}
+
 }  // namespace
 }  // namespace ecotraj::learning

@@ -120,6 +120,15 @@ void CheckLoaded(const std::string& system) {
     }
   }
   EXPECT_EQ(static_cast<int>(trajectories.size()), g.trajectories);
+  // The OCP's saving of each trajectory with rows, from meta.json's energies.
+  ASSERT_EQ(d.saving_j.size(), trajectories.size());
+  for (const nlohmann::json& r : meta["trajectories"]) {
+    const int id = r["traj"].get<int>();
+    if (trajectories.count(id) == 0) continue;
+    ASSERT_EQ(d.saving_j.count(id), 1u) << "trajectory " << id;
+    EXPECT_EQ(d.saving_j.at(id), r["prior_energy_j"].get<double>() - r["energy_j"].get<double>())
+        << "trajectory " << id;
+  }
   // The inputs vary (not a column copied everywhere).
   for (int c = 0; c < d.inputs.cols(); ++c) {
     if (c == 2 * n + 1 && system == "scara") continue;  // one tf
@@ -186,7 +195,13 @@ TEST(ResidualDataset, SubsetPicksRows) {
     EXPECT_EQ(s.q.row(k), d.q.row(rows[k]));
     EXPECT_EQ(s.trajectory[k], d.trajectory[rows[k]]);
   }
+  // The savings of the picked rows' trajectories, and only those.
+  for (const auto& [id, saving] : s.saving_j) EXPECT_EQ(saving, d.saving_j.at(id));
+  for (int k = 0; k < 5; ++k) EXPECT_EQ(s.saving_j.count(s.trajectory[k]), 1u);
+  std::set<int> picked(s.trajectory.begin(), s.trajectory.end());
+  EXPECT_EQ(s.saving_j.size(), picked.size());
   EXPECT_EQ(d.Subset({}).size(), 0);
+  EXPECT_TRUE(d.Subset({}).saving_j.empty());
 }
 
 void ExpectPartition(const Split& split, int rows) {
