@@ -42,7 +42,9 @@ Json Payload(const NnEnsemble& e) {
                    {"patience", e.training.patience},
                    {"seed", e.training.seed},
                    {"max_samples_per_trajectory", e.training.max_samples_per_trajectory},
-                   {"test_interval", e.training.test_interval}};
+                   {"test_interval", e.training.test_interval},
+                   {"energy_weight", e.training.energy_weight},
+                   {"energy_intervals", e.training.energy_intervals}};
   Json members = Json::array();
   for (const ResidualNetwork& m : e.members) members.push_back(FromVector(m.parameters));
   j["members"] = members;
@@ -78,7 +80,20 @@ EnsembleTrainReport TrainEnsemble(NnEnsemble* ensemble, TargetKind kind,
   ensemble->robot_files = train.robot_files;
   ensemble->data_hash = train.hash;
   ensemble->training = options;
-  ensemble->members.assign(members, ResidualNetwork(kind, train.nv, hidden));
+  ensemble->training.energy_model = nullptr;  // not the ensemble's to keep
+  if (options.fine_tune) {
+    const std::vector<int> sizes = ResidualNetwork(kind, train.nv, hidden).mlp().sizes();
+    bool same = static_cast<int>(ensemble->members.size()) == members;
+    for (const ResidualNetwork& m : ensemble->members) {
+      same = same && m.kind() == kind && m.mlp().sizes() == sizes;
+    }
+    if (!same) {
+      throw InvalidArgument("TrainEnsemble: fine-tuning needs the ensemble's " +
+                            std::to_string(members) + " members of the given kind and sizes");
+    }
+  } else {
+    ensemble->members.assign(members, ResidualNetwork(kind, train.nv, hidden));
+  }
   EnsembleTrainReport report;
   report.members.resize(members);
   std::mutex progress_mutex;
@@ -166,6 +181,16 @@ NnEnsemble LoadEnsemble(const std::string& path) {
                                    kIntMax, "training.max_samples_per_trajectory"));
     e.training.test_interval = static_cast<int>(
         ToInteger(training.value("test_interval", Json(1)), 1, kIntMax, "training.test_interval"));
+    // Absent from files written before the energy term existed: trained on the data alone.
+    const Json& energy_weight = training.value("energy_weight", Json(0.0));
+    if (!energy_weight.is_number() || !std::isfinite(energy_weight.get<double>()) ||
+        energy_weight.get<double>() < 0.0) {
+      throw ModelFileError("training.energy_weight must be a finite number >= 0");
+    }
+    e.training.energy_weight = energy_weight.get<double>();
+    e.training.energy_intervals = static_cast<int>(
+        ToInteger(training.value("energy_intervals", Json(NnTrainOptions{}.energy_intervals)), 1,
+                  kIntMax, "training.energy_intervals"));
     ResidualNetwork proto(kind, nv, hidden);
     const int d = 2 * nv + 2;
     proto.input = ToNormalizer(m.at("input_normalizer"), d, "input");

@@ -43,7 +43,9 @@ struct EnsembleTrainReport {
 /// Trains `members` networks (seeds options.seed + k, which also draw each member's subsample of
 /// the training rows when options.max_samples_per_trajectory > 0) in parallel on `threads`
 /// threads. The result does not depend on `threads`. `progress`, when set, is called with
-/// (members trained, members) as each member finishes (one call at a time).
+/// (members trained, members) as each member finishes (one call at a time). With
+/// options.fine_tune the ensemble's own members (`members` of them, of `kind` and `hidden`, else
+/// InvalidArgument) are the starting points, their normalisers kept.
 EnsembleTrainReport TrainEnsemble(NnEnsemble* ensemble, TargetKind kind,
                                   const std::vector<int>& hidden, int members,
                                   const ResidualDataset& train, const ResidualDataset& test,

@@ -54,8 +54,11 @@ struct NnTrainOptions {
   int max_samples_per_trajectory = 0;
   /// The energy term's weight mu (0: the paper's data-only training), its Gauss intervals and
   /// the robot's dynamics (needed when mu > 0; must outlive the training).
+  /// The rule must resolve the trajectory: on the UR5e a member fine-tuned on 4 intervals (the
+  /// planner's score) reached 1.30 of the saving by that rule and 0.39 by a 16-interval one (it
+  /// learns to hide torque between the nodes); on 6 both rules agree.
   double energy_weight = 0.0;
-  int energy_intervals = 2;
+  int energy_intervals = 6;
   const dynamics::Model* energy_model = nullptr;
 
   /// False (with a message naming the field) unless weight_decay and energy_weight are finite

@@ -8,6 +8,7 @@
 
 #include "ecotraj/dynamics/base/atomic_file.h"
 #include "ecotraj/dynamics/base/format.h"
+#include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/experiments/cli/commands.h"
 #include "ecotraj/experiments/cli/parse.h"
 #include "ecotraj/experiments/common/paper_settings.h"
@@ -70,6 +71,17 @@ class TrainCommand : public Command {
     app_->add_option("--seed", options_.seed, "seed of the split and the first member")
         ->capture_default_str();
     app_->add_option("--threads", threads_, "members trained in parallel")->capture_default_str();
+    app_->add_option(
+            "--energy-weight", options_.energy_weight,
+            "NN: weight of the energy term, the planner's score of each member's own plan on the "
+            "training tasks (0: the paper's data-only training)")
+        ->capture_default_str();
+    app_->add_option("--energy-intervals", options_.energy_intervals,
+                     "NN: Gauss intervals (8 nodes each) of the energy term's rule")
+        ->capture_default_str();
+    app_->add_option("--init", init_,
+                     "NN: fine-tune this ensemble (its members, sizes and normalisers) instead of "
+                     "starting from random weights");
     app_->add_option("--curves", curves_,
                      "write the loss curves as CSV (member,iteration,train_loss,test_loss)");
   }
@@ -107,6 +119,18 @@ class TrainCommand : public Command {
     if (gp_options_.inducing < 1 || gp_options_.inducing > kMaxInducing) {
       throw InputError("--inducing must be in [1, " + std::to_string(kMaxInducing) + "]");
     }
+    if (!(std::isfinite(options_.energy_weight) && options_.energy_weight >= 0.0)) {
+      throw InputError("--energy-weight must be finite and >= 0");
+    }
+    if (options_.energy_intervals < 1) throw InputError("--energy-intervals must be >= 1");
+    if (gp && (options_.energy_weight > 0.0 || !init_.empty())) {
+      throw InputError("--energy-weight and --init are for NN models (--model nn)");
+    }
+    if (options_.energy_weight > 0.0 && kind != learning::TargetKind::kResidual) {
+      throw InputError(
+          "--energy-weight is for the residual model (--model nn); the naive one "
+          "is the ablation, trained on its data alone");
+    }
     if (split_ != "sample" && split_ != "trajectory") {
       throw InputError("--split '" + split_ + "' is not sample or trajectory");
     }
@@ -134,6 +158,27 @@ class TrainCommand : public Command {
         d.hidden.push_back(static_cast<int>(h(k)));
       }
     }
+    learning::NnEnsemble ensemble;
+    if (!init_.empty()) {
+      ensemble = learning::LoadEnsemble(init_);
+      const learning::ResidualNetwork& first = ensemble.members.front();
+      if (first.kind() != kind || first.nv() != data.nv) {
+        throw InputError("--init '" + init_ + "' holds a " +
+                         learning::TargetKindName(first.kind()) + " model of " +
+                         std::to_string(first.nv()) + " joints, not a " +
+                         learning::TargetKindName(kind) + " model of " + std::to_string(data.nv));
+      }
+      const std::vector<int>& sizes = first.mlp().sizes();
+      const std::vector<int> hidden(sizes.begin() + 1, sizes.end() - 1);
+      const int count = static_cast<int>(ensemble.members.size());
+      if ((given(hidden_opt_) && d.hidden != hidden) ||
+          (given(members_opt_) && members_ != count)) {
+        throw InputError("--init '" + init_ + "' has " + std::to_string(count) +
+                         " members of other sizes than --members / --hidden ask for");
+      }
+      d.hidden = hidden;
+      d.members = count;
+    }
     if (given(members_opt_)) d.members = members_;
     if (given(weight_decay_opt_)) d.weight_decay = weight_decay_;
     if (given(max_iterations_opt_)) d.max_iterations = max_iterations_;
@@ -146,6 +191,16 @@ class TrainCommand : public Command {
     options.patience = d.patience;
     options.max_samples_per_trajectory = d.samples_per_trajectory;
     options.test_interval = d.test_interval;
+    options.fine_tune = !init_.empty();
+    dynamics::Robot robot;
+    if (options.energy_weight > 0.0) {
+      robot = dynamics::LoadRobot(robot_);
+      if (robot.model.nv() != data.nv) {
+        throw InputError("--robot '" + robot_ + "' has " + std::to_string(robot.model.nv()) +
+                         " joints, the dataset " + std::to_string(data.nv));
+      }
+      options.energy_model = &robot.model;
+    }
     const learning::Split split =
         split_ == "sample" ? learning::SplitBySample(data.size(), 0.2, options.seed)
                            : learning::SplitByTrajectory(data.trajectory, 0.2, options.seed);
@@ -184,7 +239,6 @@ class TrainCommand : public Command {
           << " s; model written to " << out_ << "\n";
       return 0;
     }
-    learning::NnEnsemble ensemble;
     experiments::Progress progress(err, data.system + " " + model_, "members");
     const learning::EnsembleTrainReport report = learning::TrainEnsemble(
         &ensemble, kind, d.hidden, d.members, train, test, options, threads_,
@@ -217,15 +271,26 @@ class TrainCommand : public Command {
     for (const learning::NnTrainReport& r : report.members) out << " " << r.iterations;
     out << " (at most " << d.max_iterations << ", patience " << d.patience << ", test loss every "
         << d.test_interval << ")\n"
-        << "  ensemble-mean RMSE: train " << report.train_rmse << " rad, test " << report.test_rmse
-        << " rad (" << 100.0 * report.test_rmse / spread << " % of the target's spread " << spread
+        << (options.energy_weight > 0.0
+                ? "  energy term (weight " + FormatExact(options.energy_weight) + ", " +
+                      std::to_string(options.energy_intervals) +
+                      " intervals): each member's own plan reaches, of the OCP's saving,"
+                : std::string());
+    for (const learning::NnTrainReport& r : report.members) {
+      if (options.energy_weight > 0.0) {
+        out << " " << std::setprecision(4) << r.train_share << " (test " << r.test_share << ")";
+      }
+    }
+    out << (options.energy_weight > 0.0 ? "\n" : "") << "  ensemble-mean RMSE: train "
+        << report.train_rmse << " rad, test " << report.test_rmse << " rad ("
+        << 100.0 * report.test_rmse / spread << " % of the target's spread " << spread
         << " rad)\n  training time " << std::fixed << std::setprecision(1) << report.time_s
         << " s on " << threads_ << " threads; model written to " << out_ << "\n";
     return 0;
   }
 
  private:
-  std::string robot_, data_, model_, out_, hidden_, curves_, split_ = "sample";
+  std::string robot_, data_, model_, out_, hidden_, curves_, init_, split_ = "sample";
   int members_ = 0, max_iterations_ = 0, patience_ = 0, samples_per_trajectory_ = 0,
       test_interval_ = 0;
   double weight_decay_ = 0.0;

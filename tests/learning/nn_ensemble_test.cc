@@ -72,6 +72,8 @@ TEST(NnEnsemble, SaveLoadGivesIdenticalPredictions) {
   SaveEnsemble(e, path);
   const NnEnsemble loaded = LoadEnsemble(path);
   ASSERT_EQ(loaded.members.size(), e.members.size());
+  EXPECT_EQ(loaded.training.energy_weight, e.training.energy_weight);
+  EXPECT_EQ(loaded.training.energy_intervals, e.training.energy_intervals);
   const ResidualDataset probe = Synthetic(3, 99);
   for (size_t k = 0; k < e.members.size(); ++k) {
     EXPECT_EQ(loaded.members[k].parameters, e.members[k].parameters);
@@ -152,6 +154,22 @@ TEST(NnEnsemble, PayloadsOfTheWrongTypeOrSizeAreRefused) {
           "seed = -1 must be an integer in [0, 4294967295]");
   refused([](model_file::Json& m) { m["training"]["patience"] = "5"; },
           "patience = \"5\" must be an integer in [0, 2147483647]");
+  refused([](model_file::Json& m) { m["training"]["energy_weight"] = -1.0; },
+          "training.energy_weight must be a finite number >= 0");
+  refused([](model_file::Json& m) { m["training"]["energy_weight"] = "1"; },
+          "training.energy_weight must be a finite number >= 0");
+  refused([](model_file::Json& m) { m["training"]["energy_intervals"] = 0; },
+          "training.energy_intervals = 0 must be an integer in [1, 2147483647]");
+  // Files written before the energy term: trained on the data alone.
+  {
+    model_file::Json old = good;
+    old["training"].erase("energy_weight");
+    old["training"].erase("energy_intervals");
+    model_file::Write(dir / "old.json", old, -1);
+    const NnEnsemble loaded = LoadEnsemble(dir / "old.json");
+    EXPECT_EQ(loaded.training.energy_weight, 0.0);
+    EXPECT_EQ(loaded.training.energy_intervals, NnTrainOptions{}.energy_intervals);
+  }
   // The untouched payload loads.
   model_file::Write(dir / "same.json", good, -1);
   EXPECT_EQ(LoadEnsemble(dir / "same.json").members.size(), e.members.size());

@@ -11,8 +11,10 @@
 #include <string>
 #include <vector>
 
+#include "ecotraj/dynamics/robot_loader.h"
 #include "ecotraj/learning/gp_regressor.h"
 #include "ecotraj/learning/nn_ensemble.h"
+#include "ecotraj/learning/nn_trainer.h"
 #include "ecotraj/learning/residual_dataset.h"
 #include "tests/common/files.h"
 #include "tests/common/tables.h"
@@ -192,6 +194,44 @@ TEST_F(CliTrain, NaiveTargetsAndTheSplitByTrajectory) {
   ExpectReportedFit(g.out, gp, data, split, true);
 }
 
+// Fine-tuning a trained ensemble with the energy term: the file keeps the members' sizes and
+// normalisers, records the term, and each member's printed share is the trainer's own
+// evaluation of the loaded member (NetworkEnergyShare), larger than before the fine-tuning.
+TEST_F(CliTrain, EnergyFineTuningRecordsTheTermAndRaisesTheShare) {
+  ASSERT_EQ(Train("nn", "base.json",
+                  {"--members", "2", "--hidden", "6,6", "--max-iterations", "40", "--threads", "1"})
+                .code,
+            0);
+  const Result t = Train("nn", "energy.json",
+                         {"--init", Path("base.json"), "--energy-weight", "1", "--energy-intervals",
+                          "2", "--max-iterations", "15", "--threads", "1"});
+  ASSERT_EQ(t.code, 0) << t.err;
+  const learning::NnEnsemble base = learning::LoadEnsemble(Path("base.json"));
+  const learning::NnEnsemble e = learning::LoadEnsemble(Path("energy.json"));
+  ASSERT_EQ(e.members.size(), 2u);
+  EXPECT_EQ(e.training.energy_weight, 1.0);
+  EXPECT_EQ(e.training.energy_intervals, 2);
+  EXPECT_EQ(base.training.energy_weight, 0.0);
+  EXPECT_EQ(e.members[0].mlp().sizes(), base.members[0].mlp().sizes());
+  EXPECT_EQ(e.members[0].input.shift, base.members[0].input.shift);
+  EXPECT_EQ(e.members[0].output.scale, base.members[0].output.scale);
+  const learning::ResidualDataset data = learning::LoadResidualDataset(Data());
+  const learning::Split split = learning::SplitBySample(data.size(), 0.2, 1);
+  const learning::ResidualDataset train = data.Subset(split.train);
+  const dynamics::Robot robot = dynamics::LoadRobot("pendulum");
+  learning::NnTrainOptions o;
+  o.energy_model = &robot.model;
+  o.energy_intervals = 2;
+  const std::vector<double> printed =
+      Numbers(t.out, R"(OCP's saving, ([0-9.e+-]+) \(test [0-9.e+-]+\) ([0-9.e+-]+) )");
+  ASSERT_EQ(printed.size(), 2u) << t.out;
+  for (int m = 0; m < 2; ++m) {
+    const double share = learning::NetworkEnergyShare(e.members[m], train, o);
+    EXPECT_NEAR(printed[m], share, 1e-3 * std::max(1.0, std::abs(share))) << "member " << m;
+    EXPECT_GT(share, learning::NetworkEnergyShare(base.members[m], train, o)) << "member " << m;
+  }
+}
+
 TEST_F(CliTrain, RefusesBadInput) {
   auto refused = [](const Result& r, const std::string& message) {
     EXPECT_TRUE(testing::Refused(r, 1, message));
@@ -229,6 +269,11 @@ TEST_F(CliTrain, RefusesBadInput) {
   refused(Train("nn", "m.json", {"--test-interval", "0"}), "--test-interval must be >= 1");
   refused(Train("nn", "m.json", {"--split", "random"}), "--split 'random'");
   refused(Train("gp", "m.json", {"--gp-rows", "-1"}), "--gp-rows must be >= 0");
+  refused(Train("nn", "m.json", {"--energy-weight", "-1"}), "--energy-weight must be finite");
+  refused(Train("nn", "m.json", {"--energy-intervals", "0"}), "--energy-intervals must be >= 1");
+  refused(Train("naive-nn", "m.json", {"--energy-weight", "1"}), "for the residual model");
+  refused(Train("gp", "m.json", {"--energy-weight", "1"}), "are for NN models");
+  refused(Train("nn", "m.json", {"--init", Path("nothing.json")}), "nothing.json");
   EXPECT_FALSE(fs::exists(Path("m.json")));
 }
 
