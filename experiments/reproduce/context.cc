@@ -19,6 +19,8 @@ Settings SettingsFor(const std::string& system, bool quick) {
     s.inducing = 20;
     s.max_iterations = 40;
     s.gp_iterations = 10;
+    s.energy_iterations = 5;
+    s.energy_intervals = 2;
   }
   return s;
 }

@@ -21,14 +21,20 @@
 
 namespace ecotraj::experiments::reproduce {
 
-/// The shared per-system settings (experiments/common/paper_settings.h) and the GP's L-BFGS
-/// iterations.
+/// The shared per-system settings (experiments/common/paper_settings.h), the GP's L-BFGS
+/// iterations, and the energy-trained NN ("nn-energy", beyond the paper): the data-trained
+/// ensemble fine-tuned `energy_iterations` L-BFGS iterations with the trainer's energy term
+/// (learning/nn_trainer.h) of weight `energy_weight` on `energy_intervals` Gauss intervals.
 struct Settings : PaperSettings {
   int gp_iterations = 100;
+  int energy_iterations = 60;
+  double energy_weight = 1.0;
+  int energy_intervals = 6;
 };
 
 /// The system's settings, or the small ones of ReproduceOptions::quick: 3 members of 8,8,
-/// 40 L-BFGS iterations, 20 inducing points, 5 GP samples, 10 GP iterations.
+/// 40 L-BFGS iterations, 20 inducing points, 5 GP samples, 10 GP iterations, 5 energy
+/// iterations on 2 intervals.
 Settings SettingsFor(const std::string& system, bool quick);
 
 /// A converged task of a dataset folder with the oracle's and the cubic prior's energies (J).
@@ -40,9 +46,10 @@ struct EvaluationTask {
 /// The converged tasks of a dataset folder, in the order of its meta.json.
 std::vector<EvaluationTask> ReadEvaluationTasks(const std::string& dir);
 
-/// The four models of a system: residual and naive (the ablation's), NN ensemble and GP.
+/// The models of a system: residual and naive (the ablation's), NN ensemble and GP, and the
+/// residual NN ensemble fine-tuned for the energy (nn_energy).
 struct Models {
-  learning::NnEnsemble nn, naive_nn;
+  learning::NnEnsemble nn, naive_nn, nn_energy;
   learning::GpRegressor gp, naive_gp;
 
   learning::NnEnsemble& Ensemble(learning::TargetKind target) {

@@ -20,7 +20,9 @@ learning::Planner PlannerOn(const Context& context, const ModelChoice& model,
   if (model.regressor == Regressor::kGp) {
     return learning::Planner(context.robot.model, context.models.Gp(model.target), options);
   }
-  return learning::Planner(context.robot.model, context.models.Ensemble(model.target), options);
+  return learning::Planner(
+      context.robot.model,
+      model.energy ? context.models.nn_energy : context.models.Ensemble(model.target), options);
 }
 
 learning::Planner PlannerOn(const Context& context, const ModelChoice& model) {

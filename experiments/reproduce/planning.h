@@ -10,11 +10,12 @@ namespace ecotraj::experiments::reproduce {
 
 enum class Regressor { kNnEnsemble, kGp };
 
-/// One of the four models, with the name the tables give it.
+/// One of the models, with the name the tables give it; energy: the energy-trained ensemble.
 struct ModelChoice {
   const char* name;
   Regressor regressor;
   learning::TargetKind target;
+  bool energy = false;
 };
 inline constexpr ModelChoice kResidualNn{"NN", Regressor::kNnEnsemble,
                                          learning::TargetKind::kResidual};
@@ -22,6 +23,8 @@ inline constexpr ModelChoice kNaiveNn{"naive NN", Regressor::kNnEnsemble,
                                       learning::TargetKind::kNaive};
 inline constexpr ModelChoice kResidualGp{"GP", Regressor::kGp, learning::TargetKind::kResidual};
 inline constexpr ModelChoice kNaiveGp{"naive GP", Regressor::kGp, learning::TargetKind::kNaive};
+inline constexpr ModelChoice kEnergyNn{"NN energy-trained", Regressor::kNnEnsemble,
+                                       learning::TargetKind::kResidual, true};
 
 /// The options the stages plan with: the system's GP sample count (Settings::gp_samples) and
 /// tasks up to 10 s; otherwise the shipped planner's (polished, no sampled output).

@@ -4,7 +4,8 @@
 // retrained.
 //
 //   OUT/SYSTEM/dataset/{,inside/,outside/}   the grid and the two evaluation sets (oracle optima)
-//   OUT/SYSTEM/models/{nn,gp,naive-nn,naive-gp}.json
+//   OUT/SYSTEM/models/{nn,nn-energy,gp,naive-nn,naive-gp}.json   (nn-energy: nn fine-tuned
+//                                            with the trainer's energy term, beyond the paper)
 //   OUT/SYSTEM/results/                      CSV + Markdown tables, PNG plots (gnuplot):
 //     training        train time and test RMSE per model
 //     ablation        boundary violations of residual vs naive models on the training tasks and
@@ -12,7 +13,8 @@
 //     boundary        boundary error over `bc_tasks` seeded random tasks inside and far outside
 //     savings         saving vs the cubic prior, inside / outside: OCP, NN (best), muNN, GP
 //                     (best), muGP, with the share of the OCP's saving (Table III for the
-//                     pendulum) and the largest relative error of the planner's energy score
+//                     pendulum), the same shares of the energy-trained NN (NNe, paper rule and
+//                     polished), and the largest relative error of the planner's energy score
 //                     against the adaptive evaluator; savings_violin.png; per_task.csv
 //     timing          plan time per model (at the dataset's sample rate) vs the oracle on the
 //                     same tasks and the real-time limit tf/10; timing.png

@@ -14,7 +14,9 @@ bool DatasetStage(const Context& context);
 
 /// Splits the grid 80/20 by sample into context->train_set / test_set and fills
 /// context->models: a model file whose data hash (and member count) matches is reused, the
-/// others are trained and saved; table "training".
+/// others are trained and saved; the energy-trained ensemble (nn-energy) is fine-tuned from nn
+/// (so retrained whenever nn is) and reused only with the configured energy term and
+/// iterations; table "training".
 void TrainingStage(Context* context);
 
 // The evaluation stages, after Context::ReadEvaluationTasks.

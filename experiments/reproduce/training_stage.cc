@@ -21,16 +21,25 @@ struct TrainingResult {
 };
 
 // Whether PATH holds a model of this kind trained on `data` (for an ensemble: with the
-// configured member count); if so it is loaded into context->models.
+// configured member count; for the energy-trained one also with the configured energy term and
+// iterations); if so it is loaded into context->models.
 bool ReuseModel(Context* context, const std::string& path, bool is_nn, learning::TargetKind target,
-                const learning::ResidualDataset& data) {
+                const learning::ResidualDataset& data, bool energy = false) {
   if (!std::filesystem::exists(path)) return false;
   try {
+    const Settings& s = context->settings;
     if (is_nn) {
       learning::NnEnsemble e = learning::LoadEnsemble(path);
-      const bool reused = e.data_hash == data.hash &&
-                          static_cast<int>(e.members.size()) == context->settings.members;
-      if (reused) context->models.Ensemble(target) = e;
+      bool reused = e.data_hash == data.hash && static_cast<int>(e.members.size()) == s.members;
+      if (energy) {
+        reused = reused && e.training.energy_weight == s.energy_weight &&
+                 e.training.energy_intervals == s.energy_intervals &&
+                 e.training.max_iterations == s.energy_iterations;
+        if (reused) context->models.nn_energy = e;
+      } else {
+        reused = reused && e.training.energy_weight == 0.0;
+        if (reused) context->models.Ensemble(target) = e;
+      }
       return reused;
     }
     learning::GpRegressor g = learning::LoadGp(path);
@@ -57,6 +66,30 @@ TrainingResult TrainAndSaveEnsemble(Context* context, const std::string& name,
   const learning::EnsembleTrainReport r = learning::TrainEnsemble(
       &e, target, s.hidden, s.members, context->train_set, context->test_set, options,
       context->options.threads, [&progress](int done, int total) { progress(done, total); });
+  learning::SaveEnsemble(e, path);
+  return {r.time_s, r.train_rmse, r.test_rmse};
+}
+
+// The data-trained residual ensemble (context->models.nn) fine-tuned with the energy term.
+TrainingResult TrainAndSaveEnergyEnsemble(Context* context, const std::string& path) {
+  const Settings& s = context->settings;
+  learning::NnTrainOptions options;
+  options.weight_decay = s.weight_decay;
+  options.max_iterations = s.energy_iterations;
+  options.patience = 0;
+  options.max_samples_per_trajectory = s.samples_per_trajectory;
+  options.test_interval = s.test_interval;
+  options.fine_tune = true;
+  options.energy_weight = s.energy_weight;
+  options.energy_intervals = s.energy_intervals;
+  options.energy_model = &context->robot.model;
+  learning::NnEnsemble& e = context->models.nn_energy;
+  e = context->models.nn;
+  Progress progress(context->log, "  " + context->system + " training nn-energy", "members");
+  const learning::EnsembleTrainReport r = learning::TrainEnsemble(
+      &e, learning::TargetKind::kResidual, s.hidden, s.members, context->train_set,
+      context->test_set, options, context->options.threads,
+      [&progress](int done, int total) { progress(done, total); });
   learning::SaveEnsemble(e, path);
   return {r.time_s, r.train_rmse, r.test_rmse};
 }
@@ -90,8 +123,9 @@ void TrainingStage(Context* context) {
                {"test_rmse_share_%", "%.3g"},
                "reused"},
               context->system + ": regressors (80/20 split by sample)");
-  for (const std::string name : {"nn", "naive-nn", "gp", "naive-gp"}) {
-    const bool naive = name.rfind("naive", 0) == 0;
+  bool nn_reused = false;
+  for (const std::string name : {"nn", "nn-energy", "naive-nn", "gp", "naive-gp"}) {
+    const bool naive = name.rfind("naive", 0) == 0, energy = name == "nn-energy";
     const learning::TargetKind target =
         naive ? learning::TargetKind::kNaive : learning::TargetKind::kResidual;
     const bool is_nn = name.find("nn") != std::string::npos;
@@ -100,12 +134,16 @@ void TrainingStage(Context* context) {
     const Eigen::MatrixXd& values = naive ? data.q : data.residual;
     const double spread =
         std::sqrt((values.rowwise() - values.colwise().mean()).squaredNorm() / values.size());
-    const bool reused = ReuseModel(context, path, is_nn, target, data);
+    // The energy-trained ensemble is fine-tuned from the data-trained one: retrained with it.
+    const bool reused =
+        (!energy || nn_reused) && ReuseModel(context, path, is_nn, target, data, energy);
+    if (name == "nn") nn_reused = reused;
     TrainingResult result;
     if (!reused) {
       context->log << "  " << context->system << ": training " << name << "...\n" << std::flush;
-      result = is_nn ? TrainAndSaveEnsemble(context, name, target, path)
-                     : TrainAndSaveGp(context, name, target, path);
+      result = energy  ? TrainAndSaveEnergyEnsemble(context, path)
+               : is_nn ? TrainAndSaveEnsemble(context, name, target, path)
+                       : TrainAndSaveGp(context, name, target, path);
       context->log << "  " << context->system << ": " << name << " trained in " << std::fixed
                    << std::setprecision(1) << result.time_s << " s, test RMSE "
                    << std::setprecision(6) << result.test_rmse << " rad\n";

@@ -174,10 +174,10 @@ void CheckTraining(const Results& results, const fs::path& dataset, bool reused)
   const TextTable t =
       results.Table("training", {"model", "members_or_inducing", "train_time_s", "train_rmse_rad",
                                  "test_rmse_rad", "test_rmse_share_%", "reused"});
-  ASSERT_EQ(t.num_rows(), 4u);
+  ASSERT_EQ(t.num_rows(), 5u);
   const TextTable samples = test::ReadCsvFile(dataset / "samples.csv");
-  const char* names[4] = {"nn", "naive-nn", "gp", "naive-gp"};
-  for (std::size_t r = 0; r < 4; ++r) {
+  const char* names[5] = {"nn", "nn-energy", "naive-nn", "gp", "naive-gp"};
+  for (std::size_t r = 0; r < 5; ++r) {
     const std::string name = names[r];
     EXPECT_EQ(t.Cell(r, "model"), name);
     EXPECT_EQ(t.Number(r, "members_or_inducing"),
@@ -204,14 +204,16 @@ void CheckSavings(const Results& results, const TaskSet& inside, const TaskSet& 
   SCOPED_TRACE("savings");
   const TextTable t = results.Table(
       "savings", {"set", "tasks", "OCP_%", "NN_%", "muNN_%", "GP_%", "muGP_%", "NN_share_%",
-                  "GP_share_%", "NN_polished_share_%", "GP_polished_share_%", "max_score_error",
-                  "paper_OCP_%", "paper_NN_%", "paper_muNN_%", "paper_GP_%", "paper_muGP_%"});
+                  "GP_share_%", "NN_polished_share_%", "GP_polished_share_%", "NNe_share_%",
+                  "NNe_polished_share_%", "max_score_error", "paper_OCP_%", "paper_NN_%",
+                  "paper_muNN_%", "paper_GP_%", "paper_muGP_%"});
   const TextTable per_task = test::ReadCsvFile(results.dir() / "per_task.csv");
   EXPECT_EQ(per_task.header,
             (std::vector<std::string>{"set", "task", "ocp_saving", "nn_saving", "mu_nn_saving",
                                       "gp_saving", "mu_gp_saving", "nn_uncertainty",
                                       "gp_uncertainty", "nn_score_error", "gp_score_error",
-                                      "nn_polished_saving", "gp_polished_saving"}));
+                                      "nn_polished_saving", "gp_polished_saving", "nne_saving",
+                                      "nne_polished_saving", "nne_score_error"}));
   ASSERT_EQ(t.num_rows(), 2u);
   ASSERT_EQ(per_task.num_rows(), inside.tf.size() + outside.tf.size());
   const double paper[2][5] = {{28.5, 25.8, 25.2, 21.8, 18.5}, {31.6, 6.8, 5.0, 2.8, 0.4}};
@@ -222,7 +224,8 @@ void CheckSavings(const Results& results, const TaskSet& inside, const TaskSet& 
     const TaskSet& tasks = r == 0 ? inside : outside;
     EXPECT_EQ(t.Cell(r, "set"), set);
     EXPECT_EQ(t.Number(r, "tasks"), tasks.tf.size());
-    std::vector<double> column[7];  // ocp, nn, mu_nn, gp, mu_gp, nn_polished, gp_polished
+    // ocp, nn, mu_nn, gp, mu_gp, nn_polished, gp_polished, nne, nne_polished
+    std::vector<double> column[9];
     double max_score_error = 0;
     for (std::size_t k = 0; k < tasks.tf.size(); ++k, ++row) {
       const std::string where = set + " task " + std::to_string(k);
@@ -234,8 +237,9 @@ void CheckSavings(const Results& results, const TaskSet& inside, const TaskSet& 
       EXPECT_GE(ocp, 0.0) << where << ": the OCP's optimum above the cubic prior";
       column[0].push_back(ocp);
       int c = 1;
-      for (const char* name : {"nn_saving", "mu_nn_saving", "gp_saving", "mu_gp_saving",
-                               "nn_polished_saving", "gp_polished_saving"}) {
+      for (const char* name :
+           {"nn_saving", "mu_nn_saving", "gp_saving", "mu_gp_saving", "nn_polished_saving",
+            "gp_polished_saving", "nne_saving", "nne_polished_saving"}) {
         column[c].push_back(per_task.Number(row, name));
         EXPECT_TRUE(std::isfinite(column[c].back())) << where << " " << name;
         ++c;
@@ -257,6 +261,15 @@ void CheckSavings(const Results& results, const TaskSet& inside, const TaskSet& 
         // own score error is not reported, allow 1e-3 of its energy.
         EXPECT_GE(best, mean - 100 * (1 - mean / 100) * 1e-3 - 1e-7) << where << " " << model;
       }
+      {  // the energy-trained ensemble: the same bound on its polished plan
+        const double best = per_task.Number(row, "nne_saving"),
+                     polished = per_task.Number(row, "nne_polished_saving"),
+                     score_error = per_task.Number(row, "nne_score_error");
+        EXPECT_TRUE(score_error >= 0 && score_error < 1) << where << " nne";
+        max_score_error = std::max(max_score_error, score_error);
+        const double slack = 100 * (1 - best / 100) * 2 * score_error / (1 - score_error);
+        EXPECT_GE(polished, best - slack - 1e-7) << where << " nne";
+      }
     }
     const double ocp_mean = t.Number(r, "OCP_%");
     ExpectClose(ocp_mean, Mean(column[0]), 1e-8, "OCP_% = mean of per_task");
@@ -274,6 +287,9 @@ void CheckSavings(const Results& results, const TaskSet& inside, const TaskSet& 
                 "NN_polished_share_%");
     ExpectClose(t.Number(r, "GP_polished_share_%"), 100 * Mean(column[6]) / ocp_mean, 1e-8,
                 "GP_polished_share_%");
+    ExpectClose(t.Number(r, "NNe_share_%"), 100 * Mean(column[7]) / ocp_mean, 1e-8, "NNe_share_%");
+    ExpectClose(t.Number(r, "NNe_polished_share_%"), 100 * Mean(column[8]) / ocp_mean, 1e-8,
+                "NNe_polished_share_%");
     EXPECT_NEAR(t.Number(r, "max_score_error"), max_score_error, 1e-9 * max_score_error + 1e-300);
     const char* papers[5] = {"paper_OCP_%", "paper_NN_%", "paper_muNN_%", "paper_GP_%",
                              "paper_muGP_%"};
