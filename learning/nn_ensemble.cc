@@ -44,7 +44,8 @@ Json Payload(const NnEnsemble& e) {
                    {"max_samples_per_trajectory", e.training.max_samples_per_trajectory},
                    {"test_interval", e.training.test_interval},
                    {"energy_weight", e.training.energy_weight},
-                   {"energy_intervals", e.training.energy_intervals}};
+                   {"energy_intervals", e.training.energy_intervals},
+                   {"energy_tasks", e.training.energy_tasks}};
   Json members = Json::array();
   for (const ResidualNetwork& m : e.members) members.push_back(FromVector(m.parameters));
   j["members"] = members;
@@ -191,6 +192,8 @@ NnEnsemble LoadEnsemble(const std::string& path) {
     e.training.energy_intervals = static_cast<int>(
         ToInteger(training.value("energy_intervals", Json(NnTrainOptions{}.energy_intervals)), 1,
                   kIntMax, "training.energy_intervals"));
+    e.training.energy_tasks = static_cast<int>(
+        ToInteger(training.value("energy_tasks", Json(0)), 0, kIntMax, "training.energy_tasks"));
     ResidualNetwork proto(kind, nv, hidden);
     const int d = 2 * nv + 2;
     proto.input = ToNormalizer(m.at("input_normalizer"), d, "input");

@@ -92,7 +92,10 @@ class EnergyTerm {
     Eigen::VectorXd q, v, a, ru, gq, gv, ga;
   };
 
-  EnergyTerm(const ResidualNetwork& net, const ResidualDataset& data, const NnTrainOptions& o)
+  // Over the tasks of `data`'s trajectories; with max_tasks > 0 over at most that many of them,
+  // drawn with `seed` (std::mt19937 shuffle of the ids in increasing order, the first kept).
+  EnergyTerm(const ResidualNetwork& net, const ResidualDataset& data, const NnTrainOptions& o,
+             int max_tasks = 0, unsigned seed = 0)
       : net_(net), model_(*o.energy_model), mu_(o.energy_weight) {
     const int n = net.nv(), nodes = ocp::kEnergyGaussPoints * o.energy_intervals;
     xi_.resize(nodes);
@@ -100,6 +103,15 @@ class EnergyTerm {
     ocp::EnergyQuadrature(0.0, 1.0, o.energy_intervals, xi_, w_);
     std::map<int, int> first_row;
     for (int r = 0; r < data.size(); ++r) first_row.emplace(data.trajectory[r], r);
+    if (max_tasks > 0 && static_cast<int>(first_row.size()) > max_tasks) {
+      std::vector<int> ids;
+      for (const auto& [id, r] : first_row) ids.push_back(id);
+      std::shuffle(ids.begin(), ids.end(), std::mt19937(seed));
+      ids.resize(max_tasks);
+      std::map<int, int> kept;
+      for (int id : ids) kept.emplace(id, first_row.at(id));
+      first_row = std::move(kept);
+    }
     Scratch s(model_);
     for (const auto& [id, r] : first_row) {
       const auto saving = data.saving_j.find(id);
@@ -390,7 +402,8 @@ double NetworkObjective(const ResidualNetwork& network, const ResidualDataset& d
   CheckEnergyTerm(network, options, "NetworkObjective");
   const Batch batch = MakeBatch(network, data);
   std::optional<EnergyTerm> energy;
-  if (options.energy_weight > 0.0) energy.emplace(network, data, options);
+  if (options.energy_weight > 0.0)
+    energy.emplace(network, data, options, options.energy_tasks, options.seed);
   const Objective objective(network.mlp(), batch, options.weight_decay, energy ? &*energy : nullptr,
                             options.energy_model);
   double cost = 0.0;
@@ -429,6 +442,7 @@ bool NnTrainOptions::IsValid(std::string* error) const {
     return fail("energy_weight = " + FormatExact(energy_weight) + " must be finite and >= 0");
   }
   if (energy_intervals < 1) return fail("energy_intervals must be >= 1");
+  if (energy_tasks < 0) return fail("energy_tasks must be >= 0");
   if (energy_weight > 0.0 && energy_model == nullptr) {
     return fail("energy_weight > 0 needs energy_model (the robot's dynamics)");
   }
@@ -483,7 +497,7 @@ NnTrainReport TrainNetwork(ResidualNetwork* network, const ResidualDataset& trai
       test.size() > 0 ? MakeBatch(*network, test) : Batch{Eigen::MatrixXd(), Eigen::MatrixXd(), {}};
   std::optional<EnergyTerm> train_energy, test_energy;
   if (options.energy_weight > 0.0) {
-    train_energy.emplace(*network, train, options);
+    train_energy.emplace(*network, train, options, options.energy_tasks, options.seed);
     if (test.size() > 0) test_energy.emplace(*network, test, options);
   }
   NnTrainReport report;
@@ -515,7 +529,9 @@ NnTrainReport TrainNetwork(ResidualNetwork* network, const ResidualDataset& trai
   report.train_share = report.test_share = std::numeric_limits<double>::quiet_NaN();
   if (train_energy) {
     EnergyTerm::Scratch scratch(*options.energy_model);
-    report.train_share = train_energy->Share(network->parameters.data(), &scratch, nullptr);
+    report.train_share =
+        (options.energy_tasks > 0 ? EnergyTerm(*network, train, options) : *train_energy)
+            .Share(network->parameters.data(), &scratch, nullptr);
     if (test_energy) {
       report.test_share = test_energy->Share(network->parameters.data(), &scratch, nullptr);
     }

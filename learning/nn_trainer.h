@@ -12,12 +12,12 @@
 // The energy term (beyond the paper; residual models): with energy_weight mu > 0 the objective
 // adds what the planner scores a member by,
 //     mu (1 + sum_k (E_k(w) - P_k) / sum_k S_k),
-// over the tasks k of the training rows' trajectories: E_k the electrical energy of the prior
-// plus the network's residual, P_k the prior's, both by the planner score's identity
-// (planner/energy_score.h: int u^T R u + v^T tau_friction dt on energy_intervals Gauss intervals
-// of 8 nodes; the potential-energy terms are the same for both and cancel), and S_k the OCP's
-// saving over the prior (ResidualDataset::saving_j). The term is mu (1 - the share of the OCP's
-// saving the member's own plan reaches on those tasks); its gradient is exact (the analytic
+// over the tasks k of the training rows' trajectories (at most energy_tasks of them): E_k the
+// electrical energy of the prior plus the network's residual, P_k the prior's, both by the planner
+// score's identity (planner/energy_score.h: int u^T R u + v^T tau_friction dt on energy_intervals
+// Gauss intervals of 8 nodes; the potential-energy terms are the same for both and cancel), and S_k
+// the OCP's saving over the prior (ResidualDataset::saving_j). The term is mu (1 - the share of the
+// OCP's saving the member's own plan reaches on those tasks); its gradient is exact (the analytic
 // inverse-dynamics derivatives, through the network's forward mode in xi by
 // Mlp::BackwardAlongInput). Early stopping then compares the test rows' data term plus the
 // same term over the test rows' tasks.
@@ -54,16 +54,23 @@ struct NnTrainOptions {
   int max_samples_per_trajectory = 0;
   /// The energy term's weight mu (0: the paper's data-only training), its Gauss intervals and
   /// the robot's dynamics (needed when mu > 0; must outlive the training).
-  /// The rule must resolve the trajectory: on the UR5e a member fine-tuned on 4 intervals (the
-  /// planner's score) reached 1.30 of the saving by that rule and 0.39 by a 16-interval one (it
-  /// learns to hide torque between the nodes); on 6 both rules agree.
+  /// The rule must resolve the trajectory, or the network learns to hide torque between the
+  /// nodes: on the UR5e, fine-tuned 60 iterations, a member on 4 intervals (the planner's score)
+  /// reached 1.30 of the saving by that rule and 0.39 by a 16-interval one, two of six members
+  /// on 6 intervals 0.96 / 0.99 against 0.90 / 0.89; on 8 every member's share agrees with the
+  /// 16-interval rule's to 1e-4.
   double energy_weight = 0.0;
-  int energy_intervals = 6;
+  int energy_intervals = 8;
+  /// The energy term over at most this many of the training tasks, drawn with `seed` (so the
+  /// members of an ensemble see different tasks); 0: all of them. The reported shares are over
+  /// all the training (and test) tasks.
+  int energy_tasks = 0;
   const dynamics::Model* energy_model = nullptr;
 
   /// False (with a message naming the field) unless weight_decay and energy_weight are finite
-  /// and >= 0, max_iterations, test_interval, lbfgs_rank and energy_intervals >= 1, patience and
-  /// max_samples_per_trajectory >= 0, and energy_model is given when energy_weight > 0.
+  /// and >= 0, max_iterations, test_interval, lbfgs_rank and energy_intervals >= 1, patience,
+  /// max_samples_per_trajectory and energy_tasks >= 0, and energy_model is given when
+  /// energy_weight > 0.
   bool IsValid(std::string* error) const;
 };
 

@@ -79,6 +79,10 @@ class TrainCommand : public Command {
     app_->add_option("--energy-intervals", options_.energy_intervals,
                      "NN: Gauss intervals (8 nodes each) of the energy term's rule")
         ->capture_default_str();
+    app_->add_option("--energy-tasks", options_.energy_tasks,
+                     "NN: the energy term over at most this many training tasks per member, drawn "
+                     "with the member's seed (0: all)")
+        ->capture_default_str();
     app_->add_option("--init", init_,
                      "NN: fine-tune this ensemble (its members, sizes and normalisers) instead of "
                      "starting from random weights");
@@ -123,6 +127,7 @@ class TrainCommand : public Command {
       throw InputError("--energy-weight must be finite and >= 0");
     }
     if (options_.energy_intervals < 1) throw InputError("--energy-intervals must be >= 1");
+    if (options_.energy_tasks < 0) throw InputError("--energy-tasks must be >= 0");
     if (gp && (options_.energy_weight > 0.0 || !init_.empty())) {
       throw InputError("--energy-weight and --init are for NN models (--model nn)");
     }

@@ -24,12 +24,14 @@ namespace ecotraj::experiments::reproduce {
 /// The shared per-system settings (experiments/common/paper_settings.h), the GP's L-BFGS
 /// iterations, and the energy-trained NN ("nn-energy", beyond the paper): the data-trained
 /// ensemble fine-tuned `energy_iterations` L-BFGS iterations with the trainer's energy term
-/// (learning/nn_trainer.h) of weight `energy_weight` on `energy_intervals` Gauss intervals.
+/// (learning/nn_trainer.h) of weight `energy_weight` on `energy_intervals` Gauss intervals, over
+/// at most `energy_tasks` training tasks per member.
 struct Settings : PaperSettings {
   int gp_iterations = 100;
   int energy_iterations = 60;
   double energy_weight = 1.0;
-  int energy_intervals = 6;
+  int energy_intervals = 8;
+  int energy_tasks = 160;
 };
 
 /// The system's settings, or the small ones of ReproduceOptions::quick: 3 members of 8,8,

@@ -34,6 +34,7 @@ bool ReuseModel(Context* context, const std::string& path, bool is_nn, learning:
       if (energy) {
         reused = reused && e.training.energy_weight == s.energy_weight &&
                  e.training.energy_intervals == s.energy_intervals &&
+                 e.training.energy_tasks == s.energy_tasks &&
                  e.training.max_iterations == s.energy_iterations;
         if (reused) context->models.nn_energy = e;
       } else {
@@ -82,6 +83,7 @@ TrainingResult TrainAndSaveEnergyEnsemble(Context* context, const std::string& p
   options.fine_tune = true;
   options.energy_weight = s.energy_weight;
   options.energy_intervals = s.energy_intervals;
+  options.energy_tasks = s.energy_tasks;
   options.energy_model = &context->robot.model;
   learning::NnEnsemble& e = context->models.nn_energy;
   e = context->models.nn;

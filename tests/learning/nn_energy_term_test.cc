@@ -228,6 +228,48 @@ TEST(NnEnergyTerm, TrainingWithItRaisesTheShare) {
   EXPECT_LT(with.train_rmse, 5.0 * data_only.train_rmse + 0.05);
 }
 
+// energy_tasks = K: the term over K of the tasks, drawn by the seed; K at least the task count is
+// every task.
+TEST(NnEnergyTerm, ASubsetOfTasksIsTheTermOfThoseTasks) {
+  const dynamics::Robot robot = dynamics::LoadRobot("scara");
+  ResidualDataset d = RandomDataset(robot.model.nv(), 5, 6, 41);
+  SetSavings(&d, robot.model, 0.05);
+  const ResidualNetwork net = FittedNetwork(d, {5}, 2, 0.8);
+  NnTrainOptions o;
+  o.energy_model = &robot.model;
+  o.energy_intervals = 1;
+  auto term = [&](const ResidualDataset& data, int tasks, unsigned seed) {
+    NnTrainOptions with = o, without = o;
+    with.energy_weight = 1.0;
+    with.energy_tasks = tasks;
+    with.seed = seed;
+    return NetworkObjective(net, data, with, net.parameters, nullptr) -
+           NetworkObjective(net, data, without, net.parameters, nullptr);
+  };
+  EXPECT_EQ(term(d, 5, 1), term(d, 0, 1));
+  EXPECT_EQ(term(d, 50, 3), term(d, 0, 1));
+  // Each single-task term, from the trajectory's rows alone.
+  std::vector<double> single;
+  for (const auto& [id, saving] : d.saving_j) {
+    std::vector<int> rows;
+    for (int r = 0; r < d.size(); ++r) {
+      if (d.trajectory[r] == id) rows.push_back(r);
+    }
+    single.push_back(term(d.Subset(rows), 0, 1));
+  }
+  std::set<int> drawn;
+  for (unsigned seed = 1; seed <= 12; ++seed) {
+    const double one = term(d, 1, seed);
+    int match = -1;
+    for (size_t k = 0; k < single.size(); ++k) {
+      if (std::abs(one - single[k]) <= 1e-12 * std::max(1.0, std::abs(one))) match = k;
+    }
+    EXPECT_GE(match, 0) << "seed " << seed << ": " << one << " is no single task's term";
+    drawn.insert(match);
+  }
+  EXPECT_GE(drawn.size(), 3u) << "the seed draws the task";
+}
+
 TEST(NnEnergyTerm, InvalidArgumentsAreNamed) {
   const dynamics::Robot robot = dynamics::LoadRobot("scara");
   const ResidualDataset d = RandomDataset(robot.model.nv(), 2, 4, 1);
@@ -250,6 +292,9 @@ TEST(NnEnergyTerm, InvalidArgumentsAreNamed) {
     b.energy_weight = bad;
     expect_throw(net, d, b, "energy_weight");
   }
+  NnTrainOptions negative_tasks = o;
+  negative_tasks.energy_tasks = -1;
+  expect_throw(net, d, negative_tasks, "energy_tasks");
   NnTrainOptions zero_intervals = o;
   zero_intervals.energy_intervals = 0;
   expect_throw(net, d, zero_intervals, "energy_intervals");

@@ -271,6 +271,7 @@ TEST_F(CliTrain, RefusesBadInput) {
   refused(Train("gp", "m.json", {"--gp-rows", "-1"}), "--gp-rows must be >= 0");
   refused(Train("nn", "m.json", {"--energy-weight", "-1"}), "--energy-weight must be finite");
   refused(Train("nn", "m.json", {"--energy-intervals", "0"}), "--energy-intervals must be >= 1");
+  refused(Train("nn", "m.json", {"--energy-tasks=-1"}), "--energy-tasks must be >= 0");
   refused(Train("naive-nn", "m.json", {"--energy-weight", "1"}), "for the residual model");
   refused(Train("gp", "m.json", {"--energy-weight", "1"}), "are for NN models");
   refused(Train("nn", "m.json", {"--init", Path("nothing.json")}), "nothing.json");
