@@ -45,7 +45,8 @@ Json Payload(const NnEnsemble& e) {
                    {"test_interval", e.training.test_interval},
                    {"energy_weight", e.training.energy_weight},
                    {"energy_intervals", e.training.energy_intervals},
-                   {"energy_tasks", e.training.energy_tasks}};
+                   {"energy_tasks", e.training.energy_tasks},
+                   {"energy_unlabelled_tasks", e.training.energy_unlabelled_tasks}};
   Json members = Json::array();
   for (const ResidualNetwork& m : e.members) members.push_back(FromVector(m.parameters));
   j["members"] = members;
@@ -194,6 +195,9 @@ NnEnsemble LoadEnsemble(const std::string& path) {
                   kIntMax, "training.energy_intervals"));
     e.training.energy_tasks = static_cast<int>(
         ToInteger(training.value("energy_tasks", Json(0)), 0, kIntMax, "training.energy_tasks"));
+    e.training.energy_unlabelled_tasks =
+        static_cast<int>(ToInteger(training.value("energy_unlabelled_tasks", Json(0)), 0, kIntMax,
+                                   "training.energy_unlabelled_tasks"));
     ResidualNetwork proto(kind, nv, hidden);
     const int d = 2 * nv + 2;
     proto.input = ToNormalizer(m.at("input_normalizer"), d, "input");

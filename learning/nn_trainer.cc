@@ -93,9 +93,13 @@ class EnergyTerm {
   };
 
   // Over the tasks of `data`'s trajectories; with max_tasks > 0 over at most that many of them,
-  // drawn with `seed` (std::mt19937 shuffle of the ids in increasing order, the first kept).
+  // drawn with `seed` (std::mt19937 shuffle of the ids in increasing order, the first kept);
+  // with `unlabelled` > 0 also over that many tasks between them (drawn after the shuffle from
+  // the same generator: two of data's tasks a, b and lambda in [0, 1), the task
+  // lambda a + (1 - lambda) b in q0, qf and tf), which need no OCP solve: their energies enter the
+  // sum, the savings' sum is scaled by (labelled + unlabelled) / labelled.
   EnergyTerm(const ResidualNetwork& net, const ResidualDataset& data, const NnTrainOptions& o,
-             int max_tasks = 0, unsigned seed = 0)
+             int max_tasks = 0, unsigned seed = 0, int unlabelled = 0)
       : net_(net), model_(*o.energy_model), mu_(o.energy_weight) {
     const int n = net.nv(), nodes = ocp::kEnergyGaussPoints * o.energy_intervals;
     xi_.resize(nodes);
@@ -103,10 +107,13 @@ class EnergyTerm {
     ocp::EnergyQuadrature(0.0, 1.0, o.energy_intervals, xi_, w_);
     std::map<int, int> first_row;
     for (int r = 0; r < data.size(); ++r) first_row.emplace(data.trajectory[r], r);
+    std::vector<int> all_rows;
+    for (const auto& [id, r] : first_row) all_rows.push_back(r);
+    std::mt19937 rng(seed);
     if (max_tasks > 0 && static_cast<int>(first_row.size()) > max_tasks) {
       std::vector<int> ids;
       for (const auto& [id, r] : first_row) ids.push_back(id);
-      std::shuffle(ids.begin(), ids.end(), std::mt19937(seed));
+      std::shuffle(ids.begin(), ids.end(), rng);
       ids.resize(max_tasks);
       std::map<int, int> kept;
       for (int id : ids) kept.emplace(id, first_row.at(id));
@@ -136,6 +143,24 @@ class EnergyTerm {
                             std::to_string(tasks_.size()) + " tasks sum to " +
                             FormatExact(saving_) + " J; the term needs a positive sum");
     }
+    const int labelled = static_cast<int>(tasks_.size());
+    std::uniform_int_distribution<int> pick(0, static_cast<int>(all_rows.size()) - 1);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    for (int k = 0; k < unlabelled; ++k) {
+      const int a = all_rows[pick(rng)], b = all_rows[pick(rng)];
+      const double lambda = unit(rng);
+      Task t;
+      const Eigen::VectorXd in =
+          (lambda * data.inputs.row(a) + (1.0 - lambda) * data.inputs.row(b)).transpose();
+      t.q0 = in.segment(1, n);
+      t.qf = in.segment(1 + n, n);
+      t.tf = in(2 * n + 1);
+      t.x = ((in - net.input.shift).array() / net.input.scale.array()).matrix();
+      t.prior = Energy(t, nullptr, &s, nullptr);
+      prior_ += t.prior;
+      tasks_.push_back(std::move(t));
+    }
+    saving_ *= static_cast<double>(tasks_.size()) / labelled;
   }
 
   bool empty() const { return tasks_.empty(); }
@@ -402,8 +427,10 @@ double NetworkObjective(const ResidualNetwork& network, const ResidualDataset& d
   CheckEnergyTerm(network, options, "NetworkObjective");
   const Batch batch = MakeBatch(network, data);
   std::optional<EnergyTerm> energy;
-  if (options.energy_weight > 0.0)
-    energy.emplace(network, data, options, options.energy_tasks, options.seed);
+  if (options.energy_weight > 0.0) {
+    energy.emplace(network, data, options, options.energy_tasks, options.seed,
+                   options.energy_unlabelled_tasks);
+  }
   const Objective objective(network.mlp(), batch, options.weight_decay, energy ? &*energy : nullptr,
                             options.energy_model);
   double cost = 0.0;
@@ -443,6 +470,7 @@ bool NnTrainOptions::IsValid(std::string* error) const {
   }
   if (energy_intervals < 1) return fail("energy_intervals must be >= 1");
   if (energy_tasks < 0) return fail("energy_tasks must be >= 0");
+  if (energy_unlabelled_tasks < 0) return fail("energy_unlabelled_tasks must be >= 0");
   if (energy_weight > 0.0 && energy_model == nullptr) {
     return fail("energy_weight > 0 needs energy_model (the robot's dynamics)");
   }
@@ -497,7 +525,8 @@ NnTrainReport TrainNetwork(ResidualNetwork* network, const ResidualDataset& trai
       test.size() > 0 ? MakeBatch(*network, test) : Batch{Eigen::MatrixXd(), Eigen::MatrixXd(), {}};
   std::optional<EnergyTerm> train_energy, test_energy;
   if (options.energy_weight > 0.0) {
-    train_energy.emplace(*network, train, options, options.energy_tasks, options.seed);
+    train_energy.emplace(*network, train, options, options.energy_tasks, options.seed,
+                         options.energy_unlabelled_tasks);
     if (test.size() > 0) test_energy.emplace(*network, test, options);
   }
   NnTrainReport report;
@@ -529,9 +558,10 @@ NnTrainReport TrainNetwork(ResidualNetwork* network, const ResidualDataset& trai
   report.train_share = report.test_share = std::numeric_limits<double>::quiet_NaN();
   if (train_energy) {
     EnergyTerm::Scratch scratch(*options.energy_model);
-    report.train_share =
-        (options.energy_tasks > 0 ? EnergyTerm(*network, train, options) : *train_energy)
-            .Share(network->parameters.data(), &scratch, nullptr);
+    report.train_share = (options.energy_tasks > 0 || options.energy_unlabelled_tasks > 0
+                              ? EnergyTerm(*network, train, options)
+                              : *train_energy)
+                             .Share(network->parameters.data(), &scratch, nullptr);
     if (test_energy) {
       report.test_share = test_energy->Share(network->parameters.data(), &scratch, nullptr);
     }

@@ -12,7 +12,8 @@
 // The energy term (beyond the paper; residual models): with energy_weight mu > 0 the objective
 // adds what the planner scores a member by,
 //     mu (1 + sum_k (E_k(w) - P_k) / sum_k S_k),
-// over the tasks k of the training rows' trajectories (at most energy_tasks of them): E_k the
+// over the tasks k of the training rows' trajectories (at most energy_tasks of them, and
+// energy_unlabelled_tasks tasks between them that need no OCP solve): E_k the
 // electrical energy of the prior plus the network's residual, P_k the prior's, both by the planner
 // score's identity (planner/energy_score.h: int u^T R u + v^T tau_friction dt on energy_intervals
 // Gauss intervals of 8 nodes; the potential-energy terms are the same for both and cancel), and S_k
@@ -65,12 +66,17 @@ struct NnTrainOptions {
   /// members of an ensemble see different tasks); 0: all of them. The reported shares are over
   /// all the training (and test) tasks.
   int energy_tasks = 0;
+  /// Tasks without an OCP solve the term also runs over, per member: each a convex combination
+  /// (random weight) of two random training tasks in q0, qf and tf, drawn with `seed` (tasks
+  /// between those the data holds); their energies enter the sum and the savings' sum is scaled
+  /// by the task count over the labelled count. 0: none.
+  int energy_unlabelled_tasks = 0;
   const dynamics::Model* energy_model = nullptr;
 
   /// False (with a message naming the field) unless weight_decay and energy_weight are finite
   /// and >= 0, max_iterations, test_interval, lbfgs_rank and energy_intervals >= 1, patience,
-  /// max_samples_per_trajectory and energy_tasks >= 0, and energy_model is given when
-  /// energy_weight > 0.
+  /// max_samples_per_trajectory, energy_tasks and energy_unlabelled_tasks >= 0, and
+  /// energy_model is given when energy_weight > 0.
   bool IsValid(std::string* error) const;
 };
 

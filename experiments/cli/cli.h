@@ -9,7 +9,7 @@
 //   ecotraj train --robot NAME --data DIR --model nn|naive-nn|gp|naive-gp --out FILE [--members M]
 //                 [--hidden 50,50] [--weight-decay W] [--split sample|trajectory] [--threads K]
 //                 [--curves FILE] [--init FILE] [--energy-weight MU] [--energy-intervals K]
-//                 [--energy-tasks K]
+//                 [--energy-tasks K] [--energy-unlabelled K]
 //   ecotraj plan --model FILE --q0 ... --qf ... --tf T [--robot NAME|PATH] [--rate HZ]
 //                [--samples N] [--refine 20it|5ms] [--json] [--out traj.csv]
 //   ecotraj plan --model FILE --tasks tasks.csv --out-dir DIR [--threads K] [--trajectories]

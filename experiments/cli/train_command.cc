@@ -83,6 +83,10 @@ class TrainCommand : public Command {
                      "NN: the energy term over at most this many training tasks per member, drawn "
                      "with the member's seed (0: all)")
         ->capture_default_str();
+    app_->add_option("--energy-unlabelled", options_.energy_unlabelled_tasks,
+                     "NN: tasks between the training tasks (no OCP solve) the energy term also "
+                     "runs over, per member")
+        ->capture_default_str();
     app_->add_option("--init", init_,
                      "NN: fine-tune this ensemble (its members, sizes and normalisers) instead of "
                      "starting from random weights");
@@ -128,6 +132,9 @@ class TrainCommand : public Command {
     }
     if (options_.energy_intervals < 1) throw InputError("--energy-intervals must be >= 1");
     if (options_.energy_tasks < 0) throw InputError("--energy-tasks must be >= 0");
+    if (options_.energy_unlabelled_tasks < 0) {
+      throw InputError("--energy-unlabelled must be >= 0");
+    }
     if (gp && (options_.energy_weight > 0.0 || !init_.empty())) {
       throw InputError("--energy-weight and --init are for NN models (--model nn)");
     }

@@ -25,13 +25,14 @@ namespace ecotraj::experiments::reproduce {
 /// iterations, and the energy-trained NN ("nn-energy", beyond the paper): the data-trained
 /// ensemble fine-tuned `energy_iterations` L-BFGS iterations with the trainer's energy term
 /// (learning/nn_trainer.h) of weight `energy_weight` on `energy_intervals` Gauss intervals, over
-/// at most `energy_tasks` training tasks per member.
+/// at most `energy_tasks` training tasks and `energy_unlabelled` tasks between them per member.
 struct Settings : PaperSettings {
   int gp_iterations = 100;
   int energy_iterations = 60;
   double energy_weight = 1.0;
   int energy_intervals = 8;
   int energy_tasks = 160;
+  int energy_unlabelled = 0;
 };
 
 /// The system's settings, or the small ones of ReproduceOptions::quick: 3 members of 8,8,

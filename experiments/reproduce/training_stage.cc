@@ -35,6 +35,7 @@ bool ReuseModel(Context* context, const std::string& path, bool is_nn, learning:
         reused = reused && e.training.energy_weight == s.energy_weight &&
                  e.training.energy_intervals == s.energy_intervals &&
                  e.training.energy_tasks == s.energy_tasks &&
+                 e.training.energy_unlabelled_tasks == s.energy_unlabelled &&
                  e.training.max_iterations == s.energy_iterations;
         if (reused) context->models.nn_energy = e;
       } else {
@@ -84,6 +85,7 @@ TrainingResult TrainAndSaveEnergyEnsemble(Context* context, const std::string& p
   options.energy_weight = s.energy_weight;
   options.energy_intervals = s.energy_intervals;
   options.energy_tasks = s.energy_tasks;
+  options.energy_unlabelled_tasks = s.energy_unlabelled;
   options.energy_model = &context->robot.model;
   learning::NnEnsemble& e = context->models.nn_energy;
   e = context->models.nn;

@@ -270,6 +270,65 @@ TEST(NnEnergyTerm, ASubsetOfTasksIsTheTermOfThoseTasks) {
   EXPECT_GE(drawn.size(), 3u) << "the seed draws the task";
 }
 
+// Tasks between the data's (energy_unlabelled_tasks): zero parameters still give exactly mu (each
+// plan is its prior), the gradient still matches finite differences, the tasks are drawn by the
+// seed, and the reported share stays over the labelled tasks.
+TEST(NnEnergyTerm, UnlabelledTasksBetweenTheData) {
+  const dynamics::Robot robot = dynamics::LoadRobot("ur5e");
+  const int n = robot.model.nv();
+  ResidualDataset d = RandomDataset(n, 3, 5, 8);
+  SetSavings(&d, robot.model, 0.05);
+  const ResidualNetwork net = FittedNetwork(d, {5, 4}, 9, 0.7);
+  NnTrainOptions o;
+  o.energy_model = &robot.model;
+  o.energy_intervals = 1;
+  o.energy_weight = 0.8;
+  o.energy_unlabelled_tasks = 4;
+  NnTrainOptions off = o;
+  off.energy_weight = 0.0;
+  ResidualNetwork zero = net;
+  zero.parameters.setZero();
+  EXPECT_NEAR(NetworkObjective(zero, d, o, zero.parameters, nullptr) -
+                  NetworkObjective(zero, d, off, zero.parameters, nullptr),
+              0.8, 1e-12);
+  const auto term = [&](const NnTrainOptions& with) {
+    return NetworkObjective(net, d, with, net.parameters, nullptr) -
+           NetworkObjective(net, d, off, net.parameters, nullptr);
+  };
+  NnTrainOptions labelled_only = o, other_seed = o;
+  labelled_only.energy_unlabelled_tasks = 0;
+  other_seed.seed = 2;
+  EXPECT_NE(term(o), term(labelled_only));
+  EXPECT_NE(term(o), term(other_seed));
+  EXPECT_EQ(term(o), term(o));  // deterministic for a seed
+
+  Eigen::VectorXd g;
+  NetworkObjective(net, d, o, net.parameters, &g);
+  const int m = static_cast<int>(net.parameters.size());
+  Eigen::VectorXd fd(m), p = net.parameters;
+  const double h = 1e-5;
+  for (int j = 0; j < m; ++j) {
+    p(j) = net.parameters(j) + h;
+    const double plus = NetworkObjective(net, d, o, p, nullptr);
+    p(j) = net.parameters(j) - h;
+    const double minus = NetworkObjective(net, d, o, p, nullptr);
+    p(j) = net.parameters(j);
+    fd(j) = (plus - minus) / (2 * h);
+  }
+  const double scale = fd.cwiseAbs().maxCoeff();
+  for (int j = 0; j < m; ++j) {
+    EXPECT_NEAR(g(j), fd(j), 1e-5 * std::max(std::abs(fd(j)), 1e-2 * scale)) << "parameter " << j;
+  }
+
+  // Training with them reports the share over the labelled tasks (as NetworkEnergyShare).
+  NnTrainOptions train = o;
+  train.max_iterations = 5;
+  train.patience = 0;
+  ResidualNetwork trained(TargetKind::kResidual, n, {5, 4});
+  const NnTrainReport r = TrainNetwork(&trained, d, ResidualDataset{}, train);
+  EXPECT_EQ(r.train_share, NetworkEnergyShare(trained, d, train));
+}
+
 TEST(NnEnergyTerm, InvalidArgumentsAreNamed) {
   const dynamics::Robot robot = dynamics::LoadRobot("scara");
   const ResidualDataset d = RandomDataset(robot.model.nv(), 2, 4, 1);
@@ -292,6 +351,9 @@ TEST(NnEnergyTerm, InvalidArgumentsAreNamed) {
     b.energy_weight = bad;
     expect_throw(net, d, b, "energy_weight");
   }
+  NnTrainOptions negative_unlabelled = o;
+  negative_unlabelled.energy_unlabelled_tasks = -1;
+  expect_throw(net, d, negative_unlabelled, "energy_unlabelled_tasks");
   NnTrainOptions negative_tasks = o;
   negative_tasks.energy_tasks = -1;
   expect_throw(net, d, negative_tasks, "energy_tasks");

@@ -166,11 +166,13 @@ TEST(NnEnsemble, PayloadsOfTheWrongTypeOrSizeAreRefused) {
     old["training"].erase("energy_weight");
     old["training"].erase("energy_intervals");
     old["training"].erase("energy_tasks");
+    old["training"].erase("energy_unlabelled_tasks");
     model_file::Write(dir / "old.json", old, -1);
     const NnEnsemble loaded = LoadEnsemble(dir / "old.json");
     EXPECT_EQ(loaded.training.energy_weight, 0.0);
     EXPECT_EQ(loaded.training.energy_intervals, NnTrainOptions{}.energy_intervals);
     EXPECT_EQ(loaded.training.energy_tasks, 0);
+    EXPECT_EQ(loaded.training.energy_unlabelled_tasks, 0);
   }
   refused([](model_file::Json& m) { m["training"]["energy_tasks"] = -2; },
           "training.energy_tasks = -2 must be an integer in [0, 2147483647]");

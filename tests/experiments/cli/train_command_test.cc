@@ -272,6 +272,7 @@ TEST_F(CliTrain, RefusesBadInput) {
   refused(Train("nn", "m.json", {"--energy-weight", "-1"}), "--energy-weight must be finite");
   refused(Train("nn", "m.json", {"--energy-intervals", "0"}), "--energy-intervals must be >= 1");
   refused(Train("nn", "m.json", {"--energy-tasks=-1"}), "--energy-tasks must be >= 0");
+  refused(Train("nn", "m.json", {"--energy-unlabelled=-1"}), "--energy-unlabelled must be >= 0");
   refused(Train("naive-nn", "m.json", {"--energy-weight", "1"}), "for the residual model");
   refused(Train("gp", "m.json", {"--energy-weight", "1"}), "are for NN models");
   refused(Train("nn", "m.json", {"--init", Path("nothing.json")}), "nothing.json");
