@@ -122,6 +122,34 @@ void SetSavings(ResidualDataset* d, const dynamics::Model& model, double fractio
   }
 }
 
+// The objective's analytic gradient against central differences (step 1e-5), each entry within
+// 1e-5 of max(|fd|, 1e-2 max |fd|); at most five failures are listed.
+void ExpectObjectiveGradientMatches(const ResidualNetwork& net, const ResidualDataset& d,
+                                    const NnTrainOptions& o) {
+  Eigen::VectorXd g;
+  NetworkObjective(net, d, o, net.parameters, &g);
+  const int m = static_cast<int>(net.parameters.size());
+  Eigen::VectorXd fd(m), p = net.parameters;
+  const double h = 1e-5;
+  for (int j = 0; j < m; ++j) {
+    p(j) = net.parameters(j) + h;
+    const double plus = NetworkObjective(net, d, o, p, nullptr);
+    p(j) = net.parameters(j) - h;
+    const double minus = NetworkObjective(net, d, o, p, nullptr);
+    p(j) = net.parameters(j);
+    fd(j) = (plus - minus) / (2 * h);
+  }
+  const double scale = fd.cwiseAbs().maxCoeff();
+  int bad = 0;
+  for (int j = 0; j < m; ++j) {
+    if (std::abs(g(j) - fd(j)) > 1e-5 * std::max(std::abs(fd(j)), 1e-2 * scale) && ++bad <= 5) {
+      ADD_FAILURE() << "parameter " << j << ": analytic " << g(j) << ", finite differences "
+                    << fd(j);
+    }
+  }
+  EXPECT_EQ(bad, 0);
+}
+
 const std::vector<std::string> kRobots = {"pendulum", "scara", "ur5e"};
 
 TEST(NnEnergyTerm, ShareIsThePlansEnergyComputedIndependently) {
@@ -178,27 +206,7 @@ TEST(NnEnergyTerm, ObjectiveGradientMatchesCentralFiniteDifferences) {
     off.energy_weight = 0.0;
     NetworkObjective(net, d, off, net.parameters, &data_only);
     ASSERT_GT((g - data_only).cwiseAbs().maxCoeff(), 1e-3 * data_only.cwiseAbs().maxCoeff());
-
-    const int m = static_cast<int>(net.parameters.size());
-    Eigen::VectorXd fd(m), p = net.parameters;
-    const double h = 1e-5;
-    for (int j = 0; j < m; ++j) {
-      p(j) = net.parameters(j) + h;
-      const double plus = NetworkObjective(net, d, o, p, nullptr);
-      p(j) = net.parameters(j) - h;
-      const double minus = NetworkObjective(net, d, o, p, nullptr);
-      p(j) = net.parameters(j);
-      fd(j) = (plus - minus) / (2 * h);
-    }
-    const double scale = fd.cwiseAbs().maxCoeff();
-    int bad = 0;
-    for (int j = 0; j < m; ++j) {
-      if (std::abs(g(j) - fd(j)) > 1e-5 * std::max(std::abs(fd(j)), 1e-2 * scale) && ++bad <= 5) {
-        ADD_FAILURE() << "parameter " << j << ": analytic " << g(j) << ", finite differences "
-                      << fd(j);
-      }
-    }
-    EXPECT_EQ(bad, 0);
+    ExpectObjectiveGradientMatches(net, d, o);
   }
 }
 
@@ -302,23 +310,7 @@ TEST(NnEnergyTerm, UnlabelledTasksBetweenTheData) {
   EXPECT_NE(term(o), term(other_seed));
   EXPECT_EQ(term(o), term(o));  // deterministic for a seed
 
-  Eigen::VectorXd g;
-  NetworkObjective(net, d, o, net.parameters, &g);
-  const int m = static_cast<int>(net.parameters.size());
-  Eigen::VectorXd fd(m), p = net.parameters;
-  const double h = 1e-5;
-  for (int j = 0; j < m; ++j) {
-    p(j) = net.parameters(j) + h;
-    const double plus = NetworkObjective(net, d, o, p, nullptr);
-    p(j) = net.parameters(j) - h;
-    const double minus = NetworkObjective(net, d, o, p, nullptr);
-    p(j) = net.parameters(j);
-    fd(j) = (plus - minus) / (2 * h);
-  }
-  const double scale = fd.cwiseAbs().maxCoeff();
-  for (int j = 0; j < m; ++j) {
-    EXPECT_NEAR(g(j), fd(j), 1e-5 * std::max(std::abs(fd(j)), 1e-2 * scale)) << "parameter " << j;
-  }
+  ExpectObjectiveGradientMatches(net, d, o);
 
   // Training with them reports the share over the labelled tasks (as NetworkEnergyShare).
   NnTrainOptions train = o;
