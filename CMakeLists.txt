@@ -26,6 +26,8 @@ option(ECOTRAJ_BUILD_BENCHMARKS "Build the Google Benchmark programs (with the e
 option(ECOTRAJ_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
 set(ECOTRAJ_SANITIZE "" CACHE STRING
     "Sanitizers for every target, e.g. address,undefined (the CI's second build)")
+set(ECOTRAJ_NO_SANITIZE "" CACHE STRING
+    "Checks left out of ECOTRAJ_SANITIZE's groups, e.g. alignment,null (-fno-sanitize=)")
 option(ECOTRAJ_FUZZ "Build the libFuzzer targets of tests/fuzz/ (clang only, with the tests)" OFF)
 
 include(GNUInstallDirs)
@@ -81,6 +83,9 @@ if(ECOTRAJ_SANITIZE)
   add_compile_options(-fsanitize=${ECOTRAJ_SANITIZE} -fno-omit-frame-pointer
                       -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${ECOTRAJ_SANITIZE})
+  if(ECOTRAJ_NO_SANITIZE)
+    add_compile_options(-fno-sanitize=${ECOTRAJ_NO_SANITIZE})
+  endif()
 endif()
 if(ECOTRAJ_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
@@ -178,6 +183,10 @@ if(ECOTRAJ_BUILD_TESTS)
     target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main
                                           ecotraj::warnings)
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+    # The test files at -O1 in optimised builds (after the configuration's -O2/-O3, so it wins):
+    # the libraries they check keep their flags and do the work; the test code is checks and
+    # fixtures, a quarter faster to compile.
+    target_compile_options(${name} PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O1>)
     target_compile_definitions(${name} PRIVATE ECOTRAJ_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
                                                ECOTRAJ_BINARY_DIR="${PROJECT_BINARY_DIR}")
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -6,5 +6,3 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:check_initialization_order=1:strict_init_order=1"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 export LSAN_OPTIONS="suppressions=$root/tests/fuzz/lsan.supp:print_suppressions=0"
-# Tests that shorten themselves under the sanitizers read this (tests/ocp/dataset/mpi/).
-export ECOTRAJ_SANITIZED=1

@@ -26,18 +26,7 @@ same() {  # same DIR_A DIR_B
   cmp "$1/meta.json" "$2/meta.json" || fail "meta.json of $2 differs from $1"
 }
 
-# Under the sanitizers (ECOTRAJ_SANITIZED, .ci/sanitizer_env.sh) the SCARA grid only, and the
-# resumed run on one final time instead of three (90 trajectories, not 270): the UR5e's Cartesian
-# grid and the larger set take the ranks through no other code and cost minutes there.
-robots="scara ur5e"
-resume_config="$configs/scara_resume.json"
-if [ -n "${ECOTRAJ_SANITIZED:-}" ]; then
-  robots="scara"
-  resume_config=scara_resume_one_time.json
-  sed 's/"samples": 3/"samples": 1/' "$configs/scara_resume.json" > "$resume_config"
-  grep -q '"samples": 1' "$resume_config" || fail "the one-time resume config"
-fi
-for robot in $robots; do
+for robot in scara ur5e; do
   "$ecotraj" dataset --robot $robot --config "$configs/${robot}_grid.json" --sets grid \
     --threads 1 --out single_$robot > /dev/null 2>&1 || fail "single-process $robot run"
   ranks "$ecotraj" dataset --robot $robot --config "$configs/${robot}_grid.json" --sets grid \
@@ -49,7 +38,7 @@ for robot in $robots; do
 done
 
 # A rank killed mid-run, then resumed.
-config="$resume_config"
+config="$configs/scara_resume.json"
 "$ecotraj" dataset --robot scara --config "$config" --sets grid --threads 2 --out reference \
   > reference.txt 2>&1 || fail "reference run"
 total=$(sed -n 's/^scara grid: \([0-9]*\) trajectories.*/\1/p' reference.txt)
