@@ -162,7 +162,7 @@ void LimitsStage(const Context& context) {
   learning::RefineOptions refine;
   refine.oracle = limited_options;
   refine.oracle.max_iterations = learning::RefineOptions().oracle.max_iterations;
-  const learning::Planner nn = PlannerOn(context, kResidualNn);
+  const learning::Planner nn = PlannerOn(context, kEnergyNn);
   const Solvers solvers{free, limited, refine, nn};
 
   Table table({"set",
@@ -194,7 +194,8 @@ void LimitsStage(const Context& context) {
                   "converged unconstrained optima, peak = their "
                   "largest |u|/effort and |v|/velocity, cost = % extra energy of the "
                   "constrained optimum over the unconstrained one where the latter exceeds a "
-                  "limit and both converged, NN plans refined with the constrained oracle");
+                  "limit and both converged, energy-trained NN plans refined with the constrained "
+                  "oracle");
   table.AddRow(MeasureSet(context, solvers, "box", BoxTasks(context, count)));
   table.AddRow(MeasureSet(context, solvers, "wide",
                           NearHomeTasks(context, count, kWideSeed, kTfMin, kTfMax)));

@@ -16,18 +16,18 @@ namespace ecotraj::experiments::reproduce {
 void RefineStage(const Context& context) {
   Table table({"budget_iterations",
                "tasks",
-               {"NN_share_%", "%.2f"},
+               {"NNe_share_%", "%.2f"},
                {"median_time_ms", "%.3g"},
                {"within_tf/10_%", "%.0f"}},
               context.system +
-                  ": refine (oracle warm-started from the NN planner's trajectory), inside "
-                  "tasks; share of the OCP's saving");
-  const learning::Planner nn = PlannerOn(context, kResidualNn);
+                  ": refine (oracle warm-started from the energy-trained NN planner's "
+                  "trajectory), inside tasks; share of the OCP's saving");
+  const learning::Planner nn = PlannerOn(context, kEnergyNn);
   learning::PlannerWorkspace ws(nn);
   LinePlot plot;
   plot.title = context.system + ": refine";
   Panel panel{"", "iteration budget", "share of the OCP saving (%)", false, {}};
-  Series series{"NN + refine", {}, {}};
+  Series series{"NNe + refine", {}, {}};
   const std::vector<EvaluationTask>& inside = context.inside_tasks;
   const size_t count = std::min<size_t>(inside.size(), context.options.quick ? 3 : 20);
   const std::vector<int> budgets = {0, 1, 2, 3, 5, 10, 20};

@@ -37,7 +37,8 @@ bool BoundaryStage(const Context& context);
 /// timing.png.
 void TimingStage(const Context& context);
 
-/// Share of the OCP's saving vs the refine budget (iterations); table "refine", refine.png.
+/// Share of the OCP's saving vs the refine budget (iterations) from the energy-trained NN
+/// planner's plans; table "refine", refine.png.
 void RefineStage(const Context& context);
 
 /// Joint limits on three seeded task sets (20 tasks each with options.quick, else 200): "box",
@@ -45,9 +46,9 @@ void RefineStage(const Context& context);
 /// paths), and "wide", near the robot's home configuration, both with tf uniform in
 /// [0.5, 1.5] s, and "fast", as wide with tf in [0.2, 0.5] s: how often the unconstrained optimum
 /// (limits off) exceeds a limit, by kind; how the constrained solve (limits on) ends and what
-/// feasibility costs in energy; how often the NN planner's plan exceeds a limit (CheckPlanLimits)
-/// and whether Refine on the constrained oracle (10 iterations per solve) repairs it, in how long.
-/// Table "limits"; skipped (a log line) for a robot without limits.
+/// feasibility costs in energy; how often the energy-trained NN planner's plan exceeds a limit
+/// (CheckPlanLimits) and whether Refine on the constrained oracle (10 iterations per solve) repairs
+/// it, in how long. Table "limits"; skipped (a log line) for a robot without limits.
 void LimitsStage(const Context& context);
 
 /// Table IV: the options.al_k most uncertain outside tasks added; table "active_learning".

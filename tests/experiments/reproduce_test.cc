@@ -465,28 +465,28 @@ void CheckTimingVsIpopt(const Results& results, const TaskSet& inside, const Tas
 void CheckRefine(const Results& results, const TaskSet& inside) {
   SCOPED_TRACE("refine");
   const TextTable t = results.Table(
-      "refine", {"budget_iterations", "tasks", "NN_share_%", "median_time_ms", "within_tf/10_%"});
+      "refine", {"budget_iterations", "tasks", "NNe_share_%", "median_time_ms", "within_tf/10_%"});
   const std::vector<int> budgets = {0, 1, 2, 3, 5, 10, 20};
   ASSERT_EQ(t.num_rows(), budgets.size());
-  // --quick: the first 3 inside tasks. Budget 0 is the NN planner as shipped: its share is the
-  // polished share over those tasks, recomputed from per_task.csv.
+  // --quick: the first 3 inside tasks. Budget 0 is the energy-trained NN planner as shipped: its
+  // share is its polished share over those tasks, recomputed from per_task.csv.
   const std::size_t count = std::min<std::size_t>(inside.tf.size(), 3);
   const TextTable per_task = test::ReadCsvFile(results.dir() / "per_task.csv");
   std::vector<double> polished, ocp;
   for (std::size_t k = 0; k < count; ++k) {
     const std::size_t row = per_task.Find({{"set", "inside"}, {"task", std::to_string(k)}});
-    polished.push_back(per_task.Number(row, "nn_polished_saving"));
+    polished.push_back(per_task.Number(row, "nne_polished_saving"));
     ocp.push_back(per_task.Number(row, "ocp_saving"));
   }
-  const double share0 = t.Number(0, "NN_share_%");
+  const double share0 = t.Number(0, "NNe_share_%");
   ExpectClose(share0, 100 * Mean(polished) / Mean(ocp), 1e-8, "share at budget 0");
   for (std::size_t r = 0; r < t.num_rows(); ++r) {
     const std::string where = "budget " + std::to_string(budgets[r]);
     EXPECT_EQ(t.Number(r, "budget_iterations"), budgets[r]);
     EXPECT_EQ(t.Number(r, "tasks"), count) << where;
     // A refined trajectory is used only when it is better.
-    EXPECT_GE(t.Number(r, "NN_share_%"), share0 * (1 - 1e-12)) << where;
-    EXPECT_TRUE(std::isfinite(t.Number(r, "NN_share_%"))) << where;
+    EXPECT_GE(t.Number(r, "NNe_share_%"), share0 * (1 - 1e-12)) << where;
+    EXPECT_TRUE(std::isfinite(t.Number(r, "NNe_share_%"))) << where;
     EXPECT_GT(t.Number(r, "median_time_ms"), 0.0) << where;
     const double within = t.Number(r, "within_tf/10_%");
     EXPECT_TRUE(within >= 0 && within <= 100) << where;
