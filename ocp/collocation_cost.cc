@@ -116,7 +116,9 @@ CollocationCost::CollocationCost(const dynamics::Model& model, const Task& task,
   q_.resize(n);
   v_.resize(n);
   a_.resize(n);
-  du_.resize(n, n);
+  gq_.resize(num_residuals(), n);
+  gv_.resize(num_residuals(), n);
+  ga_.resize(num_residuals(), n);
   dphi_.resize(2 * coulomb_joints_.size());
   friction_gain_.resize(nf);
   SetTask(task);
@@ -210,50 +212,55 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
     if (!jacobians) return true;
   }
 
-  const int rows = num_residuals();
+  // The node's derivatives with respect to q, v and a, once; then each slot's block.
+  gq_.setZero();
+  gv_.setZero();
+  ga_.setZero();
+  if (energy_) {
+    gq_.topRows(n).noalias() = sqrt_r_.asDiagonal() * data_.dtau_dq;
+    gv_.topRows(n).noalias() = sqrt_r_.asDiagonal() * data_.dtau_dv;
+    ga_.topRows(n).noalias() = sqrt_r_.asDiagonal() * data_.M;
+    if (compressed_) {
+      for (size_t f = 0; f < friction_joints_.size(); ++f) {
+        gv_(n + static_cast<int>(f), friction_joints_[f]) = friction_gain_(f);
+      }
+    } else {
+      for (int r = 0; r < nv_rows; ++r) gv_(n + r, viscous_joints_[r]) = sqrt_fv_(r);
+      for (int r = 0; r < nc_rows; ++r) {
+        gv_(n + nv_rows + 2 * r, coulomb_joints_[r]) = sqrt_fc_(r) * dphi_(2 * r);
+        gv_(n + nv_rows + 2 * r + 1, coulomb_joints_[r]) = sqrt_fc_(r) * dphi_(2 * r + 1);
+      }
+    }
+  }
+  for (int h = 0; h < nh; ++h) {
+    if (!hinge_on[h]) continue;
+    const LimitHinge& hinge = hinges_[h];
+    const double f = sqrt_mu * hinge.sign / hinge.scale;
+    const int row = energy_rows_ + h;
+    switch (hinge.kind) {
+      case LimitKind::kTorque:
+        gq_.row(row) = f * data_.dtau_dq.row(hinge.joint);
+        gv_.row(row) = f * data_.dtau_dv.row(hinge.joint);
+        ga_.row(row) = f * data_.M.row(hinge.joint);
+        break;
+      case LimitKind::kVelocity:
+        gv_(row, hinge.joint) = f;
+        break;
+      case LimitKind::kPosition:
+        gq_(row, hinge.joint) = f;
+        break;
+    }
+  }
+  const long size = static_cast<long>(num_residuals()) * n;
+  const double* gq = gq_.data();
+  const double* gv = gv_.data();
+  const double* ga = ga_.data();
   for (size_t b = 0; b < slots_.size(); ++b) {
-    if (!jacobians[b]) continue;
-    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jac(
-        jacobians[b], rows, n);
+    double* jac = jacobians[b];
+    if (!jac) continue;
     const int k = slots_[b];
     const double dq = node_.n0[k], dv = node_.n1[k] * inv_tf, da = node_.n2[k] * inv_tf2;
-    if (needs_torque_) {
-      du_.noalias() = dq * data_.dtau_dq;
-      du_.noalias() += dv * data_.dtau_dv;
-      du_.noalias() += da * data_.M;
-    }
-    if (energy_) {
-      jac.topRows(n).noalias() = sqrt_r_.asDiagonal() * du_;
-      jac.middleRows(n, energy_rows_ - n).setZero();
-      if (compressed_) {
-        for (size_t f = 0; f < friction_joints_.size(); ++f) {
-          jac(n + static_cast<int>(f), friction_joints_[f]) = friction_gain_(f) * dv;
-        }
-      } else {
-        for (int r = 0; r < nv_rows; ++r) jac(n + r, viscous_joints_[r]) = sqrt_fv_(r) * dv;
-        for (int r = 0; r < nc_rows; ++r) {
-          jac(n + nv_rows + 2 * r, coulomb_joints_[r]) = sqrt_fc_(r) * dphi_(2 * r) * dv;
-          jac(n + nv_rows + 2 * r + 1, coulomb_joints_[r]) = sqrt_fc_(r) * dphi_(2 * r + 1) * dv;
-        }
-      }
-    }
-    jac.bottomRows(nh).setZero();
-    for (int h = 0; h < nh; ++h) {
-      if (!hinge_on[h]) continue;
-      const LimitHinge& hinge = hinges_[h];
-      const double f = sqrt_mu * hinge.sign / hinge.scale;
-      switch (hinge.kind) {
-        case LimitKind::kTorque:
-          jac.row(energy_rows_ + h) = f * du_.row(hinge.joint);
-          break;
-        case LimitKind::kVelocity:
-          jac(energy_rows_ + h, hinge.joint) = f * dv;
-          break;
-        case LimitKind::kPosition:
-          jac(energy_rows_ + h, hinge.joint) = f * dq;
-          break;
-      }
-    }
+    for (long e = 0; e < size; ++e) jac[e] = dq * gq[e] + dv * gv[e] + da * ga[e];
   }
   return true;
 }

@@ -184,7 +184,10 @@ class CollocationCost : public ceres::CostFunction {
   std::vector<int> viscous_of_, coulomb_of_;  // per friction joint: its index in those lists, -1
   mutable dynamics::Data data_;
   mutable Eigen::VectorXd q_, v_, a_;
-  mutable Eigen::MatrixXd du_;
+  // The rows' derivatives with respect to q, v and a at the evaluated node (rows x n, the
+  // layout of a Jacobian block): a slot's block is n0 Gq + (n1 / tf) Gv + (n2 / tf^2) Ga.
+  using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  mutable RowMajorMatrix gq_, gv_, ga_;
   mutable Eigen::VectorXd dphi_;
   mutable Eigen::VectorXd friction_gain_;  // G per friction joint (compressed layout)
   bool fold_remainder_ = false;
