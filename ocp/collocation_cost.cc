@@ -155,15 +155,23 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
   const int n = model_.nv();
   const double inv_tf = 1.0 / tf_;
   const double inv_tf2 = inv_tf * inv_tf;
-  q_ = prior_q_;
-  v_ = prior_v_;
-  a_ = prior_a_;
+  // q, v and a at the node: the prior's plus the slots' coefficient columns (plain loops: n is
+  // small, and Eigen's dynamic-size expressions cost more in set-up than in arithmetic here).
+  double* q = q_.data();
+  double* v = v_.data();
+  double* a = a_.data();
+  std::copy_n(prior_q_.data(), n, q);
+  std::copy_n(prior_v_.data(), n, v);
+  std::copy_n(prior_a_.data(), n, a);
   for (size_t b = 0; b < slots_.size(); ++b) {
-    const Eigen::Map<const Eigen::VectorXd> c(parameters[b], n);
+    const double* c = parameters[b];
     const int k = slots_[b];
-    q_ += node_.n0[k] * c;
-    v_ += (node_.n1[k] * inv_tf) * c;
-    a_ += (node_.n2[k] * inv_tf2) * c;
+    const double w0 = node_.n0[k], w1 = node_.n1[k] * inv_tf, w2 = node_.n2[k] * inv_tf2;
+    for (int i = 0; i < n; ++i) {
+      q[i] += w0 * c[i];
+      v[i] += w1 * c[i];
+      a[i] += w2 * c[i];
+    }
   }
   if (needs_torque_) {
     if (jacobians) {
@@ -213,13 +221,19 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
   }
 
   // The node's derivatives with respect to q, v and a, once; then each slot's block.
-  gq_.setZero();
-  gv_.setZero();
-  ga_.setZero();
+  const long size = static_cast<long>(num_residuals()) * n;
+  std::fill_n(gq_.data(), size, 0.0);
+  std::fill_n(gv_.data(), size, 0.0);
+  std::fill_n(ga_.data(), size, 0.0);
   if (energy_) {
-    gq_.topRows(n).noalias() = sqrt_r_.asDiagonal() * data_.dtau_dq;
-    gv_.topRows(n).noalias() = sqrt_r_.asDiagonal() * data_.dtau_dv;
-    ga_.topRows(n).noalias() = sqrt_r_.asDiagonal() * data_.M;
+    for (int i = 0; i < n; ++i) {
+      const double r = sqrt_r_(i);
+      for (int j = 0; j < n; ++j) {
+        gq_(i, j) = r * data_.dtau_dq(i, j);
+        gv_(i, j) = r * data_.dtau_dv(i, j);
+        ga_(i, j) = r * data_.M(i, j);
+      }
+    }
     if (compressed_) {
       for (size_t f = 0; f < friction_joints_.size(); ++f) {
         gv_(n + static_cast<int>(f), friction_joints_[f]) = friction_gain_(f);
@@ -251,7 +265,6 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
         break;
     }
   }
-  const long size = static_cast<long>(num_residuals()) * n;
   const double* gq = gq_.data();
   const double* gv = gv_.data();
   const double* ga = ga_.data();
