@@ -146,6 +146,7 @@ nlohmann::ordered_json PlanJson(const learning::Planner& planner, const learning
   if (with_time) j["plan_time_s"] = r.plan_time_s;
   j["best"] = planner.ReturnedName(r);
   j["candidate_energy_j"] = r.candidate_energy_j;
+  j["unpolished_energy_j"] = r.unpolished_energy_j;
   nlohmann::ordered_json candidates = nlohmann::ordered_json::array();
   for (int c = 0; c < planner.num_candidates(); ++c) {
     candidates.push_back({{"name", planner.CandidateName(c)}, {"energy_j", r.energies(c)}});

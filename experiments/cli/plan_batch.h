@@ -43,6 +43,7 @@ struct ReturnedPlan {
 /// The fields of `plan --json` that describe one plan (r, the last plan on a workspace of
 /// `planner`), in this order: status, energy_j, prior_energy_j, saving (from returned's
 /// energies), uncertainty, plan_time_s (only with `with_time`), best, candidate_energy_j,
+/// unpolished_energy_j,
 /// candidates [{name, energy_j}], boundary_error, limits (when returned.limits is set).
 nlohmann::ordered_json PlanJson(const learning::Planner& planner, const learning::PlanResult& r,
                                 const ReturnedPlan& returned, bool with_time);

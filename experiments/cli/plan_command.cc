@@ -48,6 +48,9 @@ class PlanCommand : public Command {
                      "Gauss-Newton steps over the candidates' span (0: the best candidate, as "
                      "the paper)")
         ->capture_default_str();
+    app_->add_option("--polish-intervals", options_.polish_intervals,
+                     "Gauss intervals of the rule the polish works on (0: the score's)")
+        ->capture_default_str();
     app_->add_option("--polish-basis", options_.polish_basis,
                      "extra polish directions per joint, s(xi) P_k(2 xi - 1), k < N")
         ->capture_default_str();

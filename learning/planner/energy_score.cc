@@ -22,8 +22,8 @@ double EnergyScore::TaskPotential(const ocp::Task& task, EnergyScoreWorkspace* w
 }
 
 double EnergyScore::Score(const ocp::Task& task, double task_potential,
-                          const Prediction* prediction, bool residual,
-                          EnergyScoreWorkspace* ws) const noexcept {
+                          const Prediction* prediction, bool residual, EnergyScoreWorkspace* ws,
+                          int first) const noexcept {
   EnergyScoreWorkspace& s = *ws;
   const dynamics::Model& model = *model_;
   const double tf = task.tf;
@@ -43,9 +43,9 @@ double EnergyScore::Score(const ocp::Task& task, double task_potential,
       s.a.setZero();
     }
     if (prediction != nullptr) {
-      s.q += prediction->y.col(g);
-      s.v += prediction->dy.col(g) / tf;
-      s.a += prediction->ddy.col(g) / (tf * tf);
+      s.q += prediction->y.col(first + g);
+      s.v += prediction->dy.col(first + g) / tf;
+      s.a += prediction->ddy.col(first + g) / (tf * tf);
     }
     const Eigen::VectorXd& u = dynamics::Rnea(model, s.data, s.q, s.v, s.a);
     double power = s.v.dot(s.data.tau_friction);
@@ -55,8 +55,8 @@ double EnergyScore::Score(const ocp::Task& task, double task_potential,
   if (!with_prior) {
     // The naive models do not start or end at q0, qf, nor at rest.
     for (int k = 0; k < 2; ++k) {
-      s.q = prediction->y.col(nodes + k);
-      s.v = prediction->dy.col(nodes + k) / tf;
+      s.q = prediction->y.col(first + nodes + k);
+      s.v = prediction->dy.col(first + nodes + k) / tf;
       s.mv.noalias() = dynamics::ComputeMassMatrix(model, s.data, s.q) * s.v;
       const double end = 0.5 * s.v.dot(s.mv) + dynamics::PotentialEnergy(model, s.data, s.q);
       energy += k == 0 ? -end : end;

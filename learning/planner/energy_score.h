@@ -51,8 +51,10 @@ class EnergyScore {
   double TaskPotential(const ocp::Task& task, EnergyScoreWorkspace* ws) const noexcept;
   /// The score of `prediction` (nullptr: the cubic prior) for `task`, J; task_potential from
   /// TaskPotential(task). residual: whether the prediction is a residual (or q itself).
+  /// The prediction holds this rule's nodes in columns [first, first + num_nodes()) (and, for a
+  /// naive model, xi = 0 and 1 in the two columns after them).
   double Score(const ocp::Task& task, double task_potential, const Prediction* prediction,
-               bool residual, EnergyScoreWorkspace* ws) const noexcept;
+               bool residual, EnergyScoreWorkspace* ws, int first = 0) const noexcept;
 
  private:
   const dynamics::Model* model_;

@@ -52,7 +52,12 @@ struct PlanResult {
   /// What Plan returns: the best candidate, or its polished version when that scores lower
   /// (then returned == Planner::kPolished; polish.h).
   int returned = -1;
-  double energy_j = 0.0;        ///< score of the returned trajectory
+  /// Score of the returned trajectory, on the polish's rule when the plan is polished
+  /// (PlannerOptions::polish_intervals; Planner::polishes()), else on the score's rule.
+  double energy_j = 0.0;
+  /// The best candidate's score on the rule of energy_j (candidate_energy_j when the two rules
+  /// are one): what the polish starts from, so energy_j <= unpolished_energy_j.
+  double unpolished_energy_j = 0.0;
   double mean_energy_j = 0.0;   ///< score of the mean (candidate 0)
   double prior_energy_j = 0.0;  ///< score of the cubic prior
   double saving = 0.0;          ///< (prior - energy_j) / |prior|

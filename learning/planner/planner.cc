@@ -47,6 +47,11 @@ std::shared_ptr<const CandidatePredictor> GpCandidates(const dynamics::Model& mo
   return std::make_shared<GpSamplePaths>(gp, options.samples, options.prior_features, options.seed);
 }
 
+// The polish's rule: its own with polish_intervals > 0, else the score's.
+int PolishIntervals(const PlannerOptions& options) {
+  return options.polish_intervals > 0 ? options.polish_intervals : options.score_intervals;
+}
+
 }  // namespace
 
 Planner::Planner(const dynamics::Model& model, const NnEnsemble& ensemble,
@@ -62,6 +67,7 @@ Planner::Planner(const dynamics::Model& model, std::shared_ptr<const CandidatePr
       predictor_(std::move(predictor)),
       residual_(predictor_->target() == TargetKind::kResidual),
       score_(model, options.score_intervals),
+      polish_score_(model, PolishIntervals(options)),
       polish_(model.nv(), predictor_->num_candidates(), options.polish_basis,
               options.polish_candidates) {
   const Eigen::VectorXd& nodes = score_.nodes();
@@ -72,10 +78,19 @@ Planner::Planner(const dynamics::Model& model, std::shared_ptr<const CandidatePr
   std::vector<double> points(nodes.data(), nodes.data() + nodes.size());
   points.push_back(0.0);
   points.push_back(1.0);
+  // The polish rule's nodes, unless it is the score's (then the polish reads the score nodes).
+  const bool own_rule = polishes() && PolishIntervals(options_) != options_.score_intervals;
+  if (own_rule) {
+    polish_column_ = static_cast<int>(points.size());
+    const Eigen::VectorXd& p = polish_score_.nodes();
+    points.insert(points.end(), p.data(), p.data() + p.size());
+  }
+  planned_points_ = static_cast<int>(points.size());
   if (options_.output_rate_hz > 0.0 && !options_.exact_output) {
     std::vector<double> sorted = points;
     std::sort(sorted.begin(), sorted.end());
-    const double end_interval = 1.0 / options_.score_intervals;
+    const int finest = std::max(options_.score_intervals, own_rule ? PolishIntervals(options_) : 0);
+    const double end_interval = 1.0 / finest;
     for (size_t j = 0; j + 1 < sorted.size(); ++j) {
       // The nodes lie strictly inside their intervals: a gap is in an end interval or not.
       if (sorted[j + 1] <= end_interval || sorted[j] >= 1.0 - end_interval) {
@@ -99,7 +114,7 @@ PlannerWorkspace::PlannerWorkspace(const Planner& planner)
     : prediction(planner.predictor().MakeWorkspace(planner.capacity())),
       score(planner.model()),
       polish(planner.polish_directions(), planner.model().nv(), planner.num_candidates(),
-             planner.capacity()),
+             planner.capacity(), planner.polish_score().num_nodes()),
       xi(planner.capacity()),
       q(planner.model().nv(), 2),
       v(planner.model().nv(), 2),
@@ -209,18 +224,23 @@ PlanStatus Planner::Plan(const ocp::Task& task, PlannerWorkspace* ws) const noex
   res.energy_j = res.energies(best);
   res.mean_energy_j = res.energies(0);
   res.candidate_energy_j = res.energy_j;
+  res.unpolished_energy_j = res.energy_j;
   res.returned = res.best;
   res.status = PlanStatus::kOk;  // the polish's functions read it
-  if (options_.polish_iterations > 0 && residual_) PolishBest(*this, ws);
+  if (polishes()) {
+    PolishBest(*this, ws);
+    if (!std::isfinite(res.energy_j)) return res.status = PlanStatus::kNumericalFailure;
+  }
   res.saving = (res.prior_energy_j - res.energy_j) / std::abs(res.prior_energy_j);
-  if (evaluated > scored) {
+  if (evaluated > planned_points_) {
     // The midpoints: the returned candidate, or what the polished combination is made of (the
     // best candidate, and the others when they are polish directions).
     const int one = res.returned == kPolished ? res.best : res.returned;
+    const int first = planned_points_, count = evaluated - planned_points_;
     if (res.returned == kPolished && polish_.span()) {
-      predictor_->EvaluateAll(ws->xi.data() + scored, evaluated - scored, &pw, scored);
+      predictor_->EvaluateAll(ws->xi.data() + first, count, &pw, first);
     } else {
-      predictor_->EvaluateOne(one, ws->xi.data() + scored, evaluated - scored, &pw, scored);
+      predictor_->EvaluateOne(one, ws->xi.data() + first, count, &pw, first);
     }
     if (res.returned == kPolished) CombinePolished(*this, ws, ws->xi.data(), evaluated);
   }

@@ -6,11 +6,13 @@
 //   trajectory   residual models: q(t) = p(t) + r(t / tf), p the cubic prior (ocp/prior.h), so
 //                q(0) = q0, q(tf) = qf, v(0) = v(tf) = 0 for every candidate by construction.
 //                Naive models (the ablation) predict q itself and carry no such guarantee.
-//   evaluation   every candidate at the score nodes and xi = 0 and 1; then (interpolated output
-//                only) the returned trajectory alone (its candidate, or what its polish combines)
-//                at the midpoints between consecutive ones in the first and last score interval,
-//                where the residual, growing from s(0) = s'(0) = 0, bends most. The output
-//                (PlanResult::q, v, a) interpolates these evaluation points.
+//   evaluation   every candidate at the score nodes and xi = 0 and 1; with a polish on its own
+//                rule (PlannerOptions::polish_intervals) the best candidate (every candidate
+//                with polish_candidates) at that rule's nodes; then (interpolated output only)
+//                the returned trajectory alone (its candidate, or what its polish combines) at
+//                the midpoints between consecutive points in the first and last interval of the
+//                finer rule, where the residual, growing from s(0) = s'(0) = 0, bends most. The
+//                output (PlanResult::q, v, a) interpolates these evaluation points.
 //   uncertainty  the regressor's standard deviation at the score nodes (per joint, rad); the
 //                scalar summary is its root mean square over nodes and joints.
 //
@@ -83,9 +85,19 @@ class Planner {
   /// polish.h, and diagnostics).
   const CandidatePredictor& predictor() const { return *predictor_; }
   const EnergyScore& score() const { return score_; }
+  /// The rule the polish works on (the score's own rule, or PlannerOptions::polish_intervals),
+  /// its nodes in the evaluation points' columns [polish_column(), + its num_nodes()).
+  const EnergyScore& polish_score() const { return polish_score_; }
+  int polish_column() const { return polish_column_; }
+  /// Whether plans are polished (a residual model and polish_iterations > 0).
+  bool polishes() const { return options_.polish_iterations > 0 && residual_; }
   const PolishDirections& polish_directions() const { return polish_; }
-  /// The evaluation points (xi): the score nodes, then 0 and 1, then the output midpoints.
+  /// The evaluation points (xi): the score nodes, then 0 and 1, then the polish rule's nodes
+  /// (when it is not the score's), then the output midpoints.
   const Eigen::VectorXd& evaluation_points() const { return eval_xi_; }
+  /// The evaluation points before the output midpoints: what a plan evaluates before it knows
+  /// the returned trajectory.
+  int planned_points() const { return planned_points_; }
   /// Columns of every workspace buffer: the evaluation points or the output samples.
   int capacity() const { return capacity_; }
   int output_capacity() const { return output_capacity_; }
@@ -99,8 +111,9 @@ class Planner {
   PlannerOptions options_;
   std::shared_ptr<const CandidatePredictor> predictor_;  // shared by copies (immutable)
   bool residual_;
-  EnergyScore score_;
+  EnergyScore score_, polish_score_;
   PolishDirections polish_;
+  int polish_column_ = 0, planned_points_ = 0;
   int capacity_ = 0, output_capacity_ = 0;
   // The evaluation points, and the same sorted (the interpolation knots) with their columns.
   Eigen::VectorXd eval_xi_, knot_xi_;

@@ -19,6 +19,9 @@ bool PlannerOptions::IsValid(std::string* error) const {
   else if (polish_iterations < 0 || polish_iterations > kMaxPolishIterations)
     os << "polish_iterations = " << polish_iterations << " must be in [0, " << kMaxPolishIterations
        << "]";
+  else if (polish_intervals < 0 || polish_intervals > kMaxScoreIntervals)
+    os << "polish_intervals = " << polish_intervals << " must be in [0, " << kMaxScoreIntervals
+       << "]";
   else if (polish_basis < 0 || polish_basis > kMaxPolishBasis)
     os << "polish_basis = " << polish_basis << " must be in [0, " << kMaxPolishBasis << "]";
   else if (!(output_rate_hz >= 0.0) || !std::isfinite(output_rate_hz))

@@ -30,9 +30,15 @@ struct PlannerOptions {
   bool exact_output = false;
   /// Gauss-Newton steps on the energy score around the best candidate (polish.h); 0 returns the
   /// best candidate, as the paper's planner does. Residual models only; >= 0.
-  int polish_iterations = 1;
+  int polish_iterations = 2;
   /// Polish directions per joint s(xi) P_k(2 xi - 1), k < polish_basis (polish.h); in [0, 8].
-  int polish_basis = 2;
+  int polish_basis = 8;
+  /// Gauss intervals (8 nodes each) of the rule the polish works on and scores its steps with
+  /// (PlanResult::energy_j); 0: the score's own rule. Ranking the candidates needs only a coarse
+  /// rule, but a polish with many directions on a coarse rule can lower the rule's error
+  /// instead of the energy; on a finer rule only the best candidate (every candidate with
+  /// polish_candidates) is evaluated at its nodes. In [0, kMaxScoreIntervals].
+  int polish_intervals = 6;
   /// Whether the other candidates are polish directions too (r_k - r_best, polish.h).
   bool polish_candidates = false;
   /// NN ensembles: the hidden and output layers in single precision (matmul.h's float kernels;

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "ecotraj/dynamics/rnea_derivatives.h"
+#include "ecotraj/learning/matmul.h"
 #include "ecotraj/learning/planner/planner.h"
 #include "ecotraj/ocp/prior.h"
 
@@ -35,9 +36,9 @@ void PolishBasis(double xi, int count, double* d, double* dd, double* ddd) {
 }
 
 // Coefficients x (joint scales - 1, other candidates' weights, basis) into ws->polish and the
-// combination at the evaluation points.
+// combination at the first `count` evaluation points.
 void SetCombination(const Planner& planner, PlannerWorkspace* ws,
-                    const Eigen::Ref<const Eigen::VectorXd>& x) noexcept {
+                    const Eigen::Ref<const Eigen::VectorXd>& x, int count) noexcept {
   PolishWorkspace& p = ws->polish;
   const PolishDirections& dirs = planner.polish_directions();
   const int n = planner.model().nv(), candidates = planner.num_candidates(), b = ws->result.best;
@@ -50,85 +51,115 @@ void SetCombination(const Planner& planner, PlannerWorkspace* ws,
   for (int j = 0; j < n; ++j) {
     for (int k = 0; k < basis; ++k) p.basis(j, k) = x(first_basis + j * basis + k);
   }
-  const Eigen::VectorXd& points = planner.evaluation_points();
-  CombinePolished(planner, ws, points.data(), static_cast<int>(points.size()));
+  CombinePolished(planner, ws, planner.evaluation_points().data(), count);
 }
 
-// The Gauss-Newton gradient ws->polish.gradient and matrix ws->polish.normal around `at`.
+int AllPoints(const Planner& planner) {
+  return static_cast<int>(planner.evaluation_points().size());
+}
+
+// The Gauss-Newton gradient ws->polish.gradient and matrix ws->polish.normal (its lower
+// triangle) around `at`. A direction other than the span's moves one joint j (its scale, or a
+// basis function), so its column of J is tau's derivative columns for j times the direction's q,
+// v and a there; the Joule term's rows, sqrt(2 w r_i) J_i per node and joint, are stacked and
+// their product formed once; the friction term touches only the directions that move joint i.
 void PolishModel(const Planner& planner, PlannerWorkspace* ws, const Prediction& at) noexcept {
   PolishWorkspace& p = ws->polish;
   EnergyScoreWorkspace& s = ws->score;
   const dynamics::Model& model = planner.model();
-  const EnergyScore& score = planner.score();
+  const EnergyScore& score = planner.polish_score();
   const PolishDirections& dirs = planner.polish_directions();
   const int n = model.nv(), candidates = planner.num_candidates(), b = ws->result.best;
-  const int basis = dirs.basis(), first_basis = n + dirs.num_span();
-  const int nodes = score.num_nodes();
+  const int basis = dirs.basis(), span = dirs.num_span(), first_basis = n + span;
+  const int nodes = score.num_nodes(), first = planner.polish_column();
   const ocp::Task& task = ws->task;
   const double tf = task.tf;
   const std::vector<Prediction>& c = ws->prediction->candidates;
   p.normal.setZero();
   p.gradient.setZero();
-  p.dir_q.setZero();
-  p.dir_v.setZero();
-  p.dir_a.setZero();
   double d[3][kMaxPolishBasis];
   for (int g = 0; g < nodes; ++g) {
+    const int col = first + g;
     const ocp::Derivatives2 h = ocp::CubicBlend(score.nodes()(g));
-    s.q = task.q0 + h.value * (task.qf - task.q0) + at.y.col(g);
-    s.v = ((task.qf - task.q0) * h.d1 + at.dy.col(g)) / tf;
-    s.a = ((task.qf - task.q0) * h.d2 + at.ddy.col(g)) / (tf * tf);
+    s.q = task.q0 + h.value * (task.qf - task.q0) + at.y.col(col);
+    s.v = ((task.qf - task.q0) * h.d1 + at.dy.col(col)) / tf;
+    s.a = ((task.qf - task.q0) * h.d2 + at.ddy.col(col)) / (tf * tf);
     dynamics::ComputeRneaDerivatives(model, s.data, s.q, s.v, s.a);
+    const Eigen::MatrixXd &dq = s.data.dtau_dq, &dv = s.data.dtau_dv, &mass = s.data.M;
+    // J's columns; dir_v holds each direction's velocity (the friction terms use it).
     for (int j = 0; j < n; ++j) {
-      p.dir_q(j, j) = c[b].y(j, g);
-      p.dir_v(j, j) = c[b].dy(j, g) / tf;
-      p.dir_a(j, j) = c[b].ddy(j, g) / (tf * tf);
+      const double yq = c[b].y(j, col), yv = c[b].dy(j, col) / tf,
+                   ya = c[b].ddy(j, col) / (tf * tf);
+      p.dir_v(j, j) = yv;
+      p.jac.col(j) = dq.col(j) * yq + dv.col(j) * yv + mass.col(j) * ya;
     }
-    for (int k = 0, col = n; k < candidates && dirs.span(); ++k) {
+    for (int k = 0, e = n; k < candidates && span > 0; ++k) {
       if (k == b) continue;
-      p.dir_q.col(col) = c[k].y.col(g) - c[b].y.col(g);
-      p.dir_v.col(col) = (c[k].dy.col(g) - c[b].dy.col(g)) / tf;
-      p.dir_a.col(col) = (c[k].ddy.col(g) - c[b].ddy.col(g)) / (tf * tf);
-      ++col;
+      p.dir_q.col(e) = c[k].y.col(col) - c[b].y.col(col);
+      p.dir_v.col(e) = (c[k].dy.col(col) - c[b].dy.col(col)) / tf;
+      p.dir_a.col(e) = (c[k].ddy.col(col) - c[b].ddy.col(col)) / (tf * tf);
+      p.jac.col(e).noalias() = dq * p.dir_q.col(e);
+      p.jac.col(e).noalias() += dv * p.dir_v.col(e);
+      p.jac.col(e).noalias() += mass * p.dir_a.col(e);
+      ++e;
     }
     PolishBasis(score.nodes()(g), basis, d[0], d[1], d[2]);
-    for (int j = 0, col = first_basis; j < n; ++j) {
-      for (int k = 0; k < basis; ++k, ++col) {
-        p.dir_q(j, col) = d[0][k];
-        p.dir_v(j, col) = d[1][k] / tf;
-        p.dir_a(j, col) = d[2][k] / (tf * tf);
+    for (int j = 0, e = first_basis; j < n; ++j) {
+      for (int k = 0; k < basis; ++k, ++e) {
+        const double bv = d[1][k] / tf, ba = d[2][k] / (tf * tf);
+        p.dir_v(j, e) = bv;
+        p.jac.col(e) = dq.col(j) * d[0][k] + dv.col(j) * bv + mass.col(j) * ba;
       }
     }
-    p.jac.noalias() = s.data.dtau_dq * p.dir_q;
-    p.jac.noalias() += s.data.dtau_dv * p.dir_v;
-    p.jac.noalias() += s.data.M * p.dir_a;
     const double w = score.weights()(g) * tf;
     for (int i = 0; i < n; ++i) {
       const dynamics::Actuator& act = model.actuators[i];
-      p.rjac.row(i) = (2.0 * w * act.r) * p.jac.row(i);
+      const int r = n * g + i;
+      p.rows.row(r) = std::sqrt(2.0 * w * act.r) * p.jac.row(i);
+      p.rows_t.col(r) = p.rows.row(r).transpose();
       p.gradient.noalias() += (s.data.tau(i) * 2.0 * w * act.r) * p.jac.row(i).transpose();
+      const int* moving = p.moving.row(i).data();
+      const int count = static_cast<int>(p.moving.cols());
       const double vi = s.v(i), dfric = act.FrictionTorqueDerivative(vi);
-      p.gradient.noalias() +=
-          (w * (s.data.tau_friction(i) + vi * dfric)) * p.dir_v.row(i).transpose();
-      p.normal.noalias() += (2.0 * w * dfric) * p.dir_v.row(i).transpose() * p.dir_v.row(i);
+      const double gv = w * (s.data.tau_friction(i) + vi * dfric), hv = 2.0 * w * dfric;
+      for (int x = 0; x < count; ++x) {
+        const int e = moving[x];
+        const double ve = p.dir_v(i, e);
+        p.gradient(e) += gv * ve;
+        for (int y = 0; y <= x; ++y) p.normal(e, moving[y]) += hv * ve * p.dir_v(i, moving[y]);
+      }
     }
-    p.normal.noalias() += p.jac.transpose() * p.rjac;
   }
+  // normal += rows^T rows (rows_t holds rows^T column-major; the product in matmul.h's kernel).
+  const int m = dirs.size(), stacked = n * nodes;
+  MatMul(p.rows_t.data(), m, p.rows.data(), static_cast<int>(p.rows.rows()), p.product.data(), m, m,
+         stacked, m);
+  p.normal.triangularView<Eigen::Lower>() += p.product;
 }
 
 double ScoreCombinationNow(const Planner& planner, PlannerWorkspace* ws) noexcept {
-  return planner.score().Score(ws->task, ws->task_potential, &ws->polish.combination, true,
-                               &ws->score);
+  return planner.polish_score().Score(ws->task, ws->task_potential, &ws->polish.combination, true,
+                                      &ws->score, planner.polish_column());
 }
 
 }  // namespace
 
 PolishWorkspace::PolishWorkspace(const PolishDirections& directions, int nv, int candidates,
-                                 int capacity)
+                                 int capacity, int nodes)
     : combination(nv, capacity) {
-  const int m = directions.size();
-  for (Eigen::MatrixXd* d : {&dir_q, &dir_v, &dir_a, &jac, &rjac}) d->resize(nv, m);
-  basis = Eigen::MatrixXd::Zero(nv, directions.basis());
+  const int m = directions.size(), span = directions.num_span(), k_max = directions.basis();
+  for (Eigen::MatrixXd* d : {&dir_q, &dir_v, &dir_a, &jac}) d->setZero(nv, m);
+  rows.resize(static_cast<Eigen::Index>(nv) * nodes, m);
+  rows_t.resize(m, static_cast<Eigen::Index>(nv) * nodes);
+  product.resize(m, m);
+  moving.resize(nv, 1 + span + k_max);
+  for (int i = 0; i < nv; ++i) {
+    int x = 0;
+    moving(i, x++) = i;
+    for (int e = nv; e < nv + span; ++e) moving(i, x++) = e;
+    for (int k = 0; k < k_max; ++k) moving(i, x++) = nv + span + i * k_max + k;
+  }
+  basis = Eigen::MatrixXd::Zero(nv, k_max);
   normal.resize(m, m);
   factor.resize(m, m);
   gradient.resize(m);
@@ -169,6 +200,23 @@ void CombinePolished(const Planner& planner, PlannerWorkspace* ws, const double*
 void PolishBest(const Planner& planner, PlannerWorkspace* ws) noexcept {
   PlanResult& res = ws->result;
   PolishWorkspace& p = ws->polish;
+  const int planned = planner.planned_points();
+  if (planner.polish_column() > 0) {
+    // The polish's own rule: the best candidate (every candidate, when they are directions) at
+    // its nodes, and the best candidate's score there, the one the steps must beat.
+    const int first = planner.polish_column(), count = planner.polish_score().num_nodes();
+    const double* xi = planner.evaluation_points().data() + first;
+    if (planner.polish_directions().span()) {
+      planner.predictor().EvaluateAll(xi, count, ws->prediction.get(), first);
+    } else {
+      planner.predictor().EvaluateOne(res.best, xi, count, ws->prediction.get(), first);
+    }
+    res.energy_j = planner.polish_score().Score(ws->task, ws->task_potential,
+                                                &ws->prediction->candidates[res.best], true,
+                                                &ws->score, first);
+    res.unpolished_energy_j = res.energy_j;
+    if (!std::isfinite(res.energy_j)) return;
+  }
   p.step.setZero();  // x: r(x) = r_b + sum_j x_j d_j, linear in x; x = 0 is the best candidate
   for (int iteration = 0; iteration < planner.options().polish_iterations; ++iteration) {
     PolishModel(planner, ws, iteration == 0 ? ws->prediction->candidates[res.best] : p.combination);
@@ -183,7 +231,7 @@ void PolishBest(const Planner& planner, PlannerWorkspace* ws) noexcept {
     bool improved = false;
     for (int attempt = 0; attempt < 3 && !improved; ++attempt, p.gradient *= 0.5) {
       p.trial = p.step + p.gradient;
-      SetCombination(planner, ws, p.trial);
+      SetCombination(planner, ws, p.trial, planned);
       const double e = ScoreCombinationNow(planner, ws);
       if (std::isfinite(e) && e < res.energy_j) {
         res.energy_j = e;
@@ -194,7 +242,8 @@ void PolishBest(const Planner& planner, PlannerWorkspace* ws) noexcept {
     }
     if (!improved) break;
   }
-  if (res.returned == Planner::kPolished) SetCombination(planner, ws, p.step);  // last trial
+  // The kept step (the last trial may have been rejected).
+  if (res.returned == Planner::kPolished) SetCombination(planner, ws, p.step, planned);
 }
 
 Eigen::VectorXd PolishGradient(const Planner& planner, PlannerWorkspace* ws) {
@@ -205,7 +254,8 @@ Eigen::VectorXd PolishGradient(const Planner& planner, PlannerWorkspace* ws) {
                                   ws->prediction.get());
   PolishModel(planner, ws, ws->prediction->candidates[ws->result.best]);
   Eigen::VectorXd g = ws->polish.gradient;
-  if (ws->result.returned == Planner::kPolished) SetCombination(planner, ws, ws->polish.step);
+  if (ws->result.returned == Planner::kPolished)
+    SetCombination(planner, ws, ws->polish.step, AllPoints(planner));
   return g;
 }
 
@@ -218,9 +268,10 @@ double ScorePolishCombination(const Planner& planner, PlannerWorkspace* ws,
   const Eigen::VectorXd& points = planner.evaluation_points();
   planner.predictor().EvaluateAll(points.data(), static_cast<int>(points.size()),
                                   ws->prediction.get());
-  SetCombination(planner, ws, x);
+  SetCombination(planner, ws, x, AllPoints(planner));
   const double e = ScoreCombinationNow(planner, ws);
-  if (ws->result.returned == Planner::kPolished) SetCombination(planner, ws, ws->polish.step);
+  if (ws->result.returned == Planner::kPolished)
+    SetCombination(planner, ws, ws->polish.step, AllPoints(planner));
   return e;
 }
 

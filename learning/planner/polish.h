@@ -10,8 +10,12 @@
 // direction vanishes with its xi-derivative at xi = 0 and 1, so the boundary conditions hold
 // for any x.
 //
+// The score here is the polish's rule (Planner::polish_score(): PlannerOptions::polish_intervals,
+// finer than the rule the candidates are ranked with, or that rule itself); with its own rule the
+// best candidate is first scored on it (PlanResult::unpolished_energy_j).
+//
 // A step solves (H + ridge) dx = -g with the Gauss-Newton model of the score from the
-// inverse-dynamics derivatives at the score nodes (u ~ u(x) + J dx, J = dtau/dq dq/dx +
+// inverse-dynamics derivatives at the rule's nodes (u ~ u(x) + J dx, J = dtau/dq dq/dx +
 // dtau/dv dv/dx + M da/dx):
 //     g = 2 sum_g w_g J^T R u + sum_g w_g phi'(v) dv/dx      (exact; phi = v tau_friction(v)),
 //     H = 2 sum_g w_g J^T R J + sum_g w_g 2 tau_friction'(v) (dv/dx)^T (dv/dx).
@@ -48,22 +52,30 @@ class PolishDirections {
   bool span_;
 };
 
-/// Per-thread buffers of the polish (part of PlannerWorkspace), sized at construction.
+/// Per-thread buffers of the polish (part of PlannerWorkspace), sized at construction for
+/// `nodes` nodes of the polish's rule.
 struct PolishWorkspace {
-  PolishWorkspace(const PolishDirections& directions, int nv, int candidates, int capacity);
+  PolishWorkspace(const PolishDirections& directions, int nv, int candidates, int capacity,
+                  int nodes);
   /// The combination r(x) for the coefficients below, at the points of its last evaluation.
   Prediction combination;
-  Eigen::MatrixXd dir_q, dir_v, dir_a, jac, rjac;  // n x m: directions at one node, J, 2 w R J
-  Eigen::MatrixXd normal, factor;                  // m x m: H and its factor
-  Eigen::VectorXd gradient, step, trial;           // m
-  Eigen::VectorXd scale;                           // n: 1 + a
-  Eigen::VectorXd weight;                          // per candidate: w_k (0 for b)
-  Eigen::MatrixXd basis;                           // n x K: c
+  Eigen::MatrixXd dir_q, dir_v, dir_a, jac;  // n x m: directions at one node, J
+  Eigen::MatrixXd rows, rows_t;  // n nodes x m: sqrt(2 w r_i) J_i per node and joint; transposed
+  Eigen::MatrixXd product;       // m x m: rows^T rows
+  // n x (1 + span + K), a row per joint: the directions that move joint i, ascending.
+  Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> moving;
+  Eigen::MatrixXd normal, factor;         // m x m: H and its factor
+  Eigen::VectorXd gradient, step, trial;  // m
+  Eigen::VectorXd scale;                  // n: 1 + a
+  Eigen::VectorXd weight;                 // per candidate: w_k (0 for b)
+  Eigen::MatrixXd basis;                  // n x K: c
 };
 
-/// The polish of a planned workspace (Plan calls it after scoring): on success updates
-/// ws->result (energy_j, returned = Planner::kPolished) and leaves the combination at the
-/// evaluation points in ws->polish.combination. Allocates nothing.
+/// The polish of a planned workspace (Plan calls it after scoring): sets ws->result's energy_j
+/// and unpolished_energy_j on the polish's rule (a non-finite energy_j: the prediction is not
+/// finite there), and on success returned = Planner::kPolished with the combination at the
+/// evaluation points before the output midpoints (Planner::planned_points()) in
+/// ws->polish.combination. Allocates nothing.
 void PolishBest(const Planner& planner, PlannerWorkspace* ws) noexcept;
 
 /// The combination for the coefficients in ws->polish at xi[0..count), from the candidates'

@@ -251,6 +251,9 @@ class PlanResult:
     def candidate_energy_j(self) -> float:
         """Score of the best candidate, J."""
     @property
+    def unpolished_energy_j(self) -> float:
+        """The best candidate's score on the polish's rule (that of energy_j), J."""
+    @property
     def mean_energy_j(self) -> float:
         """Score of the mean prediction, J."""
     @property
@@ -273,8 +276,9 @@ class Planner:
     @staticmethod
     def load(model: Union[Model, PathLike], robot: Union[None, str, Robot] = None,
              actuators: str = "", *, samples: int = 10, seed: int = 1,
-             score_intervals: int = 4, polish_iterations: int = 1, polish_basis: int = 2,
-             polish_candidates: bool = False, max_duration_s: float = 30.0) -> Planner:
+             score_intervals: int = 4, polish_iterations: int = 2, polish_intervals: int = 6,
+             polish_basis: int = 8, polish_candidates: bool = False,
+             max_duration_s: float = 30.0) -> Planner:
         """The planner of a model file or Model for robot (default: the model's)."""
     def plan(self, q0: ArrayLike, qf: ArrayLike, tf: float,
              rate_hz: Optional[float] = 100.0, limits: bool = True) -> PlanResult:

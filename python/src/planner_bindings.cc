@@ -115,7 +115,7 @@ struct PlanResult {
   std::string message;
   int best = -1, returned = -1;
   double energy_j = 0, prior_energy_j = 0, saving = 0, uncertainty = 0, boundary_error = 0,
-         plan_time_s = 0, candidate_energy_j = 0, mean_energy_j = 0;
+         plan_time_s = 0, candidate_energy_j = 0, unpolished_energy_j = 0, mean_energy_j = 0;
   Eigen::VectorXd energies;
   std::optional<ocp::LimitsReport> limits;
   std::shared_ptr<SampledTrajectory> trajectory;
@@ -161,6 +161,7 @@ std::shared_ptr<PlanResult> Plan(Planner& p, const py::object& q0, const py::obj
       out->boundary_error = r.boundary_error;
       out->plan_time_s = r.plan_time_s;
       out->candidate_energy_j = r.candidate_energy_j;
+      out->unpolished_energy_j = r.unpolished_energy_j;
       out->mean_energy_j = r.mean_energy_j;
       out->energies = r.energies;
       if (r.points > 0) {
@@ -221,6 +222,10 @@ void RegisterPlanner(py::module_& m) {
       .def_property_readonly(
           "candidate_energy_j", [](const R& r) { return r.candidate_energy_j; },
           "Score of the best candidate (the paper's planner), J.")
+      .def_property_readonly(
+          "unpolished_energy_j", [](const R& r) { return r.unpolished_energy_j; },
+          "The best candidate's score on the rule of energy_j (the polish's), J; energy_j is "
+          "no higher.")
       .def_property_readonly(
           "mean_energy_j", [](const R& r) { return r.mean_energy_j; },
           "Score of the mean prediction (candidate 0), J.")
@@ -294,6 +299,7 @@ void RegisterPlanner(py::module_& m) {
                std::to_string(r.energy_j) + " J>";
       });
 
+  const learning::PlannerOptions kDefaults;  // the keyword defaults of Planner.load
   py::class_<Planner, std::shared_ptr<Planner>>(
       m, "Planner",
       "The real-time planner of a trained model (Planner.load). Immutable and shareable: "
@@ -302,7 +308,8 @@ void RegisterPlanner(py::module_& m) {
           "load",
           [](const py::object& model_arg, const py::object& robot_arg, const std::string& actuators,
              int samples, unsigned seed, int score_intervals, int polish_iterations,
-             int polish_basis, bool polish_candidates, double max_duration_s) {
+             int polish_intervals, int polish_basis, bool polish_candidates,
+             double max_duration_s) {
             auto p = std::make_shared<Planner>();
             if (py::isinstance<Model>(model_arg)) {
               p->model = model_arg.cast<std::shared_ptr<Model>>();
@@ -327,6 +334,7 @@ void RegisterPlanner(py::module_& m) {
             p->options.seed = seed;
             p->options.score_intervals = score_intervals;
             p->options.polish_iterations = polish_iterations;
+            p->options.polish_intervals = polish_intervals;
             p->options.polish_basis = polish_basis;
             p->options.polish_candidates = polish_candidates;
             p->options.max_duration_s = max_duration_s;
@@ -339,12 +347,17 @@ void RegisterPlanner(py::module_& m) {
             return p;
           },
           py::arg("model"), py::arg("robot") = py::none(), py::arg("actuators") = "", py::kw_only(),
-          py::arg("samples") = 10, py::arg("seed") = 1, py::arg("score_intervals") = 4,
-          py::arg("polish_iterations") = 1, py::arg("polish_basis") = 2,
-          py::arg("polish_candidates") = false, py::arg("max_duration_s") = 30.0,
+          py::arg("samples") = kDefaults.samples, py::arg("seed") = kDefaults.seed,
+          py::arg("score_intervals") = kDefaults.score_intervals,
+          py::arg("polish_iterations") = kDefaults.polish_iterations,
+          py::arg("polish_intervals") = kDefaults.polish_intervals,
+          py::arg("polish_basis") = kDefaults.polish_basis,
+          py::arg("polish_candidates") = kDefaults.polish_candidates,
+          py::arg("max_duration_s") = kDefaults.max_duration_s,
           "The planner of a model file (path) or a Model, for `robot` (a Robot, a name or URDF "
           "path; default: the model's robot), with the options of `ecotraj plan` (samples, "
-          "seed: GP posterior samples; score_intervals, polish_iterations, polish_basis, "
+          "seed: GP posterior samples; score_intervals, polish_iterations, polish_intervals, "
+          "polish_basis, "
           "polish_candidates) and max_duration_s, the longest task planned with an output "
           "trajectory. Raises ecotraj.Error (a ValueError) for a malformed model file, a model "
           "trained for another robot or joint count, or bad options, and FileNotFoundError for "

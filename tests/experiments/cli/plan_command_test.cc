@@ -40,22 +40,23 @@ test::TempDir* CliPlan::tmp_ = nullptr;
 std::filesystem::path* CliPlan::dir_ = nullptr;
 
 // The planner's choice: "best" names the candidate of lowest energy score (or its polished
-// version), candidate_energy_j is that score, the returned energy is no higher.
+// version), candidate_energy_j is that score, unpolished_energy_j its score on the polish's rule,
+// and the returned energy is no higher than that.
 void ExpectBestIsTheArgmin(const nlohmann::json& j) {
   ASSERT_TRUE(j["candidates"].is_array());
   ASSERT_FALSE(j["candidates"].empty());
   const nlohmann::json* argmin = &j["candidates"][0];
   for (const nlohmann::json& c : j["candidates"]) {
     ASSERT_TRUE(test::HasKeys(c, {"name", "energy_j"}));
-    EXPECT_GE(c["energy_j"].get<double>(), j["energy_j"].get<double>()) << c["name"];
+    EXPECT_GE(c["energy_j"].get<double>(), j["candidate_energy_j"].get<double>()) << c["name"];
     if (c["energy_j"].get<double>() < (*argmin)["energy_j"].get<double>()) argmin = &c;
   }
   const std::string best = j["best"], name = (*argmin)["name"];
   EXPECT_TRUE(best == name || best == "polished " + name) << best << " vs " << name;
   EXPECT_EQ(j["candidate_energy_j"].get<double>(), (*argmin)["energy_j"].get<double>());
-  EXPECT_LE(j["energy_j"].get<double>(), j["candidate_energy_j"].get<double>());
+  EXPECT_LE(j["energy_j"].get<double>(), j["unpolished_energy_j"].get<double>());
   if (best == name) {
-    EXPECT_EQ(j["energy_j"].get<double>(), j["candidate_energy_j"].get<double>());
+    EXPECT_EQ(j["energy_j"].get<double>(), j["unpolished_energy_j"].get<double>());
   }
 }
 
@@ -149,9 +150,11 @@ TEST_F(CliPlan, NaiveModelsMissTheBoundaryConditions) {
   ExpectBestIsTheArgmin(j);
 }
 
+// From the best candidate (the default polish already lands within the refine's tolerance here).
 TEST_F(CliPlan, RefineReachesTheOracle) {
-  const Result r = RunCli({"plan", "--model", (*dir_ / "nn.json").string(), "--q0", "-0.5", "--qf",
-                           "0.6", "--tf", "1.2", "--refine", "50it", "--json"});
+  const Result r =
+      RunCli({"plan", "--model", (*dir_ / "nn.json").string(), "--q0", "-0.5", "--qf", "0.6",
+              "--tf", "1.2", "--polish-iterations", "0", "--refine", "50it", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   const Result s = RunCli(
       {"solve", "--robot", "pendulum", "--q0", "-0.5", "--qf", "0.6", "--tf", "1.2", "--json"});

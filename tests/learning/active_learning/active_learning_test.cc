@@ -122,8 +122,12 @@ class ActiveLearningTest : public ::testing::Test {
   }
 
   template <typename Model>
+  // The saving of the model's best candidate (the paper's planner: the polish would hide what
+  // the model learnt).
   static double PlannerSaving(const Model& model, const ocp::Task& task) {
-    const Planner planner(robot_->model, model, Options(1).planner);
+    PlannerOptions o = Options(1).planner;
+    o.polish_iterations = 0;
+    const Planner planner(robot_->model, model, o);
     PlannerWorkspace ws(planner);
     EXPECT_EQ(planner.Plan(task, &ws), PlanStatus::kOk);
     return ws.result.saving;

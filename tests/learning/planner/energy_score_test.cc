@@ -62,6 +62,7 @@ TEST(EnergyScoreGravityTest, ScoresIncludeThePotentialEnergyExactly) {
     }
     PlannerOptions o;
     o.score_intervals = 64;
+    o.polish_intervals = 0;                    // the polish on the same rule
     TestPlanner p(Planner(ur5e.model, e, o));  // throws if the model were refused
     test::TaskSampler tasks(n, -2.0, 2.0, 1.0, 3.0, 31);
     for (int k = 0; k < 10; ++k) {

@@ -27,6 +27,8 @@ TEST(PlannerOptions, IsValidNamesTheBadField) {
       {"score_intervals", [](O* o) { o->score_intervals = O::kMaxScoreIntervals + 1; }},
       {"polish_iterations", [](O* o) { o->polish_iterations = -1; }},
       {"polish_iterations", [](O* o) { o->polish_iterations = O::kMaxPolishIterations + 1; }},
+      {"polish_intervals", [](O* o) { o->polish_intervals = -1; }},
+      {"polish_intervals", [](O* o) { o->polish_intervals = O::kMaxScoreIntervals + 1; }},
       {"polish_basis", [](O* o) { o->polish_basis = -1; }},
       {"output rate", [](O* o) { o->output_rate_hz = std::nan(""); }},
       {"max_duration_s", [](O* o) { o->max_duration_s = 0; }},
@@ -44,6 +46,7 @@ TEST(PlannerOptions, IsValidNamesTheBadField) {
   largest.samples = O::kMaxSamples;
   largest.prior_features = O::kMaxPriorFeatures;
   largest.score_intervals = O::kMaxScoreIntervals;
+  largest.polish_intervals = O::kMaxScoreIntervals;
   largest.polish_iterations = O::kMaxPolishIterations;
   EXPECT_TRUE(largest.IsValid(&error)) << error;
 }

@@ -103,11 +103,11 @@ TEST_F(PlannerTest, BestIsTheLowestScoreAndNoWorseThanTheMean) {
       EXPECT_LE(r.candidate_energy_j, r.mean_energy_j);
       EXPECT_DOUBLE_EQ(r.candidate_energy_j, r.energies.minCoeff());
       EXPECT_DOUBLE_EQ(r.candidate_energy_j, r.energies(r.best));
-      // The polish never returns more than the best candidate.
-      EXPECT_LE(r.energy_j, r.candidate_energy_j);
+      // The polish never returns more than the best candidate, on the polish's rule.
+      EXPECT_LE(r.energy_j, r.unpolished_energy_j);
       EXPECT_TRUE(r.returned == r.best || r.returned == Planner::kPolished);
       if (r.returned == r.best) {
-        EXPECT_EQ(r.energy_j, r.candidate_energy_j);
+        EXPECT_EQ(r.energy_j, r.unpolished_energy_j);
       }
       EXPECT_DOUBLE_EQ(r.saving, (r.prior_energy_j - r.energy_j) / std::abs(r.prior_energy_j));
       EXPECT_EQ(p->planner.ReturnedName(r), r.returned == Planner::kPolished

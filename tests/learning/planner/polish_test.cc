@@ -32,7 +32,7 @@ TEST(PolishGradientTest, GradientMatchesCentralDifferences) {
     PlannerOptions o;
     o.polish_candidates = span;
     TestPlanner p(Planner(ur5e.model, e, o));  // throws if the model were refused
-    EXPECT_EQ(p.planner.polish_directions().size(), n + (span ? 3 : 0) + 2 * n);
+    EXPECT_EQ(p.planner.polish_directions().size(), n + (span ? 3 : 0) + o.polish_basis * n);
     test::TaskSampler tasks(n, -2.0, 2.0, 1.0, 3.0, 37);
     for (int k = 0; k < 20; ++k) {
       const ocp::Task task = tasks.Next();
@@ -41,7 +41,7 @@ TEST(PolishGradientTest, GradientMatchesCentralDifferences) {
       ASSERT_EQ(g.size(), p.planner.polish_directions().size());
       const Eigen::VectorXd zero = Eigen::VectorXd::Zero(g.size());
       EXPECT_DOUBLE_EQ(ScorePolishCombination(p.planner, &p.ws, zero),
-                       p.result().candidate_energy_j);
+                       p.result().unpolished_energy_j);
       for (int j = 0; j < g.size(); ++j) {
         const double h = 1e-5;
         Eigen::VectorXd xp = zero, xm = zero;
@@ -77,7 +77,7 @@ TEST_F(PolishTest, NeverScoresAboveTheBestCandidateAndCanBeTurnedOff) {
         // Without the polish the result is the best candidate, as in the paper.
         EXPECT_EQ(q->result().returned, q->result().best);
         EXPECT_EQ(q->result().energy_j, r.candidate_energy_j);
-        EXPECT_LE(r.energy_j, r.candidate_energy_j);
+        EXPECT_LE(r.energy_j, r.unpolished_energy_j);
         EXPECT_LE(r.boundary_error, 1e-12);
         ++plans;
         if (r.returned == Planner::kPolished) ++polished;
@@ -86,6 +86,44 @@ TEST_F(PolishTest, NeverScoresAboveTheBestCandidateAndCanBeTurnedOff) {
   }
   // It helps on most tasks (a step that does not lower the score is not taken).
   EXPECT_GT(polished, plans / 2);
+}
+
+// The polish's own rule (PlannerOptions::polish_intervals): candidates are ranked on the score's
+// rule exactly as without it, the best one is scored on the polish's rule as a planner on that
+// rule scores it, and polish_intervals = 0 (or the score's own count) keeps one rule.
+TEST_F(PolishTest, ItsOwnRuleScoresTheBestCandidateAsThatRuleDoes) {
+  PlannerOptions own;
+  own.samples = 5;
+  own.score_intervals = 4;
+  own.polish_intervals = 8;
+  PlannerOptions coarse = own, fine = own, one = own;
+  coarse.polish_iterations = fine.polish_iterations = 0;
+  fine.score_intervals = 8;
+  one.polish_intervals = 0;
+  for (bool gp : {false, true}) {
+    const auto make = [&](const PlannerOptions& o) {
+      return gp ? Planner(robot_->model, *gp_, o) : Planner(robot_->model, *ensemble_, o);
+    };
+    TestPlanner p(make(own)), c(make(coarse)), f(make(fine)), u(make(one));
+    EXPECT_EQ(p.planner.polish_column(), p.planner.score().num_nodes() + 2);
+    EXPECT_EQ(p.planner.polish_score().num_nodes(), 64);
+    EXPECT_EQ(u.planner.polish_column(), 0);
+    int polished = 0;
+    for (const ocp::Task& task : Tasks(30, 2.0, 47)) {
+      for (TestPlanner* t : {&p, &c, &f, &u}) ASSERT_EQ(t->Plan(task), PlanStatus::kOk);
+      const PlanResult& r = p.result();
+      EXPECT_EQ(r.energies, c.result().energies);
+      EXPECT_EQ(r.best, c.result().best);
+      EXPECT_EQ(r.candidate_energy_j, c.result().candidate_energy_j);
+      const double on_fine = f.result().energies(r.best);
+      EXPECT_NEAR(r.unpolished_energy_j, on_fine, 1e-12 * std::abs(on_fine)) << gp;
+      EXPECT_LE(r.energy_j, r.unpolished_energy_j);
+      if (r.returned == Planner::kPolished) ++polished;
+      EXPECT_EQ(u.result().unpolished_energy_j, u.result().candidate_energy_j);
+      EXPECT_LE(u.result().energy_j, u.result().candidate_energy_j);
+    }
+    EXPECT_GT(polished, 15) << gp;
+  }
 }
 
 // The test hooks leave the plan as it was: the polished trajectory evaluates the same after them.
