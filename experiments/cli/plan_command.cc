@@ -45,8 +45,8 @@ class PlanCommand : public Command {
                      "Gauss intervals (8 nodes each) of the energy score")
         ->capture_default_str();
     app_->add_option("--polish-iterations", options_.polish_iterations,
-                     "Gauss-Newton steps over the candidates' span (0: the best candidate, as "
-                     "the paper)")
+                     "Gauss-Newton steps of the polish on the energy score (0: the best "
+                     "candidate, as the paper)")
         ->capture_default_str();
     app_->add_option("--polish-intervals", options_.polish_intervals,
                      "Gauss intervals of the rule the polish works on (0: the score's)")
