@@ -59,7 +59,9 @@ struct PolishWorkspace {
                   int nodes);
   /// The combination r(x) for the coefficients below, at the points of its last evaluation.
   Prediction combination;
-  Eigen::MatrixXd dir_q, dir_v, dir_a, jac;  // n x m: directions at one node, J
+  // n x m at one node: the directions' velocities (dir_v; q and a only for the span's
+  // directions, which move every joint) and J.
+  Eigen::MatrixXd dir_q, dir_v, dir_a, jac;
   Eigen::MatrixXd rows, rows_t;  // n nodes x m: sqrt(2 w r_i) J_i per node and joint; transposed
   Eigen::MatrixXd product;       // m x m: rows^T rows
   // n x (1 + span + K), a row per joint: the directions that move joint i, ascending.
