@@ -54,12 +54,16 @@ class PlanCommand : public Command {
     app_->add_option("--polish-basis", options_.polish_basis,
                      "extra polish directions per joint, s(xi) P_k(2 xi - 1), k < N")
         ->capture_default_str();
+    app_->add_option("--polish-relinearize", options_.polish_relinearize,
+                     "form the polish's Gauss-Newton model anew at every step (true), or only "
+                     "at the first, the later steps chord steps (false)")
+        ->capture_default_str();
     app_->add_option("--polish-candidates", options_.polish_candidates,
                      "use the other candidates as polish directions (true/false)")
         ->capture_default_str();
-    app_->add_flag("--float32", options_.float32,
-                   "NN ensembles: the network layers in single precision (the score, the polish "
-                   "and the boundary conditions stay double)");
+    app_->add_flag("--float32,!--float64", options_.float32,
+                   "NN ensembles: the network layers in single precision (the default; the "
+                   "score, the polish and the boundary conditions stay double), or in double");
     app_->add_option("--refine", refine_,
                      "warm-start the oracle from the best candidate with this budget: "
                      "20it, 5ms or 0.01s");

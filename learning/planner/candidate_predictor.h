@@ -39,6 +39,9 @@ class PredictorWorkspace {
  public:
   virtual ~PredictorWorkspace() = default;
   std::vector<Prediction> candidates;  ///< index = candidate (0 = the mean)
+  /// Evaluate in full precision even where the predictor was made for less (an ensemble's
+  /// PlannerOptions::float32): the trajectory views (candidate_trajectory.h) set it.
+  bool full_precision = false;
 
   /// This workspace as the predictor's own workspace type W (what its MakeWorkspace made).
   template <typename W>

@@ -36,8 +36,10 @@ const Prediction& Predict(const Planner& planner, PlannerWorkspace* ws, int cand
   double* xi = ws->xi.data();
   for (int g = 0; g < count; ++g) xi[g] = std::min(1.0, std::max(0.0, t[g] / tf));
   const CandidatePredictor& predictor = planner.predictor();
+  ws->prediction->full_precision = true;  // the regressor itself (no float rounding noise)
   if (candidate != Planner::kPolished) {
     predictor.EvaluateOne(candidate, xi, count, ws->prediction.get(), 0, parts);
+    ws->prediction->full_precision = false;
     return ws->prediction->candidates[candidate];
   }
   // The combination needs the best candidate, and the others only as polish directions.
@@ -46,6 +48,7 @@ const Prediction& Predict(const Planner& planner, PlannerWorkspace* ws, int cand
   } else {
     predictor.EvaluateOne(ws->result.best, xi, count, ws->prediction.get(), 0, parts);
   }
+  ws->prediction->full_precision = false;
   CombinePolished(planner, ws, xi, count, parts);
   return ws->polish.combination;
 }

@@ -7,6 +7,10 @@
 // EvaluateCandidate and the CandidateTrajectory view evaluate the regressor again at the
 // requested times, in the workspace's buffers: they are valid until the next Plan on that
 // workspace and must not run concurrently with other uses of it. They leave ws->result as it is.
+// They evaluate the regressor in full precision: an ensemble planned with float32 layers
+// (PlannerOptions::float32) is evaluated here with its double layers, so a trajectory's energy
+// (ocp/energy.h's adaptive evaluator) sees no float rounding noise; the two differ by float
+// rounding, ~1e-6 relative.
 #pragma once
 
 #include <Eigen/Core>

@@ -23,7 +23,8 @@ double EnergyScore::TaskPotential(const ocp::Task& task, EnergyScoreWorkspace* w
 
 double EnergyScore::Score(const ocp::Task& task, double task_potential,
                           const Prediction* prediction, bool residual, EnergyScoreWorkspace* ws,
-                          int first) const noexcept {
+                          int first, Eigen::MatrixXd* torques,
+                          Eigen::MatrixXd* velocities) const noexcept {
   EnergyScoreWorkspace& s = *ws;
   const dynamics::Model& model = *model_;
   const double tf = task.tf;
@@ -48,6 +49,10 @@ double EnergyScore::Score(const ocp::Task& task, double task_potential,
       s.a += prediction->ddy.col(first + g) / (tf * tf);
     }
     const Eigen::VectorXd& u = dynamics::Rnea(model, s.data, s.q, s.v, s.a);
+    if (torques != nullptr) {
+      torques->col(g) = u;
+      velocities->col(g) = s.v;
+    }
     double power = s.v.dot(s.data.tau_friction);
     for (int i = 0; i < n; ++i) power += model.actuators[i].r * u(i) * u(i);
     energy += weights_(g) * tf * power;

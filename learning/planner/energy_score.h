@@ -52,9 +52,12 @@ class EnergyScore {
   /// The score of `prediction` (nullptr: the cubic prior) for `task`, J; task_potential from
   /// TaskPotential(task). residual: whether the prediction is a residual (or q itself).
   /// The prediction holds this rule's nodes in columns [first, first + num_nodes()) (and, for a
-  /// naive model, xi = 0 and 1 in the two columns after them).
+  /// naive model, xi = 0 and 1 in the two columns after them). With `torques` and
+  /// `velocities` (n x num_nodes(), both or neither) the nodes' u and v are written there.
   double Score(const ocp::Task& task, double task_potential, const Prediction* prediction,
-               bool residual, EnergyScoreWorkspace* ws, int first = 0) const noexcept;
+               bool residual, EnergyScoreWorkspace* ws, int first = 0,
+               Eigen::MatrixXd* torques = nullptr,
+               Eigen::MatrixXd* velocities = nullptr) const noexcept;
 
  private:
   const dynamics::Model* model_;

@@ -50,7 +50,7 @@ void EnsemblePredictor::EvaluateMember(int k, const double* xi, int count, Predi
   Prediction& p = w.candidates[k + 1];
   members_[k].PredictAlongXi(w.base[k], xi, count, &w.layers, p.y.middleCols(first, count),
                              p.dy.middleCols(first, count), p.ddy.middleCols(first, count),
-                             params_f_.empty() ? nullptr : params_f_[k].data(),
+                             params_f_.empty() || w.full_precision ? nullptr : params_f_[k].data(),
                              parts == PredictionParts::kValuesAndDerivatives);
 }
 

@@ -108,6 +108,7 @@ Planner::Planner(const dynamics::Model& model, std::shared_ptr<const CandidatePr
             [&](int a, int b) { return points[a] < points[b]; });
   knot_xi_.resize(evaluated);
   for (int j = 0; j < evaluated; ++j) knot_xi_(j) = points[knot_col_(j)];
+  polish_.Tabulate(eval_xi_);
 }
 
 PlannerWorkspace::PlannerWorkspace(const Planner& planner)
@@ -242,7 +243,7 @@ PlanStatus Planner::Plan(const ocp::Task& task, PlannerWorkspace* ws) const noex
     } else {
       predictor_->EvaluateOne(one, ws->xi.data() + first, count, &pw, first);
     }
-    if (res.returned == kPolished) CombinePolished(*this, ws, ws->xi.data(), evaluated);
+    if (res.returned == kPolished) CombinePolishedAtEvaluationPoints(*this, ws, evaluated);
   }
 
   // Boundary conditions of the returned trajectory, from its evaluation at xi = 0 and 1.

@@ -30,7 +30,7 @@ struct PlannerOptions {
   bool exact_output = false;
   /// Gauss-Newton steps on the energy score around the best candidate (polish.h); 0 returns the
   /// best candidate, as the paper's planner does. Residual models only; >= 0.
-  int polish_iterations = 2;
+  int polish_iterations = 4;
   /// Polish directions per joint s(xi) P_k(2 xi - 1), k < polish_basis (polish.h); in [0, 8].
   int polish_basis = 8;
   /// Gauss intervals (8 nodes each) of the rule the polish works on and scores its steps with
@@ -39,13 +39,20 @@ struct PlannerOptions {
   /// instead of the energy; on a finer rule only the best candidate (every candidate with
   /// polish_candidates) is evaluated at its nodes. In [0, kMaxScoreIntervals].
   int polish_intervals = 6;
+  /// Whether every polish step forms the Gauss-Newton model anew (the RNEA derivatives at the
+  /// polish's nodes, the matrix and its factor). false: the steps after the first are chord
+  /// steps, the first step's matrix and Jacobian with the gradient at the current combination
+  /// (from the torques its score computed), each a few times cheaper than a full step.
+  bool polish_relinearize = false;
   /// Whether the other candidates are polish directions too (r_k - r_best, polish.h).
   bool polish_candidates = false;
   /// NN ensembles: the hidden and output layers in single precision (matmul.h's float kernels;
   /// the first layer, the output scaling by s(xi), the scores and the polish stay in double, so
   /// the boundary conditions still hold exactly). About twice as fast per network layer; the
-  /// networks' outputs differ by float rounding (~1e-6 relative). Ignored for GPs.
-  bool float32 = false;
+  /// networks' outputs differ from double layers by float rounding (~1e-6 relative; the UR5e
+  /// reproduction's shares of the OCP's saving agree to 0.01 %). false: every layer in double.
+  /// Ignored for GPs.
+  bool float32 = true;
 
   /// On failure returns false and writes the problem.
   bool IsValid(std::string* error) const;

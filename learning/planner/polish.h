@@ -46,10 +46,15 @@ class PolishDirections {
   int num_span() const { return span_ ? candidates_ - 1 : 0; }
   int basis() const { return basis_; }  ///< K
   bool span() const { return span_; }
+  /// The basis s(xi) P_k(2 xi - 1) (part 0) and its first two xi-derivatives (parts 1, 2) at
+  /// points xi, K x points each (the Planner tabulates its evaluation points).
+  void Tabulate(const Eigen::VectorXd& xi);
+  const Eigen::MatrixXd& table(int part) const { return table_[part]; }
 
  private:
   int n_, candidates_, basis_;
   bool span_;
+  Eigen::MatrixXd table_[3];
 };
 
 /// Per-thread buffers of the polish (part of PlannerWorkspace), sized at construction for
@@ -71,6 +76,10 @@ struct PolishWorkspace {
   Eigen::VectorXd scale;                  // n: 1 + a
   Eigen::VectorXd weight;                 // per candidate: w_k (0 for b)
   Eigen::MatrixXd basis;                  // n x K: c
+  // n x nodes: u and v at the polish rule's nodes of the last accepted combination and of the
+  // last trial (the chord steps' gradient); n nodes: the Joule term's sqrt(2 w r_i) u_i.
+  Eigen::MatrixXd torques, velocities, trial_torques, trial_velocities;
+  Eigen::VectorXd joule;
 };
 
 /// The polish of a planned workspace (Plan calls it after scoring): sets ws->result's energy_j
@@ -85,6 +94,10 @@ void PolishBest(const Planner& planner, PlannerWorkspace* ws) noexcept;
 /// PredictionParts::kValues its y alone (from the candidates' y).
 void CombinePolished(const Planner& planner, PlannerWorkspace* ws, const double* xi, int count,
                      PredictionParts parts = PredictionParts::kValuesAndDerivatives) noexcept;
+/// The same at the planner's first `count` evaluation points (Planner::evaluation_points(), the
+/// predictions' columns [0, count)), with the tabulated basis.
+void CombinePolishedAtEvaluationPoints(const Planner& planner, PlannerWorkspace* ws,
+                                       int count) noexcept;
 
 /// For tests and diagnostics (they allocate; the workspace's result stays as it was): the
 /// energy score of the last plan's combination r(x) (NaN for a wrong size of x, a naive model
@@ -92,5 +105,10 @@ void CombinePolished(const Planner& planner, PlannerWorkspace* ws, const double*
 double ScorePolishCombination(const Planner& planner, PlannerWorkspace* ws,
                               const Eigen::VectorXd& x);
 Eigen::VectorXd PolishGradient(const Planner& planner, PlannerWorkspace* ws);
+/// The chord step's gradient at x (PlannerOptions::polish_relinearize = false): the Gauss-Newton
+/// model's Jacobian at x = 0 with the torques and velocities of r(x); at x = 0 the gradient
+/// itself. Empty in PolishGradient's cases and for a wrong size of x.
+Eigen::VectorXd PolishChordGradient(const Planner& planner, PlannerWorkspace* ws,
+                                    const Eigen::VectorXd& x);
 
 }  // namespace ecotraj::learning

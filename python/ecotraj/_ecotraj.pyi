@@ -276,8 +276,9 @@ class Planner:
     @staticmethod
     def load(model: Union[Model, PathLike], robot: Union[None, str, Robot] = None,
              actuators: str = "", *, samples: int = 10, seed: int = 1,
-             score_intervals: int = 4, polish_iterations: int = 2, polish_intervals: int = 6,
+             score_intervals: int = 4, polish_iterations: int = 4, polish_intervals: int = 6,
              polish_basis: int = 8, polish_candidates: bool = False,
+             polish_relinearize: bool = False, float32: bool = True,
              max_duration_s: float = 30.0) -> Planner:
         """The planner of a model file or Model for robot (default: the model's)."""
     def plan(self, q0: ArrayLike, qf: ArrayLike, tf: float,

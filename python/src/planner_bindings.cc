@@ -309,7 +309,7 @@ void RegisterPlanner(py::module_& m) {
           [](const py::object& model_arg, const py::object& robot_arg, const std::string& actuators,
              int samples, unsigned seed, int score_intervals, int polish_iterations,
              int polish_intervals, int polish_basis, bool polish_candidates,
-             double max_duration_s) {
+             bool polish_relinearize, bool float32, double max_duration_s) {
             auto p = std::make_shared<Planner>();
             if (py::isinstance<Model>(model_arg)) {
               p->model = model_arg.cast<std::shared_ptr<Model>>();
@@ -337,6 +337,8 @@ void RegisterPlanner(py::module_& m) {
             p->options.polish_intervals = polish_intervals;
             p->options.polish_basis = polish_basis;
             p->options.polish_candidates = polish_candidates;
+            p->options.polish_relinearize = polish_relinearize;
+            p->options.float32 = float32;
             p->options.max_duration_s = max_duration_s;
             p->CoreFor(100.0);  // refuses bad options and a model of another robot now
             p->matches = learning::RobotMatchesModel(p->model->any, *p->robot, &p->differs);
@@ -353,12 +355,14 @@ void RegisterPlanner(py::module_& m) {
           py::arg("polish_intervals") = kDefaults.polish_intervals,
           py::arg("polish_basis") = kDefaults.polish_basis,
           py::arg("polish_candidates") = kDefaults.polish_candidates,
+          py::arg("polish_relinearize") = kDefaults.polish_relinearize,
+          py::arg("float32") = kDefaults.float32,
           py::arg("max_duration_s") = kDefaults.max_duration_s,
           "The planner of a model file (path) or a Model, for `robot` (a Robot, a name or URDF "
           "path; default: the model's robot), with the options of `ecotraj plan` (samples, "
           "seed: GP posterior samples; score_intervals, polish_iterations, polish_intervals, "
-          "polish_basis, "
-          "polish_candidates) and max_duration_s, the longest task planned with an output "
+          "polish_basis, polish_candidates, polish_relinearize, float32) and max_duration_s, the "
+          "longest task planned with an output "
           "trajectory. Raises ecotraj.Error (a ValueError) for a malformed model file, a model "
           "trained for another robot or joint count, or bad options, and FileNotFoundError for "
           "a missing file, each with the library's message; warns when the robot's files "

@@ -119,15 +119,20 @@ TEST_F(CliPlan, WithoutPolishTheBestCandidateIsReturned) {
   }
 }
 
+// float32 is the default; --float64 plans with double layers.
 TEST_F(CliPlan, Float32NetworksPlanTheSameTaskToFloatRounding) {
   const std::vector<std::string> plan = {
       "plan", "--model", (*dir_ / "nn.json").string(), "--q0", "0.3", "--qf", "-0.4", "--tf",
       "1.4",  "--json"};
-  std::vector<std::string> single = plan;
+  std::vector<std::string> single = plan, twice = plan;
   single.push_back("--float32");
-  const Result d = RunCli(plan), f = RunCli(single);
+  twice.push_back("--float64");
+  const Result d = RunCli(twice), f = RunCli(single), g = RunCli(plan);
   ASSERT_EQ(d.code, 0) << d.err;
   ASSERT_EQ(f.code, 0) << f.err;
+  ASSERT_EQ(g.code, 0) << g.err;
+  EXPECT_EQ(test::ParseJson(g.out)["energy_j"], test::ParseJson(f.out)["energy_j"])
+      << "the default is single precision";
   const nlohmann::json jd = test::ParseJson(d.out), jf = test::ParseJson(f.out);
   EXPECT_EQ(jf["best"], jd["best"]);
   EXPECT_NE(jf["energy_j"].get<double>(), jd["energy_j"].get<double>())

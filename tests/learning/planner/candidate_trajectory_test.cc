@@ -22,9 +22,10 @@ class CandidateTrajectoryTest : public testing::PlannerFixture {};
 TEST_F(CandidateTrajectoryTest, DerivativesMatchFiniteDifferences) {
   PlannerOptions o;
   o.samples = 3;
+  o.float32 = false;  // differences at h = 1e-5 need double layers
   TestPlanner gp(Planner(robot_->model, *gp_, o));
-  TestPlanner nn(Planner(robot_->model, *ensemble_));
-  TestPlanner naive(Planner(robot_->model, *naive_));
+  TestPlanner nn(Planner(robot_->model, *ensemble_, o));
+  TestPlanner naive(Planner(robot_->model, *naive_, o));
   const double h = 1e-5;
   for (const ocp::Task& task : Tasks(10, 2.0, 15)) {
     for (TestPlanner* p : {&nn, &gp, &naive}) {
@@ -102,10 +103,11 @@ TEST_F(CandidateTrajectoryTest, BatchedEvaluationMatchesPointwise) {
 TEST_F(CandidateTrajectoryTest, PositionsAloneAreTheBatchedPositions) {
   PlannerOptions o;
   o.samples = 3;
-  PlannerOptions f;
+  PlannerOptions d, f;
+  d.float32 = false;
   f.float32 = true;
   TestPlanner gp(Planner(robot_->model, *gp_, o));
-  TestPlanner nn(Planner(robot_->model, *ensemble_));
+  TestPlanner nn(Planner(robot_->model, *ensemble_, d));
   TestPlanner nn32(Planner(robot_->model, *ensemble_, f));
   TestPlanner naive(Planner(robot_->model, *naive_));
   std::mt19937 rng(11);

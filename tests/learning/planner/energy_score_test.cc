@@ -23,6 +23,7 @@ TEST_F(EnergyScoreTest, ScoresConvergeToTheAdaptiveEnergy) {
   for (int intervals : {4, 64}) {
     PlannerOptions o;
     o.score_intervals = intervals;
+    o.float32 = false;  // the quadrature's convergence, not the layers' rounding
     TestPlanner nn(Planner(robot_->model, *ensemble_, o));
     TestPlanner gp(Planner(robot_->model, *gp_, o));
     TestPlanner naive(Planner(robot_->model, *naive_, o));
@@ -63,6 +64,7 @@ TEST(EnergyScoreGravityTest, ScoresIncludeThePotentialEnergyExactly) {
     PlannerOptions o;
     o.score_intervals = 64;
     o.polish_intervals = 0;                    // the polish on the same rule
+    o.float32 = false;                         // the quadrature, not the layers' rounding
     TestPlanner p(Planner(ur5e.model, e, o));  // throws if the model were refused
     test::TaskSampler tasks(n, -2.0, 2.0, 1.0, 3.0, 31);
     for (int k = 0; k < 10; ++k) {

@@ -15,7 +15,9 @@ using testing::TestPlanner;
 class EnsemblePredictorTest : public testing::PlannerFixture {};
 
 TEST_F(EnsemblePredictorTest, CandidatesAreTheMembersAndTheirMean) {
-  TestPlanner nn(Planner(robot_->model, *ensemble_));
+  PlannerOptions o;
+  o.float32 = false;  // the members' double predictions, to rounding
+  TestPlanner nn(Planner(robot_->model, *ensemble_, o));
   for (const ocp::Task& task : Tasks(5, 1.5, 16)) {
     ASSERT_EQ(nn.Plan(task), PlanStatus::kOk);
     const PlanResult& r = nn.result();

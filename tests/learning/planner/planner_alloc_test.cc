@@ -29,6 +29,7 @@ TEST(PlannerAllocation, PlanAllocatesNothing) {
   o.output_rate_hz = 100.0;
   o.max_duration_s = 4.0;
   o.samples = 10;
+  o.float32 = false;
   PlannerOptions f = o;
   f.float32 = true;
   const Planner planners[3] = {Planner(robot.model, ensemble, o), Planner(robot.model, gp, o),

@@ -192,6 +192,7 @@ TEST_F(PlannerTest, InterpolatedOutputMatchesTheRegressor) {
   o.max_duration_s = 5.0;
   o.samples = 6;
   o.polish_iterations = 0;  // the regressor's own candidates (the polish changes with the rule)
+  o.float32 = false;        // the interpolation's error, not the layers' rounding
   TestPlanner gp(Planner(robot_->model, *gp_, o));
   TestPlanner coarse(Planner(robot_->model, smooth, o));
   o.score_intervals = 16;

@@ -15,19 +15,25 @@ namespace {
 using testing::TestPlanner;
 class PolishTest : public testing::PlannerFixture {};
 
+// Three residual networks of 8-8 for the UR5e (n joints) with seeded initial weights.
+NnEnsemble SeededUr5eEnsemble(int n, int first_seed) {
+  NnEnsemble e;
+  e.robot = "ur5e";
+  for (int m = 0; m < 3; ++m) {
+    ResidualNetwork net(TargetKind::kResidual, n, {8, 8});
+    net.parameters = net.mlp().InitialParameters(first_seed + m);
+    e.members.push_back(net);
+  }
+  return e;
+}
+
 // The polish's gradient (the analytic derivative of the energy score over its directions)
 // against central differences of the score, on the UR5e (gravity, Coulomb and viscous friction)
 // with seeded random ensembles, with and without the other candidates as directions.
 TEST(PolishGradientTest, GradientMatchesCentralDifferences) {
   const dynamics::Robot ur5e = dynamics::LoadRobot("ur5e");
   const int n = ur5e.model.nv();
-  NnEnsemble e;
-  e.robot = "ur5e";
-  for (int m = 0; m < 3; ++m) {
-    ResidualNetwork net(TargetKind::kResidual, n, {8, 8});
-    net.parameters = net.mlp().InitialParameters(m + 1);
-    e.members.push_back(net);
-  }
+  const NnEnsemble e = SeededUr5eEnsemble(n, 1);
   for (bool span : {false, true}) {
     PlannerOptions o;
     o.polish_candidates = span;
@@ -56,6 +62,80 @@ TEST(PolishGradientTest, GradientMatchesCentralDifferences) {
     }
     EXPECT_TRUE(std::isnan(ScorePolishCombination(p.planner, &p.ws, Eigen::VectorXd::Zero(3))));
   }
+}
+
+// The chord steps' gradient (the first Gauss-Newton model's Jacobian, the current torques): at
+// x = 0 the gradient itself; away from it, off the score's derivative (central differences) by
+// O(|x|), the Jacobian's change. Seeded random UR5e ensembles, with and without the span.
+TEST(PolishGradientTest, ChordGradientIsTheGradientToFirstOrder) {
+  const dynamics::Robot ur5e = dynamics::LoadRobot("ur5e");
+  const int n = ur5e.model.nv();
+  const NnEnsemble e = SeededUr5eEnsemble(n, 11);
+  for (bool span : {false, true}) {
+    PlannerOptions o;
+    o.polish_candidates = span;
+    TestPlanner p(Planner(ur5e.model, e, o));
+    test::TaskSampler tasks(n, -2.0, 2.0, 1.0, 3.0, 41);
+    for (int k = 0; k < 10; ++k) {
+      const ocp::Task task = tasks.Next();
+      ASSERT_EQ(p.Plan(task), PlanStatus::kOk);
+      const Eigen::VectorXd g = PolishGradient(p.planner, &p.ws);
+      const int m = static_cast<int>(g.size());
+      const Eigen::VectorXd at_zero =
+          PolishChordGradient(p.planner, &p.ws, Eigen::VectorXd::Zero(m));
+      ASSERT_EQ(at_zero.size(), m);
+      EXPECT_LE((at_zero - g).lpNorm<Eigen::Infinity>(),
+                1e-10 * (1.0 + g.lpNorm<Eigen::Infinity>()))
+          << "task " << k;
+      // Off zero: the error against central differences shrinks with |x| (a direction of
+      // moderate size: 0.2 of each coefficient's unit, random signs).
+      Eigen::VectorXd dir = Eigen::VectorXd::Zero(m);
+      for (int j = 0; j < m; ++j) dir(j) = ((j * 7 + k) % 3 - 1) * 0.2;
+      double error[2];
+      for (int s = 0; s < 2; ++s) {
+        const Eigen::VectorXd x = (s == 0 ? 1.0 : 0.01) * dir;
+        const Eigen::VectorXd chord = PolishChordGradient(p.planner, &p.ws, x);
+        double worst = 0.0;
+        for (int j = 0; j < m; ++j) {
+          const double h = 1e-5;
+          Eigen::VectorXd xp = x, xm = x;
+          xp(j) += h;
+          xm(j) -= h;
+          const double numeric = (ScorePolishCombination(p.planner, &p.ws, xp) -
+                                  ScorePolishCombination(p.planner, &p.ws, xm)) /
+                                 (2 * h);
+          worst = std::max(worst, std::abs(chord(j) - numeric));
+        }
+        error[s] = worst / (1.0 + g.lpNorm<Eigen::Infinity>());
+      }
+      EXPECT_GT(error[0], 1e-6) << "task " << k << ": the Jacobian does change with x";
+      EXPECT_LE(error[1], 0.05 * error[0] + 1e-7) << "task " << k;
+    }
+    EXPECT_EQ(PolishChordGradient(p.planner, &p.ws, Eigen::VectorXd::Zero(3)).size(), 0);
+  }
+}
+
+// One polish step is the same plan with or without relinearizing (only later steps differ);
+// with more steps the chord steps still never score above the best candidate.
+TEST_F(PolishTest, ChordStepsFollowTheFirstFullStep) {
+  PlannerOptions chord, full;
+  chord.polish_iterations = full.polish_iterations = 1;
+  full.polish_relinearize = true;
+  TestPlanner a(Planner(robot_->model, *ensemble_, chord)),
+      b(Planner(robot_->model, *ensemble_, full));
+  chord.polish_iterations = 6;
+  TestPlanner many(Planner(robot_->model, *ensemble_, chord));
+  int polished = 0;
+  for (const ocp::Task& task : Tasks(20, 1.0, 43)) {
+    ASSERT_EQ(a.Plan(task), PlanStatus::kOk);
+    ASSERT_EQ(b.Plan(task), PlanStatus::kOk);
+    ASSERT_EQ(many.Plan(task), PlanStatus::kOk);
+    EXPECT_EQ(a.result().energy_j, b.result().energy_j);
+    EXPECT_LE(many.result().energy_j, a.result().energy_j);
+    EXPECT_LE(many.result().energy_j, many.result().unpolished_energy_j);
+    polished += many.result().energy_j < a.result().energy_j;
+  }
+  EXPECT_GT(polished, 0) << "the chord steps never improved on the first step";
 }
 
 TEST_F(PolishTest, NeverScoresAboveTheBestCandidateAndCanBeTurnedOff) {
