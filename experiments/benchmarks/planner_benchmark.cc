@@ -35,11 +35,20 @@ const Setup& Get(const char* name) {
   return it->second;
 }
 
-void BM_Plan(benchmark::State& state, const char* name, bool gp, bool float32 = false) {
+// The planner's variants: its defaults; double network layers; the 2026-12-21 planner (double
+// layers, two polish steps that each form the Gauss-Newton model anew) for a before/after.
+enum class Variant { kDefaults, kFloat64, kDoubleTwoFullSteps };
+
+void BM_Plan(benchmark::State& state, const char* name, bool gp,
+             Variant variant = Variant::kDefaults) {
   const Setup& s = Get(name);
   learning::PlannerOptions o;
   o.samples = 10;
-  o.float32 = float32;
+  if (variant != Variant::kDefaults) o.float32 = false;
+  if (variant == Variant::kDoubleTwoFullSteps) {
+    o.polish_iterations = 2;
+    o.polish_relinearize = true;
+  }
   o.output_rate_hz = s.rate_hz;
   o.max_duration_s = 4.0;
   const learning::Planner planner = gp ? learning::Planner(s.robot.model, s.gp, o)
@@ -52,7 +61,10 @@ void BM_Plan(benchmark::State& state, const char* name, bool gp, bool float32 = 
     if (st != learning::PlanStatus::kOk) state.SkipWithError("plan failed");
   }
   state.counters["candidates"] = planner.num_candidates();
-  state.SetLabel(std::string(name) + (gp ? " GP" : float32 ? " NN float32" : " NN"));
+  const char* suffix = variant == Variant::kFloat64              ? " float64"
+                       : variant == Variant::kDoubleTwoFullSteps ? " before (2 full steps, float64)"
+                                                                 : "";
+  state.SetLabel(std::string(name) + (gp ? " GP" : " NN") + suffix);
 }
 
 void BM_Oracle(benchmark::State& state, const char* name) {
@@ -140,10 +152,17 @@ BENCHMARK_CAPTURE(BM_Plan, scara_nn, "scara", false)->Unit(benchmark::kMicroseco
 BENCHMARK_CAPTURE(BM_Plan, scara_gp, "scara", true)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Oracle, scara, "scara")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Plan, ur5e_nn, "ur5e", false)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Plan, ur5e_nn_float32, "ur5e", false, true)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Plan, pendulum_nn_float32, "pendulum", false, true)
+BENCHMARK_CAPTURE(BM_Plan, ur5e_nn_float64, "ur5e", false, Variant::kFloat64)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Plan, ur5e_nn_before, "ur5e", false, Variant::kDoubleTwoFullSteps)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Plan, pendulum_nn_float64, "pendulum", false, Variant::kFloat64)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Plan, pendulum_nn_before, "pendulum", false, Variant::kDoubleTwoFullSteps)
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Plan, ur5e_gp, "ur5e", true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Plan, ur5e_gp_before, "ur5e", true, Variant::kDoubleTwoFullSteps)
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Oracle, ur5e, "ur5e")->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();
