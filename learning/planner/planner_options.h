@@ -41,8 +41,9 @@ struct PlannerOptions {
   int polish_intervals = 6;
   /// Whether every polish step forms the Gauss-Newton model anew (the RNEA derivatives at the
   /// polish's nodes, the matrix and its factor). false: the steps after the first are chord
-  /// steps, the first step's matrix and Jacobian with the gradient at the current combination
-  /// (from the torques its score computed), each a few times cheaper than a full step.
+  /// steps, the last model's matrix and Jacobian with the gradient at the current combination
+  /// (from the torques its score computed), each a few times cheaper than a full step; a chord
+  /// step that gains nothing is followed by a full step at the kept combination.
   bool polish_relinearize = false;
   /// Whether the other candidates are polish directions too (r_k - r_best, polish.h).
   bool polish_candidates = false;

@@ -322,8 +322,9 @@ void PolishBest(const Planner& planner, PlannerWorkspace* ws) noexcept {
   }
   p.step.setZero();  // x: r(x) = r_b + sum_j x_j d_j, linear in x; x = 0 is the best candidate
   const bool relinearize = planner.options().polish_relinearize;
+  bool full = true;  // whether this step forms the Gauss-Newton model (the first always does)
   for (int iteration = 0; iteration < planner.options().polish_iterations; ++iteration) {
-    if (iteration == 0 || relinearize) {
+    if (full) {
       PolishModel(planner, ws,
                   iteration == 0 ? ws->prediction->candidates[res.best] : p.combination);
       // A small ridge keeps the solve defined when directions coincide (equal members, say).
@@ -352,7 +353,15 @@ void PolishBest(const Planner& planner, PlannerWorkspace* ws) noexcept {
         improved = true;
       }
     }
-    if (!improved) break;
+    if (!improved && full) break;  // no gain from a fresh model ends the polish
+    if (!improved) {
+      // A chord step without gain: the next step forms the model anew at the kept combination
+      // (the rejected trial is in p.combination).
+      SetCombination(planner, ws, p.step, planned);
+      full = true;
+      continue;
+    }
+    full = relinearize;
   }
   // The kept step (the last trial may have been rejected).
   if (res.returned == Planner::kPolished) SetCombination(planner, ws, p.step, planned);
