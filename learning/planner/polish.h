@@ -19,8 +19,12 @@
 // dtau/dv dv/dx + M da/dx):
 //     g = 2 sum_g w_g J^T R u + sum_g w_g phi'(v) dv/dx      (exact; phi = v tau_friction(v)),
 //     H = 2 sum_g w_g J^T R J + sum_g w_g 2 tau_friction'(v) (dv/dx)^T (dv/dx).
-// A step is kept when it scores lower (else halved, at most twice; no gain ends the iterations),
-// so the returned trajectory never scores above the best candidate. Residual models only.
+// Only the first step forms this model; the later ones are chord steps (unless
+// PlannerOptions::polish_relinearize): the last model's H and J with g at the current
+// combination, from the torques and velocities its score computed. A step is kept when it
+// scores lower (else halved, at most twice); a chord step without gain is followed by a full
+// step at the kept combination, a full step without gain ends the iterations. So the returned
+// trajectory never scores above the best candidate. Residual models only.
 //
 // Sizes: m = PolishDirections::size() = n + (candidates - 1 with polish_candidates) + n K.
 #pragma once
