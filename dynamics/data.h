@@ -94,6 +94,8 @@ struct DataTpl {
   // Derivatives (ComputeRneaDerivatives) and mass matrix (ComputeMassMatrix).
   std::vector<SpatialInertiaTpl<T>> composite_inertia;  ///< IC_i: sum over the subtree of i
   std::vector<Matrix6> composite_b;                     ///< BC_i, see rnea_derivatives.h
+  std::vector<Vector6> composite_gamma;                 ///< IC_i S_i
+  std::vector<Vector6> composite_beta;                  ///< BC_i^T S_i
   MatrixX dtau_dq;                                      ///< d tau / d q
   MatrixX dtau_dv;                                      ///< d tau / d v (friction included)
   MatrixX M;  ///< d tau / d a = mass matrix (rotor inertia included)
@@ -140,6 +142,8 @@ DataTpl<T>::DataTpl(const Model& model) : nv(model.nv()) {
   tau = VectorX::Zero(nv);
   composite_inertia.assign(n, SpatialInertiaTpl<T>());
   composite_b.assign(n, Matrix6::Zero());
+  composite_gamma.assign(n, Vector6::Zero());
+  composite_beta.assign(n, Vector6::Zero());
   dtau_dq = MatrixX::Zero(nv, nv);
   dtau_dv = MatrixX::Zero(nv, nv);
   M = MatrixX::Zero(nv, nv);

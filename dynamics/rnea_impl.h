@@ -47,17 +47,6 @@ EIGEN_ALWAYS_INLINE Vec6<T> CrossForce(const Vec6<T>& m, const Vec6<T>& f) {
   return out;
 }
 
-/// Matrix of m x (.) for a motion m.
-template <typename T>
-Mat6<T> CrossMotionMatrix(const Vec6<T>& m) {
-  Mat6<T> out = Mat6<T>::Zero();
-  const Mat3<T> w = Skew<T>(m.template head<3>());
-  out.template topLeftCorner<3, 3>() = w;
-  out.template bottomRightCorner<3, 3>() = w;
-  out.template bottomLeftCorner<3, 3>() = Skew<T>(m.template tail<3>());
-  return out;
-}
-
 /// Matrix X(h) with X(h) m = m x* h for a force h.
 template <typename T>
 Mat6<T> ForceCrossBarMatrix(const Vec6<T>& h) {
@@ -315,19 +304,32 @@ void ComputeRneaDerivatives(const Model& model, DataTpl<T>& data, ConstRefVector
   const int n = model.nv();
   internal::RneaPass<T>(model, data, q, v, &a);
 
-  // Subtree sums IC_k and BC_k; B_i = -(A + A^T) + X(I_i v_i) with A = I_i (v_i x).
+  // Subtree sums IC_k and BC_k; B_i = -(A + A^T) + X(I_i v_i) with A = I_i (v_i x). With
+  // I = [I_O, h x; -h x, m 1] and (v x) = [w x, 0; v x, w x] (v = [w; v]) the blocks of A are
+  // [I_O (w x) + (h x)(v x), (h x)(w x); -(h x)(w x) + m (v x), m (w x)]: 3 x 3 products only.
   for (int i = n - 1; i >= 0; --i) {
-    const Mat6<T> inertia = data.inertia[i].Matrix();
-    const Mat6<T> a_mat = inertia * internal::CrossMotionMatrix<T>(data.v[i]);
+    const SpatialInertiaTpl<T>& in = data.inertia[i];
+    const internal::Mat3<T> wx = internal::Skew<T>(data.v[i].template head<3>());
+    const internal::Mat3<T> vx = internal::Skew<T>(data.v[i].template tail<3>());
+    const internal::Mat3<T> hx = internal::Skew<T>(in.h);
+    Mat6<T> a_mat;
+    const internal::Mat3<T> hw = hx * wx;
+    a_mat.template topLeftCorner<3, 3>().noalias() = in.rotational * wx + hx * vx;
+    a_mat.template topRightCorner<3, 3>() = hw;
+    a_mat.template bottomLeftCorner<3, 3>() = in.mass * vx - hw;
+    a_mat.template bottomRightCorner<3, 3>() = in.mass * wx;
     Mat6<T>& bc = data.composite_b[i];
-    bc = internal::ForceCrossBarMatrix<T>(data.inertia[i].Apply(data.v[i]));
+    bc = internal::ForceCrossBarMatrix<T>(in.Apply(data.v[i]));
     bc -= a_mat;
     bc -= a_mat.transpose();
-    data.composite_inertia[i] = data.inertia[i];
+    data.composite_inertia[i] = in;
     if (i + 1 < n) {
       bc += data.composite_b[i + 1];
       data.composite_inertia[i] += data.composite_inertia[i + 1];
     }
+    // The products with S_i that every column j <= i of the derivatives reads.
+    data.composite_gamma[i] = data.composite_inertia[i].Apply(data.S[i]);
+    data.composite_beta[i].noalias() = bc.transpose() * data.S[i];
   }
 
   Vec6<T> v_parent = Vec6<T>::Zero();
@@ -338,8 +340,8 @@ void ComputeRneaDerivatives(const Model& model, DataTpl<T>& data, ConstRefVector
     const Vec6<T>& sd_j = data.S_dot[j];
     const Vec6<T> u_j = CrossMotion<T>(v_parent, sd_j) + CrossMotion<T>(a_parent, s_j);
     for (int k = j; k < n; ++k) {
-      const Vec6<T> gamma = data.composite_inertia[k].Apply(data.S[k]);
-      const Vec6<T> beta = data.composite_b[k].transpose() * data.S[k];
+      const Vec6<T>& gamma = data.composite_gamma[k];
+      const Vec6<T>& beta = data.composite_beta[k];
       data.dtau_dq(k, j) = beta.dot(sd_j) + gamma.dot(u_j);
       data.dtau_dv(k, j) = beta.dot(s_j) + T(2) * gamma.dot(sd_j);
       data.M(k, j) = gamma.dot(s_j);
@@ -349,7 +351,7 @@ void ComputeRneaDerivatives(const Model& model, DataTpl<T>& data, ConstRefVector
       const Mat6<T>& bc = data.composite_b[j];
       const Vec6<T> g = bc * sd_j + ic.Apply(u_j) + CrossForce<T>(s_j, data.f[j]);
       const Vec6<T> h = bc * s_j + T(2) * ic.Apply(sd_j);
-      const Vec6<T> gamma = ic.Apply(s_j);
+      const Vec6<T>& gamma = data.composite_gamma[j];
       for (int k = 0; k < j; ++k) {
         data.dtau_dq(k, j) = data.S[k].dot(g);
         data.dtau_dv(k, j) = data.S[k].dot(h);
