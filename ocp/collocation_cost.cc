@@ -121,6 +121,7 @@ CollocationCost::CollocationCost(const dynamics::Model& model, const Task& task,
   ga_.resize(num_residuals(), n);
   dphi_.resize(2 * coulomb_joints_.size());
   friction_gain_.resize(nf);
+  cost_by_torque_.resize(n);
   SetTask(task);
 }
 
@@ -205,6 +206,16 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
   } else {
     for (int i = 0; i < n; ++i) residuals[i] = sqrt_r_(i) * data_.tau(i);
     if (compressed_) {
+      // d(cost)/d(u_i) of the rows linear in u_i (the torque row, torque hinges that are on),
+      // for the Coulomb torque's curvature (EvaluateCompressedFriction).
+      double* cost_by_torque = cost_by_torque_.data();
+      for (int i = 0; i < n; ++i) cost_by_torque[i] = sqrt_r_(i) * residuals[i];
+      for (int h = 0; h < nh; ++h) {
+        const LimitHinge& hinge = hinges_[h];
+        if (!hinge_on[h] || hinge.kind != LimitKind::kTorque) continue;
+        cost_by_torque[hinge.joint] +=
+            sqrt_mu * hinge.sign / hinge.scale * residuals[energy_rows_ + h];
+      }
       EvaluateCompressedFriction(residuals + n);
     } else {
       for (int k = 0; k < nv_rows; ++k) residuals[n + k] = sqrt_fv_(k) * v_(viscous_joints_[k]);
@@ -314,6 +325,13 @@ void CollocationCost::EvaluateCompressedFriction(double* rows) const {
       const double x = v_(i) / eps, sech2 = 1.0 - th * th;
       double h = sqrt_fc_(k) * sqrt_fc_(k) * sech2 * (1.0 - x * th) / eps;
       if (viscous_of_[f] >= 0) h += sqrt_fv_(viscous_of_[f]) * sqrt_fv_(viscous_of_[f]);
+      // The torque rows' curvature along v_i that Gauss-Newton leaves out: u_i contains
+      // f_c tanh(v_i / eps), so their cost has the second derivative
+      //     (d cost / d u_i) f_c tanh''(x) / eps^2,   tanh'' = -2 tanh sech^2,
+      // in the direction a = dv_i/dc, the direction of this row. Large inside the transition
+      // (it scales with u_i / f_c) and of either sign.
+      h += cost_by_torque_(i) * model_.actuators[i].coulomb_friction * (-2.0 * th * sech2) /
+           (eps * eps);
       d2 = std::max(h, r2 > 0.0 ? rd * rd / r2 : 0.0);
     }
     const double g = std::sqrt(d2);

@@ -728,7 +728,9 @@ TEST(CollocationCost, CompressedLayoutHasTheSameCostGradientAndTheFrictionCurvat
           EXPECT_LE((gf - gc).norm(), 1e-12 * std::max(1.0, gf.norm()));
           // J^T J: the torque (and hinge) rows' part, plus H_i a a^T per friction joint with
           // H_i from the friction energy c_i(v) = (w/2) (f_v v^2 + f_c eps (x tanh x - sigma
-          // x + kappa)), x = v / eps, differentiated numerically here.
+          // x + kappa)), x = v / eps, differentiated numerically here, plus the curvature the
+          // Coulomb torque f_c tanh(v_i / eps) inside u_i gives the torque and torque-hinge
+          // rows: (d cost / d u_i) times its second derivative, also numerical.
           const Eigen::MatrixXd hf = jf.transpose() * jf, hc = jc.transpose() * jc;
           const int rows_full = full.num_residuals(), nh = static_cast<int>(h.size());
           Eigen::MatrixXd expected = jf.topRows(n).transpose() * jf.topRows(n) +
@@ -738,6 +740,8 @@ TEST(CollocationCost, CompressedLayoutHasTheSameCostGradientAndTheFrictionCurvat
           Eigen::VectorXd q(n), v(n), a(n);
           trajectory.Evaluate(node.xi * task.tf, q, v, a);
           const double w = node.weight * task.tf;
+          dynamics::Data data(model);
+          const Eigen::VectorXd u = dynamics::Rnea(model, data, q, v, a);
           for (int i = 0; i < n; ++i) {
             const dynamics::Actuator& act = model.actuators[i];
             if (!(act.viscous_friction > 0.0 || act.coulomb_friction > 0.0)) continue;
@@ -756,8 +760,22 @@ TEST(CollocationCost, CompressedLayoutHasTheSameCostGradientAndTheFrictionCurvat
             const double hstep = 1e-4 * (act.coulomb_friction > 0.0 ? eps : 1.0);
             const double c0 = energy(v(i)), cp = energy(v(i) + hstep), cm = energy(v(i) - hstep);
             const double c1 = (cp - cm) / (2 * hstep), c2 = (cp - 2 * c0 + cm) / (hstep * hstep);
-            const double curvature = act.coulomb_friction > 0.0 ? std::max(c2, c1 * c1 / (2 * c0))
-                                                                : w * act.viscous_friction;
+            double torque_curvature = 0.0;
+            if (act.coulomb_friction > 0.0) {
+              double cost_by_torque = w * act.r * u(i);
+              // hinges[0]: torque of joint 0, sign +1, scale 1, residual sqrt(mu) (g + l / mu).
+              if (with_hinges && i == hinges[0].joint && u(i) + lambda / mu > 0.0) {
+                cost_by_torque += mu * (u(i) + lambda / mu);
+              }
+              const double hv = 1e-3 * eps;
+              auto coulomb = [&](double vi) { return act.FrictionTorque(vi); };
+              torque_curvature = cost_by_torque *
+                                 (coulomb(v(i) + hv) - 2 * coulomb(v(i)) + coulomb(v(i) - hv)) /
+                                 (hv * hv);
+            }
+            const double curvature = act.coulomb_friction > 0.0
+                                         ? std::max(c2 + torque_curvature, c1 * c1 / (2 * c0))
+                                         : w * act.viscous_friction;
             Eigen::VectorXd dir = Eigen::VectorXd::Zero(n * slots.size());
             for (size_t b = 0; b < slots.size(); ++b) {
               dir(b * n + i) = node.n1[slots[b]] / task.tf;
