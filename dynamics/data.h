@@ -15,6 +15,17 @@
 
 namespace ecotraj::dynamics {
 
+/// a x b of two 3-vectors (any expressions), written out: Eigen's cross of block expressions is
+/// not always inlined, and these run in every inner loop of the rigid-body algorithms.
+template <typename A, typename B>
+EIGEN_ALWAYS_INLINE Eigen::Matrix<typename A::Scalar, 3, 1> Cross3(const Eigen::MatrixBase<A>& a,
+                                                                   const Eigen::MatrixBase<B>& b) {
+  using S = typename A::Scalar;
+  const S a0 = a.coeff(0), a1 = a.coeff(1), a2 = a.coeff(2);
+  const S b0 = b.coeff(0), b1 = b.coeff(1), b2 = b.coeff(2);
+  return Eigen::Matrix<S, 3, 1>(a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0);
+}
+
 /// Spatial inertia about the root origin in compact form: mass m, first moment h = m c, and
 /// rotational inertia I_O about the origin. As a 6x6 matrix [[I_O, h x], [-h x, m 1]].
 template <typename T>
@@ -31,8 +42,8 @@ struct SpatialInertiaTpl {
     Vector6 out;
     const auto w = m.template head<3>();
     const auto v = m.template tail<3>();
-    out.template head<3>() = rotational * w + h.cross(v);
-    out.template tail<3>() = mass * v - h.cross(w);
+    out.template head<3>() = rotational * w + Cross3(h, v);
+    out.template tail<3>() = mass * v - Cross3(h, w);
     return out;
   }
   SpatialInertiaTpl& operator+=(const SpatialInertiaTpl& o) {

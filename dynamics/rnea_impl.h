@@ -31,9 +31,9 @@ EIGEN_ALWAYS_INLINE Mat3<T> Skew(const Vec3<T>& w) {
 template <typename T>
 EIGEN_ALWAYS_INLINE Vec6<T> CrossMotion(const Vec6<T>& m1, const Vec6<T>& m2) {
   Vec6<T> out;
-  out.template head<3>() = m1.template head<3>().cross(m2.template head<3>());
-  out.template tail<3>() = m1.template head<3>().cross(m2.template tail<3>()) +
-                           m1.template tail<3>().cross(m2.template head<3>());
+  out.template head<3>() = Cross3(m1.template head<3>(), m2.template head<3>());
+  out.template tail<3>() = Cross3(m1.template head<3>(), m2.template tail<3>()) +
+                           Cross3(m1.template tail<3>(), m2.template head<3>());
   return out;
 }
 
@@ -41,9 +41,9 @@ EIGEN_ALWAYS_INLINE Vec6<T> CrossMotion(const Vec6<T>& m1, const Vec6<T>& m2) {
 template <typename T>
 EIGEN_ALWAYS_INLINE Vec6<T> CrossForce(const Vec6<T>& m, const Vec6<T>& f) {
   Vec6<T> out;
-  out.template head<3>() = m.template head<3>().cross(f.template head<3>()) +
-                           m.template tail<3>().cross(f.template tail<3>());
-  out.template tail<3>() = m.template head<3>().cross(f.template tail<3>());
+  out.template head<3>() = Cross3(m.template head<3>(), f.template head<3>()) +
+                           Cross3(m.template tail<3>(), f.template tail<3>());
+  out.template tail<3>() = Cross3(m.template head<3>(), f.template tail<3>());
   return out;
 }
 
@@ -155,7 +155,8 @@ void RneaLocal(const Model& model, DataTpl<T>& data, ConstRefVector<T> q, ConstR
     auto transform = [&](const Vec6<T>& m) {
       Vec6<T> out;
       out.template head<3>().noalias() = e * m.template head<3>();
-      out.template tail<3>().noalias() = e * (m.template tail<3>() - r.cross(m.template head<3>()));
+      out.template tail<3>().noalias() =
+          e * (m.template tail<3>() - Cross3(r, m.template head<3>()));
       return out;
     };
     Vec6<T>& vi = data.v[i];
@@ -175,8 +176,8 @@ void RneaLocal(const Model& model, DataTpl<T>& data, ConstRefVector<T> q, ConstR
     } else {
       const Vec3<T> axis_t = axis.cast<T>();
       vi.template head<3>() += axis_t * v(i);
-      ai.template head<3>() += vi.template head<3>().cross(axis_t) * v(i);
-      ai.template tail<3>() += vi.template tail<3>().cross(axis_t) * v(i);
+      ai.template head<3>() += Cross3(vi.template head<3>(), axis_t) * v(i);
+      ai.template tail<3>() += Cross3(vi.template tail<3>(), axis_t) * v(i);
       if (a) ai.template head<3>() += axis_t * (*a)(i);
     }
     const SpatialInertiaTpl<double>& in = data.local_inertia[i];
@@ -204,7 +205,7 @@ void RneaLocal(const Model& model, DataTpl<T>& data, ConstRefVector<T> q, ConstR
       const Mat3<T>& e = data.local_rotation[i];
       const Vec3<T> f = e.transpose() * fi.template tail<3>();
       const Vec3<T> nn = e.transpose() * fi.template head<3>() +
-                         model.joint_placement[i].translation().cast<T>().cross(f);
+                         Cross3(model.joint_placement[i].translation().cast<T>(), f);
       data.f[i - 1].template head<3>() += nn;
       data.f[i - 1].template tail<3>() += f;
     }
@@ -247,7 +248,7 @@ void ForwardKinematics(const Model& model, DataTpl<T>& data, ConstRefVector<T> q
     data.rotation[i] = internal::RotateAboutAxis<T>(r0, model.joint_axis[i], q(i));
     data.translation[i] = p;
     data.S[i].template head<3>() = z;
-    data.S[i].template tail<3>() = p.cross(z);
+    data.S[i].template tail<3>() = Cross3(p, z);
     r_parent = data.rotation[i];
     p_parent = p;
   }
