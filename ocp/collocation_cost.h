@@ -46,7 +46,13 @@ double SignedCoulombRoot(double v, double eps, double* derivative);
 ///                  r_1 = sqrt(eps) gamma tanh x,
 ///                  r_0 = sqrt(eps) sqrt(f(x) - sigma x + kappa - gamma^2 tanh^2 x),
 ///     sigma == 0:  r_0 = SignedCoulombRoot(v, eps), r_1 = 0,
-/// with kappa = 1.0 and gamma^2 = 0.8 (r_0^2 >= 0.18 eps for all x).
+/// with kappa = 3.0 and gamma^2 = 0.8 (r_0^2 >= 2.18 eps for all x). kappa only adds a constant
+/// to the cost; in the compressed layout (CollocationCost) it sets how low the curvature its
+/// friction row can carry may go, c'^2 / (2 c) with c the friction energy: at x = 0 a quarter
+/// of the friction energy's own curvature divided by kappa. Where the Coulomb torque's term
+/// makes the true curvature smaller, a larger kappa lets the model follow it further: mean
+/// Levenberg-Marquardt iterations of 3 x 16 seeded UR5e tasks (seeds 42, 7, 99) 10.85 with
+/// kappa = 1, 9.54 (2), 9.29 (3), 9.43 (4), the same optima.
 /// Why: the quadrature integrates v exactly, so sum_k w_k sigma v_k = sigma (qf - q0) is the same
 /// for every trajectory and the shift by -sigma v + kappa leaves the optimum unchanged; it removes
 /// the huge Gauss-Newton curvature that sqrt(f) ~ sqrt|v| puts on every node moving in the task's
@@ -57,7 +63,7 @@ double SignedCoulombRoot(double v, double eps, double* derivative);
 /// `tanh_x` (optional) receives tanh(v / eps).
 void CoulombResidualPair(double v, double eps, double sigma, double residual[2],
                          double derivative[2], double* tanh_x = nullptr);
-constexpr double kCoulombPairShift = 1.0;
+constexpr double kCoulombPairShift = 3.0;
 constexpr double kCoulombCurvature = 0.894427190999916;  // gamma = sqrt(0.8)
 
 /// One augmented-Lagrangian hinge row of a limit g <= 0 at a point (min_energy_problem.h):
@@ -144,7 +150,8 @@ class FinalJacobianSkip final : public ceres::EvaluationCallback {
 /// d cost / d u_i (the torque row's residual times sqrt(w r_i), plus each torque hinge on joint
 /// i that is on, its residual times sqrt(mu) sign / scale) is large inside the transition (it
 /// scales with u_i / f_c) and of either sign; with it the UR5e
-/// benchmark tasks take 9.1 iterations instead of 12.7, to the same optima. The layout
+/// benchmark tasks take 9.1 iterations instead of 12.7, and 7.3 with kappa = 3
+/// (CoulombResidualPair), to the same optima. The layout
 /// has n + joints with friction + 1 rows per node (13 instead of 24 on the UR5e). Its rows are
 /// a square root of that model, not the derivatives of its residuals: a GradientChecker does not
 /// apply (tests compare it with the full layout).

@@ -533,9 +533,10 @@ TEST(CollocationCost, GridHasTheGaussNodesOfEveryInterval) {
 
 TEST(CoulombResidualPair, SquaresDerivativesAndPositivity) {
   // r_0^2 + r_1^2 = v tanh(v / eps) - sigma v + kappa eps (sigma != 0) or v tanh(v / eps)
-  // (sigma == 0); r_0 >= 0 with r_0^2 >= 0.18 eps (sigma != 0); derivatives match central
+  // (sigma == 0); r_0 >= 0 with r_0^2 >= (kappa - 0.82) eps (sigma != 0; the minimum of
+  // x tanh x - x - 0.8 tanh^2 x is -0.8155); derivatives match central
   // differences over v in [-20 eps, 20 eps].
-  ASSERT_EQ(kCoulombPairShift, 1.0);
+  ASSERT_EQ(kCoulombPairShift, 3.0);
   ASSERT_NEAR(kCoulombCurvature * kCoulombCurvature, 0.8, 1e-15);
   int checked = 0;
   double worst_derivative_error = 0.0, min_r0_squared_over_eps = 1e300;
@@ -557,7 +558,7 @@ TEST(CoulombResidualPair, SquaresDerivativesAndPositivity) {
         const double sum_sq = r[0] * r[0] + r[1] * r[1];
         if (sigma != 0.0) {
           EXPECT_GE(r[0], 0.0);
-          EXPECT_GE(r[0] * r[0], 0.18 * eps);
+          EXPECT_GE(r[0] * r[0], (kCoulombPairShift - 0.82) * eps);
           min_r0_squared_over_eps = std::min(min_r0_squared_over_eps, r[0] * r[0] / eps);
           const double target = f - sigma * v + kCoulombPairShift * eps;
           EXPECT_NEAR(sum_sq, target, 1e-13 * (std::abs(target) + eps));
