@@ -52,16 +52,6 @@ struct SpatialInertiaTpl {
     rotational += o.rotational;
     return *this;
   }
-  Eigen::Matrix<T, 6, 6> Matrix() const {
-    Eigen::Matrix<T, 6, 6> out;
-    Matrix3 hx;
-    hx << T(0), -h(2), h(1), h(2), T(0), -h(0), -h(1), h(0), T(0);
-    out.template topLeftCorner<3, 3>() = rotational;
-    out.template topRightCorner<3, 3>() = hx;
-    out.template bottomLeftCorner<3, 3>() = -hx;
-    out.template bottomRightCorner<3, 3>() = mass * Matrix3::Identity();
-    return out;
-  }
 };
 
 template <typename T>
