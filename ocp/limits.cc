@@ -154,7 +154,45 @@ bool ScreenIsClear(const dynamics::Model& model, const Pass& screen,
   return true;
 }
 
+// Samples per piece of the dense pass and of the screen (0: no screen).
+void PassSizes(const std::vector<double>& breaks, const LimitCheckOptions& options, int* per_piece,
+               int* screen_per_piece) {
+  const int pieces = std::max(1, static_cast<int>(breaks.size()) - 1);
+  *per_piece =
+      std::max(options.samples_per_piece, (options.min_samples - 1 + pieces - 1) / pieces + 1);
+  *screen_per_piece = 0;
+  if (options.screen_stride > 1) {
+    const int intervals = (*per_piece - 1 + options.screen_stride - 1) / options.screen_stride;
+    if (intervals >= 2 && intervals < *per_piece - 1) *screen_per_piece = intervals + 1;
+  }
+}
+
+// Whether a pass's peaks exceed a limit beyond the tolerance (or a sample is not finite).
+bool PassViolates(const dynamics::Model& model, const Pass& pass,
+                  const LimitCheckOptions& options) {
+  if (!pass.finite) return true;
+  for (int i = 0; i < model.nv(); ++i) {
+    const dynamics::JointLimits& l = model.limits[i];
+    if (l.has_effort() && pass.torque[i] > 1.0 + options.relative_tolerance) return true;
+    if (l.has_velocity() && pass.velocity[i] > 1.0 + options.relative_tolerance) return true;
+    if ((l.has_lower() || l.has_upper()) && pass.position[i] > options.position_tolerance_rad) {
+      return true;
+    }
+  }
+  return false;
+}
+
 }  // namespace
+
+bool ScreenShowsViolation(const dynamics::Model& model, const Trajectory& trajectory,
+                          const LimitCheckOptions& options) {
+  const std::vector<double> breaks = trajectory.Breakpoints();
+  int per_piece = 0, screen_per_piece = 0;
+  PassSizes(breaks, options, &per_piece, &screen_per_piece);
+  const Pass pass = RunPass(model, trajectory, breaks,
+                            screen_per_piece > 0 ? screen_per_piece : per_piece, false);
+  return PassViolates(model, pass, options);
+}
 
 LimitsReport CheckLimits(const dynamics::Model& model, const Trajectory& trajectory,
                          const LimitCheckOptions& options) {
@@ -163,16 +201,12 @@ LimitsReport CheckLimits(const dynamics::Model& model, const Trajectory& traject
   LimitsReport report;
   report.checked = true;
   const std::vector<double> breaks = trajectory.Breakpoints();
-  const int pieces = std::max(1, static_cast<int>(breaks.size()) - 1);
-  const int per_piece =
-      std::max(options.samples_per_piece, (options.min_samples - 1 + pieces - 1) / pieces + 1);
+  int per_piece = 0, screen_per_piece = 0;
+  PassSizes(breaks, options, &per_piece, &screen_per_piece);
   std::optional<Pass> pass;
-  if (options.screen_stride > 1) {
-    const int intervals = (per_piece - 1 + options.screen_stride - 1) / options.screen_stride;
-    if (intervals >= 2 && intervals < per_piece - 1) {
-      pass = RunPass(model, trajectory, breaks, intervals + 1, /*curvature=*/true);
-      report.screened = ScreenIsClear(model, *pass, options, &report.screen_margin);
-    }
+  if (screen_per_piece > 0) {
+    pass = RunPass(model, trajectory, breaks, screen_per_piece, /*curvature=*/true);
+    report.screened = ScreenIsClear(model, *pass, options, &report.screen_margin);
   }
   if (!report.screened) {
     report.screen_margin = 0.0;

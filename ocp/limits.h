@@ -95,4 +95,14 @@ bool HasLimits(const dynamics::Model& model);
 LimitsReport CheckLimits(const dynamics::Model& model, const Trajectory& trajectory,
                          const LimitCheckOptions& options = {});
 
+/// The check's screen alone (the same spacing, `screen_stride` times the dense one): true when
+/// a screen sample exceeds a limit beyond the tolerance or is not finite, i.e. the trajectory
+/// breaks a limit (CheckLimits' dense pass fails it too but for an excess narrower than a screen
+/// spacing that falls between its own samples). false proves nothing: the check must decide.
+/// For a caller that only needs to know that a trajectory breaks its limits (the oracle, before
+/// it holds them), at about a sixth of the check's cost. With screen_stride = 1 or a screen too
+/// coarse to differ from the dense pass it samples densely.
+bool ScreenShowsViolation(const dynamics::Model& model, const Trajectory& trajectory,
+                          const LimitCheckOptions& options = {});
+
 }  // namespace ecotraj::ocp

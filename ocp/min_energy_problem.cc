@@ -404,16 +404,30 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task, const Ei
         h.lambda = &st->lambda[c];
         hinges[st->constraints[c].point].push_back(h);
       }
+      // One residual block per support, as in the workspace's problem: the Gauss nodes of an
+      // interval and the breakpoint at its start share their coefficient columns.
+      std::vector<std::vector<std::unique_ptr<CollocationCost>>> parts;
+      std::vector<const std::vector<int>*> supports;
       for (size_t p = 0; p < points.size(); ++p) {
         const Point& pt = points[p];
         if (!pt.energy && hinges[p].empty()) continue;
         if (pt.columns.empty()) continue;
-        std::vector<double*> blocks;
-        for (int j : pt.columns) blocks.push_back(x.col(j).data());
-        auto* cost = new CollocationCost(model, task, pt.node, pt.slots, std::move(hinges[p]),
-                                         &st->mu, pt.energy, /*compressed=*/true);
-        cost->SetFinalJacobianSkip(&kept.skip);
-        problem->AddResidualBlock(cost, nullptr, blocks);
+        size_t group = 0;
+        while (group < supports.size() && *supports[group] != pt.columns) ++group;
+        if (group == supports.size()) {
+          supports.push_back(&pt.columns);
+          parts.emplace_back();
+        }
+        parts[group].push_back(std::make_unique<CollocationCost>(
+            model, task, pt.node, pt.slots, std::move(hinges[p]), &st->mu, pt.energy,
+            /*compressed=*/true));
+        parts[group].back()->SetFinalJacobianSkip(&kept.skip);
+      }
+      std::vector<double*> blocks;
+      for (size_t group = 0; group < supports.size(); ++group) {
+        blocks.clear();
+        for (int j : *supports[group]) blocks.push_back(x.col(j).data());
+        problem->AddResidualBlock(new StackedCost(std::move(parts[group])), nullptr, blocks);
       }
     }
     ceres::Solver::Summary summary;
@@ -439,11 +453,20 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task, const Ei
   trajectory->SetFreeCoefficients(x);
 
   const bool limits = options_.limits && HasLimits(model);
-  if (limits) solution.limits = CheckLimits(model, *trajectory, options_.limit_check);
   // A solve stopped by its budget still goes on to the limits (a refine from a plan that
   // violates them: learning/planner/refine.h); every solve gets the same iteration budget.
-  if (limits && solution.status != SolveStatus::kFailed && !solution.limits.feasible &&
-      options_.max_iterations > 0) {
+  const bool may_hold = solution.status != SolveStatus::kFailed && options_.max_iterations > 0;
+  bool violated = false;
+  if (limits) {
+    // A violation the check's screen shows is enough to hold the limits (whose every ending
+    // checks again); otherwise the check decides and its report stands.
+    violated = may_hold && ScreenShowsViolation(model, *trajectory, options_.limit_check);
+    if (!violated) {
+      solution.limits = CheckLimits(model, *trajectory, options_.limit_check);
+      violated = !solution.limits.feasible;
+    }
+  }
+  if (limits && may_hold && violated) {
     // The augmented-Lagrangian outer loop (min_energy_problem.h).
     const auto& basis = trajectory->basis();
     points = kept.points;
@@ -546,7 +569,9 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task, const Ei
         // then the full tolerance decides.
         const LimitsReport strict = CheckLimits(model, *trajectory, strict_check);
         if (strict.feasible || tightenings >= 3) {
-          solution.limits = CheckLimits(model, *trajectory, options_.limit_check);
+          // Held at a quarter of the tolerance is held at the tolerance: the same report.
+          solution.limits =
+              strict.feasible ? strict : CheckLimits(model, *trajectory, options_.limit_check);
           done = solution.limits.feasible;
           break;
         }

@@ -25,7 +25,8 @@
 // held at every Gauss node and at every breakpoint of the spline (where a piecewise-polynomial
 // torque or velocity most often peaks between nodes), then checked densely (limits.h).
 // 1. The unconstrained problem is solved first. If its optimum passes the dense check it is the
-//    answer: no limit is active, and the cost is that of the unconstrained solve plus one check.
+//    answer: no limit is active, and the cost is that of the unconstrained solve plus one check
+//    (a limit the check's screen shows broken needs no dense pass: ScreenShowsViolation).
 // 2. Otherwise an augmented Lagrangian (Powell-Hestenes-Rockafellar), staying in Ceres: every
 //    limit at every point is g = (sign x - bound) / scale <= 0 (x = u_i, v_i or q_i; scale =
 //    effort, velocity or 1 rad), and the least-squares problem gets one hinge residual
@@ -40,7 +41,8 @@
 //    kink has no least-squares form, so Ceres' Gauss-Newton model would not see it, whereas
 //    the PHR hinge is a residual whose square is C1, its optimum is the exact constrained
 //    optimum for finite mu once lambda is right (no mu -> infinity ill-conditioning), and the
-//    inner problems keep the block-banded structure and the warm start.
+//    inner problems keep the block-banded structure and the warm start (one residual block per
+//    support, as the unconstrained problem: an interval's nodes and the breakpoint at its start).
 // 3. When the violation stops falling at the largest penalty (mu0 * limits_max_penalty_growth)
 //    or the outer iterations run out, the status is kInfeasible, and the solution carries the
 //    iterate with the smallest violation reached and its dense check. The rule: a solution is

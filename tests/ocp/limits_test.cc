@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
@@ -132,6 +133,81 @@ TEST(CheckLimits, TheScreenDecidesOnlyWhatTheDensePassWould) {
   }
   EXPECT_GT(screened, 10);
   EXPECT_GT(left_to_dense, 10);
+}
+
+// ScreenShowsViolation proves a violation or says nothing: on the cubic above it finds the
+// velocity excess and passes the held limits; on seeded random SCARA and UR5e splines with one
+// torque or velocity limit at a random factor in [0.9, 1.1] of its dense peak (the others in
+// [1.05, 1.3]), every trajectory it flags fails the
+// dense check, and it flags every one whose excess over the tolerance is several times the
+// screen's sampling error (a 2 % excess; smaller ones may fall between its samples).
+TEST(CheckLimits, TheScreenShowsOnlyViolationsTheCheckFinds) {
+  const ResidualSplineTrajectory cubic(OneJointTask(1.0, 1.0), 5, 12, 0.9);
+  EXPECT_TRUE(ScreenShowsViolation(
+      UnitInertia(R"(, "effort_limit_nm": 6.003, "velocity_limit_rad_s": 1.4)").model, cubic));
+  EXPECT_FALSE(ScreenShowsViolation(
+      UnitInertia(R"(, "effort_limit_nm": 6.003, "velocity_limit_rad_s": 1.6)").model, cubic));
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0), factor(0.9, 1.1), loose(1.05, 1.3);
+  int flagged = 0, clear_excess = 0, held = 0;
+  for (const char* name : {"scara", "ur5e"}) {
+    const dynamics::Robot robot = dynamics::LoadRobot(name);
+    const int n = robot.model.nv();
+    for (int trial = 0; trial < 40; ++trial) {
+      Task task;
+      task.q0 = Eigen::VectorXd::Zero(n);
+      task.qf = Eigen::VectorXd::Zero(n);
+      for (int i = 0; i < n; ++i) {
+        const dynamics::JointLimits& l = robot.model.limits[i];
+        const double lo = l.has_lower() ? l.lower : -3.0, hi = l.has_upper() ? l.upper : 3.0;
+        task.q0(i) = 0.5 * (lo + hi) + 0.3 * (hi - lo) * uni(rng);
+        task.qf(i) = 0.5 * (lo + hi) + 0.3 * (hi - lo) * uni(rng);
+      }
+      task.tf = 1.0 + 2.0 * (uni(rng) + 1.0);
+      ResidualSplineTrajectory spline(task, 5, 12, 0.9);
+      Eigen::MatrixXd free(n, spline.num_free());
+      for (int k = 0; k < free.size(); ++k) free(k) = 0.05 * uni(rng);
+      spline.SetFreeCoefficients(free);
+      const LimitsReport peaks = CheckLimits(robot.model, spline);
+      ASSERT_TRUE(std::isfinite(peaks.max_torque_ratio));
+      dynamics::Model model = robot.model;
+      double worst_ratio = 0.0;  // the largest dense peak over its new limit
+      const int tight = std::uniform_int_distribution<int>(0, 2 * n - 1)(rng);
+      for (int i = 0; i < n; ++i) {
+        dynamics::Model alone = robot.model;
+        for (int j = 0; j < n; ++j) {
+          if (j != i) alone.limits[j] = dynamics::JointLimits{};
+        }
+        const LimitsReport own = CheckLimits(alone, spline);
+        dynamics::JointLimits& l = model.limits[i];
+        if (l.has_effort()) {
+          const double f = tight == 2 * i ? factor(rng) : loose(rng);
+          l.effort *= own.max_torque_ratio * f;
+          worst_ratio = std::max(worst_ratio, 1.0 / f);
+        }
+        if (l.has_velocity()) {
+          const double f = tight == 2 * i + 1 ? factor(rng) : loose(rng);
+          l.velocity *= own.max_velocity_ratio * f;
+          worst_ratio = std::max(worst_ratio, 1.0 / f);
+        }
+      }
+      const bool shown = ScreenShowsViolation(model, spline);
+      const LimitsReport check = CheckLimits(model, spline);
+      if (shown) {
+        ++flagged;
+        EXPECT_FALSE(check.feasible) << name << " trial " << trial;
+      }
+      if (check.max_violation() > 0.02) {
+        ++clear_excess;
+        EXPECT_TRUE(shown) << name << " trial " << trial << ": excess " << check.max_violation();
+      }
+      if (check.feasible) ++held;
+      EXPECT_NEAR(check.max_violation(), std::max(0.0, worst_ratio - 1.0), 1e-9);
+    }
+  }
+  EXPECT_GT(flagged, 20);
+  EXPECT_GT(clear_excess, 10);
+  EXPECT_GT(held, 5);
 }
 
 // Central differences of a CollocationCost with hinge rows, against its analytic Jacobian; rows
