@@ -47,17 +47,6 @@ EIGEN_ALWAYS_INLINE Vec6<T> CrossForce(const Vec6<T>& m, const Vec6<T>& f) {
   return out;
 }
 
-/// Matrix X(h) with X(h) m = m x* h for a force h.
-template <typename T>
-Mat6<T> ForceCrossBarMatrix(const Vec6<T>& h) {
-  Mat6<T> out = Mat6<T>::Zero();
-  const Mat3<T> fl = Skew<T>(h.template tail<3>());
-  out.template topLeftCorner<3, 3>() = -Skew<T>(h.template head<3>());
-  out.template topRightCorner<3, 3>() = -fl;
-  out.template bottomLeftCorner<3, 3>() = -fl;
-  return out;
-}
-
 /// r0 * Rot(axis, q): cheap for coordinate axes (the usual URDF case), Rodrigues otherwise.
 template <typename T>
 EIGEN_ALWAYS_INLINE Mat3<T> RotateAboutAxis(const Mat3<T>& r0, const Eigen::Vector3d& axis,
@@ -313,16 +302,20 @@ void ComputeRneaDerivatives(const Model& model, DataTpl<T>& data, ConstRefVector
     const internal::Mat3<T> wx = internal::Skew<T>(data.v[i].template head<3>());
     const internal::Mat3<T> vx = internal::Skew<T>(data.v[i].template tail<3>());
     const internal::Mat3<T> hx = internal::Skew<T>(in.h);
-    Mat6<T> a_mat;
     const internal::Mat3<T> hw = hx * wx;
-    a_mat.template topLeftCorner<3, 3>().noalias() = in.rotational * wx + hx * vx;
-    a_mat.template topRightCorner<3, 3>() = hw;
-    a_mat.template bottomLeftCorner<3, 3>() = in.mass * vx - hw;
-    a_mat.template bottomRightCorner<3, 3>() = in.mass * wx;
+    internal::Mat3<T> a_tl;
+    a_tl.noalias() = in.rotational * wx + hx * vx;
+    const internal::Mat3<T> a_bl = in.mass * vx - hw;  // A's top right block is hw
+    // X(I v) = [-(h_O x), -(h_f x); -(h_f x), 0] for the momentum I v = [h_O; h_f]; A + A^T has
+    // no bottom-right block (m (w x) is skew).
+    const Vec6<T> momentum = in.Apply(data.v[i]);
+    const internal::Mat3<T> hf = internal::Skew<T>(momentum.template tail<3>());
     Mat6<T>& bc = data.composite_b[i];
-    bc = internal::ForceCrossBarMatrix<T>(in.Apply(data.v[i]));
-    bc -= a_mat;
-    bc -= a_mat.transpose();
+    bc.template topLeftCorner<3, 3>() =
+        -internal::Skew<T>(momentum.template head<3>()) - a_tl - a_tl.transpose();
+    bc.template topRightCorner<3, 3>() = -hf - hw - a_bl.transpose();
+    bc.template bottomLeftCorner<3, 3>() = -hf - a_bl - hw.transpose();
+    bc.template bottomRightCorner<3, 3>().setZero();
     data.composite_inertia[i] = in;
     if (i + 1 < n) {
       bc += data.composite_b[i + 1];
