@@ -136,6 +136,11 @@ ceres::Solver::Options MakeSolverOptions(const OracleOptions& options, int unkno
   return solver_options;
 }
 
+// The constrained solves' cap on the Levenberg-Marquardt damping diagonal (SolveFromCoefficients;
+// chosen on the limits benchmark's 16 UR5e tasks: 1e2, 1e3, 1e4 give
+// 25.3, 21.8, 21.9 iterations per task against 30.6 uncapped).
+constexpr double kHingeMaxLmDiagonal = 1e3;
+
 SolveStatus StatusOf(const ceres::Solver::Summary& summary) {
   switch (summary.termination_type) {
     case ceres::CONVERGENCE:
@@ -386,6 +391,7 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task, const Ei
   std::vector<Point> points;
 
   ceres::Solver::Options solver_options = MakeSolverOptions(options_, n * num_free);
+  const double uncapped_lm_diagonal = solver_options.max_lm_diagonal;
   // One Ceres solve from x; hinge rows from `st` (nullptr: the workspace's unconstrained
   // problem) for the constraints flagged in `include`.
   auto solve = [&](OuterState* st, const std::vector<char>* include) {
@@ -430,6 +436,12 @@ OracleSolution MinEnergyOracle::SolveFromCoefficients(const Task& task, const Ei
         problem->AddResidualBlock(new StackedCost(std::move(parts[group])), nullptr, blocks);
       }
     }
+    // Levenberg-Marquardt damps each column by its squared norm over the radius; the hinge rows
+    // (sqrt(mu) dg/dc) make the columns of an active limit's support large, so steps along the
+    // limit, whose curvature is the energy's, were held short until the radius had grown 3x per
+    // step from 1e4 (10 inner iterations on the easiest tasks). The constrained solves cap that
+    // diagonal (ocp/README.md: 30.6 -> 21.8 iterations on the limits benchmark).
+    solver_options.max_lm_diagonal = st ? kHingeMaxLmDiagonal : uncapped_lm_diagonal;
     ceres::Solver::Summary summary;
     kept.skip.Reset(solver_options.max_num_iterations);
     ceres::Solve(solver_options, problem, &summary);

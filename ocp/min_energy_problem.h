@@ -42,7 +42,9 @@
 //    the PHR hinge is a residual whose square is C1, its optimum is the exact constrained
 //    optimum for finite mu once lambda is right (no mu -> infinity ill-conditioning), and the
 //    inner problems keep the block-banded structure and the warm start (one residual block per
-//    support, as the unconstrained problem: an interval's nodes and the breakpoint at its start).
+//    support, as the unconstrained problem: an interval's nodes and the breakpoint at its start;
+//    Levenberg-Marquardt's damping diagonal capped, so the hinge rows' large columns do not hold
+//    the steps along an active limit short).
 // 3. When the violation stops falling at the largest penalty (mu0 * limits_max_penalty_growth)
 //    or the outer iterations run out, the status is kInfeasible, and the solution carries the
 //    iterate with the smallest violation reached and its dense check. The rule: a solution is
