@@ -1,3 +1,5 @@
+// The oracle (contract and method: min_energy_problem.h): the workspace kept between solves, the
+// unconstrained Ceres solve, and the augmented-Lagrangian outer loop that holds the joint limits.
 #include "ecotraj/ocp/min_energy_problem.h"
 
 #include <ceres/ceres.h>

@@ -42,6 +42,38 @@ OracleOptions CubicSplineOptions() {
   return o;
 }
 
+// A seeded random spline of `model`'s robot: each joint's ends within 30 % of its range around
+// the middle (+-3 rad without limits), tf in [1, 5] s, a random residual of 0.05 rad.
+ResidualSplineTrajectory RandomSpline(const dynamics::Model& model, std::mt19937& rng) {
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  const int n = model.nv();
+  Task task;
+  task.q0 = Eigen::VectorXd::Zero(n);
+  task.qf = Eigen::VectorXd::Zero(n);
+  for (int i = 0; i < n; ++i) {
+    const dynamics::JointLimits& l = model.limits[i];
+    const double lo = l.has_lower() ? l.lower : -3.0, hi = l.has_upper() ? l.upper : 3.0;
+    task.q0(i) = 0.5 * (lo + hi) + 0.3 * (hi - lo) * uni(rng);
+    task.qf(i) = 0.5 * (lo + hi) + 0.3 * (hi - lo) * uni(rng);
+  }
+  task.tf = 1.0 + 2.0 * (uni(rng) + 1.0);
+  ResidualSplineTrajectory spline(task, 5, 12, 0.9);
+  Eigen::MatrixXd free(n, spline.num_free());
+  for (int k = 0; k < free.size(); ++k) free(k) = 0.05 * uni(rng);
+  spline.SetFreeCoefficients(free);
+  return spline;
+}
+
+// The check of joint i's limits alone (its own peaks).
+LimitsReport CheckJointAlone(const dynamics::Model& model, const Trajectory& trajectory, int i,
+                             const LimitCheckOptions& options) {
+  dynamics::Model alone = model;
+  for (int j = 0; j < model.nv(); ++j) {
+    if (j != i) alone.limits[j] = dynamics::JointLimits{};
+  }
+  return CheckLimits(alone, trajectory, options);
+}
+
 TEST(CheckLimits, MeasuresPeaksAndFlagsViolations) {
   // The cubic of a 1 rad move in 1 s: peak |u| = 6 N m at the ends, peak |v| = 1.5 rad/s.
   const dynamics::Robot robot = UnitInertia(
@@ -73,7 +105,7 @@ TEST(CheckLimits, MeasuresPeaksAndFlagsViolations) {
 // limits within the active band are always left to the dense pass.
 TEST(CheckLimits, TheScreenDecidesOnlyWhatTheDensePassWould) {
   std::mt19937 rng(11);
-  std::uniform_real_distribution<double> uni(-1.0, 1.0), factor(0.99, 1.4);
+  std::uniform_real_distribution<double> factor(0.99, 1.4);
   LimitCheckOptions dense;
   dense.screen_stride = 1;
   int screened = 0, left_to_dense = 0;
@@ -81,30 +113,13 @@ TEST(CheckLimits, TheScreenDecidesOnlyWhatTheDensePassWould) {
     const dynamics::Robot robot = dynamics::LoadRobot(name);
     const int n = robot.model.nv();
     for (int trial = 0; trial < 40; ++trial) {
-      Task task;
-      task.q0 = task.qf = Eigen::VectorXd::Zero(n);
-      for (int i = 0; i < n; ++i) {
-        const dynamics::JointLimits& l = robot.model.limits[i];
-        const double lo = l.has_lower() ? l.lower : -3.0, hi = l.has_upper() ? l.upper : 3.0;
-        task.q0(i) = 0.5 * (lo + hi) + 0.3 * (hi - lo) * uni(rng);
-        task.qf(i) = 0.5 * (lo + hi) + 0.3 * (hi - lo) * uni(rng);
-      }
-      task.tf = 1.0 + 2.0 * (uni(rng) + 1.0);
-      ResidualSplineTrajectory spline(task, 5, 12, 0.9);
-      Eigen::MatrixXd free(n, spline.num_free());
-      for (int k = 0; k < free.size(); ++k) free(k) = 0.05 * uni(rng);
-      spline.SetFreeCoefficients(free);
+      const ResidualSplineTrajectory spline = RandomSpline(robot.model, rng);
       ASSERT_TRUE(std::isfinite(CheckLimits(robot.model, spline, dense).max_torque_ratio));
       // Every limit at its own factor of this trajectory's dense peak.
       dynamics::Model model = robot.model;
       for (int i = 0; i < n; ++i) {
         dynamics::JointLimits& l = model.limits[i];
-        // Joint i's own peaks: its limits alone.
-        dynamics::Model alone = robot.model;
-        for (int j = 0; j < n; ++j) {
-          if (j != i) alone.limits[j] = dynamics::JointLimits{};
-        }
-        const LimitsReport own = CheckLimits(alone, spline, dense);
+        const LimitsReport own = CheckJointAlone(robot.model, spline, i, dense);
         if (l.has_effort()) l.effort *= own.max_torque_ratio * factor(rng);
         if (l.has_velocity()) l.velocity *= own.max_velocity_ratio * factor(rng);
       }
@@ -148,37 +163,20 @@ TEST(CheckLimits, TheScreenShowsOnlyViolationsTheCheckFinds) {
   EXPECT_FALSE(ScreenShowsViolation(
       UnitInertia(R"(, "effort_limit_nm": 6.003, "velocity_limit_rad_s": 1.6)").model, cubic));
   std::mt19937 rng(23);
-  std::uniform_real_distribution<double> uni(-1.0, 1.0), factor(0.9, 1.1), loose(1.05, 1.3);
+  std::uniform_real_distribution<double> factor(0.9, 1.1), loose(1.05, 1.3);
   int flagged = 0, clear_excess = 0, held = 0;
   for (const char* name : {"scara", "ur5e"}) {
     const dynamics::Robot robot = dynamics::LoadRobot(name);
     const int n = robot.model.nv();
     for (int trial = 0; trial < 40; ++trial) {
-      Task task;
-      task.q0 = Eigen::VectorXd::Zero(n);
-      task.qf = Eigen::VectorXd::Zero(n);
-      for (int i = 0; i < n; ++i) {
-        const dynamics::JointLimits& l = robot.model.limits[i];
-        const double lo = l.has_lower() ? l.lower : -3.0, hi = l.has_upper() ? l.upper : 3.0;
-        task.q0(i) = 0.5 * (lo + hi) + 0.3 * (hi - lo) * uni(rng);
-        task.qf(i) = 0.5 * (lo + hi) + 0.3 * (hi - lo) * uni(rng);
-      }
-      task.tf = 1.0 + 2.0 * (uni(rng) + 1.0);
-      ResidualSplineTrajectory spline(task, 5, 12, 0.9);
-      Eigen::MatrixXd free(n, spline.num_free());
-      for (int k = 0; k < free.size(); ++k) free(k) = 0.05 * uni(rng);
-      spline.SetFreeCoefficients(free);
+      const ResidualSplineTrajectory spline = RandomSpline(robot.model, rng);
       const LimitsReport peaks = CheckLimits(robot.model, spline);
       ASSERT_TRUE(std::isfinite(peaks.max_torque_ratio));
       dynamics::Model model = robot.model;
       double worst_ratio = 0.0;  // the largest dense peak over its new limit
       const int tight = std::uniform_int_distribution<int>(0, 2 * n - 1)(rng);
       for (int i = 0; i < n; ++i) {
-        dynamics::Model alone = robot.model;
-        for (int j = 0; j < n; ++j) {
-          if (j != i) alone.limits[j] = dynamics::JointLimits{};
-        }
-        const LimitsReport own = CheckLimits(alone, spline);
+        const LimitsReport own = CheckJointAlone(robot.model, spline, i, {});
         dynamics::JointLimits& l = model.limits[i];
         if (l.has_effort()) {
           const double f = tight == 2 * i ? factor(rng) : loose(rng);
