@@ -16,6 +16,7 @@
 #include <kdl/chaindynparam.hpp>
 #include <kdl/chainidsolver_recursive_newton_euler.hpp>
 #include <random>
+#include <string>
 #include <type_traits>
 #include <vector>
 #if __has_include(<kdl/chainfdsolver_recursive_newton_euler.hpp>)
@@ -24,6 +25,7 @@
 #endif
 
 #include "ecotraj/dynamics/rnea.h"
+#include "ecotraj/dynamics/rnea_batch.h"
 #include "ecotraj/dynamics/rnea_derivatives.h"
 #include "ecotraj/dynamics/robot_loader.h"
 
@@ -114,6 +116,29 @@ constexpr auto kRnea = [](const Setup& s, Data& data, int k) -> auto& {
 void BM_Rnea(benchmark::State& state, const char* name) { LoopOurs(state, name, kRnea); }
 
 // The same computation as KDL's RNE: rigid-body torques only (friction switched off).
+// RneaBatch over all kStates states in one call; time per state (items per second).
+void BM_RneaBatch(benchmark::State& state, const char* name) {
+  Setup s(name);
+  const Model& model = s.robot.model;
+  const int n = model.nv();
+  Eigen::MatrixXd q(n, kStates), v(n, kStates), a(n, kStates), tau(n, kStates),
+      friction(n, kStates);
+  for (int k = 0; k < kStates; ++k) {
+    q.col(k) = s.q[k];
+    v.col(k) = s.v[k];
+    a.col(k) = s.a[k];
+  }
+  const RneaBatch batch(model);
+  Data data(model);
+  state.SetLabel(std::string(name) + (batch.vectorized() ? "" : " (fallback)"));
+  for (auto _ : state) {
+    batch.Compute(kStates, q.data(), v.data(), a.data(), n, tau.data(), friction.data(), n, &data);
+    benchmark::DoNotOptimize(tau.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * kStates);
+}
+
 void BM_RneaRigidBody(benchmark::State& state, const char* name) {
   LoopOurs(state, name, kRnea, /*friction=*/false);
 }
@@ -179,6 +204,7 @@ void BM_KdlForwardDynamics(benchmark::State& state, const char* name) {
   BENCHMARK_CAPTURE(fn, scara, "scara")
 
 ECOTRAJ_BENCHMARK_ROBOTS(BM_Rnea);
+ECOTRAJ_BENCHMARK_ROBOTS(BM_RneaBatch);
 ECOTRAJ_BENCHMARK_ROBOTS(BM_RneaRigidBody);
 ECOTRAJ_BENCHMARK_ROBOTS(BM_RneaDerivatives);
 ECOTRAJ_BENCHMARK_ROBOTS(BM_ForwardDynamics);

@@ -23,16 +23,20 @@
 
 #include "ecotraj/dynamics/data.h"
 #include "ecotraj/dynamics/model.h"
+#include "ecotraj/dynamics/rnea_batch.h"
 #include "ecotraj/learning/planner/candidate_predictor.h"
 #include "ecotraj/ocp/task.h"
 
 namespace ecotraj::learning {
 
-/// Per-thread buffers of the score: the dynamics workspace and one node's state.
+/// Per-thread buffers of the score: the dynamics workspace, one node's state, and the states and
+/// torques of a chunk of kChunk nodes (n x kChunk) for the batched inverse dynamics.
 struct EnergyScoreWorkspace {
+  static constexpr int kChunk = 16;
   explicit EnergyScoreWorkspace(const dynamics::Model& model);
   dynamics::Data data;
   Eigen::VectorXd q, v, a, mv;
+  Eigen::MatrixXd qs, vs, as, taus, frictions;
 };
 
 class EnergyScore {
@@ -61,6 +65,7 @@ class EnergyScore {
 
  private:
   const dynamics::Model* model_;
+  dynamics::RneaBatch rnea_;  // the nodes' torques, a chunk of nodes per call
   Eigen::VectorXd nodes_, weights_;
 };
 

@@ -6,3 +6,7 @@ ecotraj_add_test(ur_kinematics_test SOURCES ur_kinematics_test.cc LIBS ${_libs})
 ecotraj_add_test(joint_wrap_test SOURCES joint_wrap_test.cc LIBS ${_libs})
 ecotraj_add_test(ur5e_model_test SOURCES ur5e_model_test.cc LIBS ${_libs})
 add_subdirectory(base)
+ecotraj_add_test(rnea_batch_test SOURCES rnea_batch_test.cc LIBS ${_libs})
+# The baseline kernel (the AVX2 one is used wherever the CPU has it).
+add_test(NAME RneaBatchPortablePath COMMAND rnea_batch_test)
+set_tests_properties(RneaBatchPortablePath PROPERTIES ENVIRONMENT ECOTRAJ_NO_AVX2=1)
