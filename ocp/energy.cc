@@ -4,7 +4,7 @@
 #include <cmath>
 #include <vector>
 
-#include "ecotraj/dynamics/rnea.h"
+#include "ecotraj/dynamics/rnea_batch.h"
 #include "ecotraj/ocp/bspline.h"
 
 namespace ecotraj::ocp {
@@ -26,27 +26,38 @@ const GaussRule& Rule() {
 
 EnergyReport EvaluateEnergyFixed(const dynamics::Model& model, const Trajectory& trajectory,
                                  int intervals) {
+  constexpr int kBatch = 128;  // nodes per batched inverse-dynamics call
   const int n = model.nv();
   dynamics::Data data(model);
-  Eigen::VectorXd q(n), v(n), a(n);
+  const dynamics::RneaBatch rnea(model);
+  Eigen::MatrixXd q(n, kBatch), v(n, kBatch), a(n, kBatch), tau(n, kBatch), friction(n, kBatch);
+  double t[kBatch], w[kBatch];
   const GaussRule& rule = Rule();
   const std::vector<double> breaks = trajectory.Breakpoints();
   const int pieces = static_cast<int>(breaks.size()) - 1;
   const int per_piece = std::max(1, (intervals + pieces - 1) / pieces);
   EnergyReport report;
   report.intervals = per_piece * pieces;
+  int count = 0;
+  auto flush = [&] {
+    trajectory.EvaluateMany(t, count, q, v, a);
+    rnea.Compute(count, q.data(), v.data(), a.data(), n, tau.data(), friction.data(), n, &data);
+    for (int g = 0; g < count; ++g) {
+      AccumulatePower(model, w[g], v.col(g), tau.col(g), friction.col(g), &report);
+    }
+    count = 0;
+  };
   for (int p = 0; p < pieces; ++p) {
     const double h = (breaks[p + 1] - breaks[p]) / per_piece;
     for (int k = 0; k < per_piece; ++k) {
       for (int g = 0; g < kGaussPoints; ++g) {
-        const double t = breaks[p] + (k + rule.nodes[g]) * h;
-        const double w = rule.weights[g] * h;
-        trajectory.Evaluate(t, q, v, a);
-        dynamics::Rnea(model, data, q, v, a);
-        AccumulatePower(model, w, v, data.tau, data.tau_friction, &report);
+        t[count] = breaks[p] + (k + rule.nodes[g]) * h;
+        w[count] = rule.weights[g] * h;
+        if (++count == kBatch) flush();
       }
     }
   }
+  if (count > 0) flush();
   report.energy_j = report.joule_j + report.mechanical_j;
   return report;
 }

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "ecotraj/dynamics/data.h"
-#include "ecotraj/dynamics/rnea.h"
+#include "ecotraj/dynamics/rnea_batch.h"
 
 namespace ecotraj::ocp {
 
@@ -74,7 +74,8 @@ Pass RunPass(const dynamics::Model& model, const Trajectory& trajectory,
   const int pieces = std::max(1, static_cast<int>(breaks.size()) - 1);
   Pass pass(n);
   dynamics::Data data(model);
-  Eigen::MatrixXd q(n, kBatch), v(n, kBatch), a(n, kBatch);
+  const dynamics::RneaBatch rnea(model);
+  Eigen::MatrixXd q(n, kBatch), v(n, kBatch), a(n, kBatch), tau(n, kBatch);
   std::vector<double> t(kBatch);
   // Samples of the current piece already in `history` before this one: 0 at the first time,
   // 1 after a breakpoint (the shared sample), -1 = go on counting.
@@ -85,15 +86,15 @@ Pass RunPass(const dynamics::Model& model, const Trajectory& trajectory,
   Eigen::VectorXd x(3 * n);
   auto flush = [&](int count) {
     trajectory.EvaluateMany(t.data(), count, q, v, a);
+    rnea.Compute(count, q.data(), v.data(), a.data(), n, tau.data(), nullptr, n, &data);
     for (int g = 0; g < count; ++g) {
-      dynamics::Rnea(model, data, q.col(g), v.col(g), a.col(g));
       ++pass.samples;
-      if (!q.col(g).allFinite() || !v.col(g).allFinite() || !data.tau.allFinite()) {
+      if (!q.col(g).allFinite() || !v.col(g).allFinite() || !tau.col(g).allFinite()) {
         pass.finite = false;
       }
       for (int i = 0; i < n; ++i) {
         const dynamics::JointLimits& l = model.limits[i];
-        x(3 * i) = l.has_effort() ? data.tau(i) / l.effort : 0.0;
+        x(3 * i) = l.has_effort() ? tau(i, g) / l.effort : 0.0;
         x(3 * i + 1) = l.has_velocity() ? v(i, g) / l.velocity : 0.0;
         x(3 * i + 2) = q(i, g);
         pass.torque[i] = std::max(pass.torque[i], std::abs(x(3 * i)));
