@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "ecotraj/dynamics/base/avx2_math.h"
 #include "ecotraj/dynamics/base/error.h"
 #include "ecotraj/learning/matmul.h"
 #include "ecotraj/ocp/prior.h"
@@ -28,6 +29,169 @@ struct GpWorkspace final : PredictorWorkspace {
 // Input i (1..d-1) of a task: q0, qf, tf.
 double TaskInput(const ocp::Task& task, int n, int i) {
   return i <= n ? task.q0(i - 1) : i <= 2 * n ? task.qf(i - 1 - n) : task.tf;
+}
+
+// Evaluate's two loops over the nodes, written for the vectoriser and compiled twice (AVX2/FMA
+// and the baseline, chosen as matmul.h's kernels are): the kernel rows of one joint, and its prior
+// samples' features. Sums of the features run in four partial sums.
+#define ECOTRAJ_GP_INLINE inline __attribute__((always_inline))
+
+struct RowsArgs {
+  int inducing, count, ld;
+  double w0;
+  const double *xi, *u0, *dist, *cz, *sv, *sd1, *sd2;  // u0: the inducing inputs' xi column
+  double *k, *dk, *ddk;                                // ld x inducing
+};
+
+ECOTRAJ_GP_INLINE void RowsBody(const RowsArgs& r) {
+  // Locals, not the struct's members: the loops must not reload them after every store.
+  const double w0 = r.w0;
+  const int count = r.count;
+  const double* __restrict xi = r.xi;
+  const double* __restrict sv = r.sv;
+  const double* __restrict sd1 = r.sd1;
+  const double* __restrict sd2 = r.sd2;
+  for (int m = 0; m < r.inducing; ++m) {
+    // The exponents, exp in one pass, then the values and their xi-derivatives.
+    double* e = r.k + static_cast<long>(m) * r.ld;
+    const double um = r.u0[m], dm = r.dist[m], cz = r.cz[m];
+    for (int g = 0; g < count; ++g) {
+      const double diff = xi[g] * w0 - um;
+      e[g] = -0.5 * (diff * diff + dm);
+    }
+    Exp(e, count);
+    double* __restrict dk = r.dk + static_cast<long>(m) * r.ld;
+    double* __restrict ddk = r.ddk + static_cast<long>(m) * r.ld;
+    for (int g = 0; g < count; ++g) {
+      const double ex = e[g];
+      const double em = cz * ex;
+      const double gam = (um - xi[g] * w0) * w0;  // d exponent / d xi
+      const double de = em * gam, dde = em * (gam * gam - w0 * w0);
+      e[g] = sv[g] * em;
+      dk[g] = sd1[g] * em + sv[g] * de;
+      ddk[g] = sd2[g] * em + 2.0 * sd1[g] * de + sv[g] * dde;
+    }
+  }
+}
+
+struct FeaturesArgs {
+  int count, features, s0, s1, first, q0, ldo;
+  double w0, amplitude;
+  const double *xi, *om0, *phase, *om_xi, *om_xi2, *sv, *sd1, *sd2;
+  double *theta, *sn, *cs, *out, *dout, *ddout;
+};
+
+ECOTRAJ_GP_INLINE void FeaturesBody(const FeaturesArgs& r) {
+  const int nq = (r.s1 - r.s0) * r.features, nf = r.features;
+  const double* __restrict om0 = r.om0 + r.q0;
+  const double* __restrict phase = r.phase + r.q0;
+  double* __restrict theta = r.theta;
+  const double* __restrict sn = r.sn;
+  const double* __restrict cs = r.cs;
+  for (int g = 0; g < r.count; ++g) {
+    const double a = r.xi[g] * r.w0;
+    for (int q = 0; q < nq; ++q) theta[q] = om0[q] * a + phase[q];
+    SinCos(theta, r.sn, r.cs, nq);
+    for (int sample = r.s0; sample < r.s1; ++sample) {
+      const int qs = (sample - r.s0) * nf, qg = r.q0 + qs;
+      const double *c = cs + qs, *s = sn + qs, *ox = r.om_xi + qg, *ox2 = r.om_xi2 + qg;
+      double h4[4] = {0.0, 0.0, 0.0, 0.0}, d4[4] = {0.0, 0.0, 0.0, 0.0};
+      double dd4[4] = {0.0, 0.0, 0.0, 0.0};
+      int f = 0;
+      for (; f + 4 <= nf; f += 4) {
+        for (int l = 0; l < 4; ++l) {
+          h4[l] += c[f + l];
+          d4[l] += ox[f + l] * s[f + l];
+          dd4[l] += ox2[f + l] * c[f + l];
+        }
+      }
+      for (int l = 0; f < nf; ++f, ++l) {
+        h4[l] += c[f];
+        d4[l] += ox[f] * s[f];
+        dd4[l] += ox2[f] * c[f];
+      }
+      const double h = r.amplitude * ((h4[0] + h4[1]) + (h4[2] + h4[3]));
+      const double dh = -r.amplitude * ((d4[0] + d4[1]) + (d4[2] + d4[3]));
+      const double ddh = -r.amplitude * ((dd4[0] + dd4[1]) + (dd4[2] + dd4[3]));
+      const long at = static_cast<long>(sample - r.first) * r.ldo + g;
+      r.out[at] += r.sv[g] * h;
+      r.dout[at] += r.sd1[g] * h + r.sv[g] * dh;
+      r.ddout[at] += r.sd2[g] * h + 2.0 * r.sd1[g] * dh + r.sv[g] * ddh;
+    }
+  }
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+// Four nodes of RowsBody's column m: xi, s, s', s'' at p[0..3] into k, dk, ddk at q[0..2].
+__attribute__((target("avx2,fma"))) inline void RowsGroup(double xw, double u, double d, double c,
+                                                          const double* const* p,
+                                                          double* const* q) {
+  const __m256d w0 = _mm256_set1_pd(xw), um = _mm256_set1_pd(u), dm = _mm256_set1_pd(d);
+  const __m256d cz = _mm256_set1_pd(c);
+  const __m256d diff = _mm256_fmsub_pd(_mm256_loadu_pd(p[0]), w0, um);
+  const __m256d ex =
+      avx2::Avx2Exp(_mm256_mul_pd(_mm256_set1_pd(-0.5), _mm256_fmadd_pd(diff, diff, dm)));
+  const __m256d em = _mm256_mul_pd(cz, ex);
+  const __m256d gam = _mm256_mul_pd(_mm256_sub_pd(_mm256_setzero_pd(), diff), w0);
+  const __m256d de = _mm256_mul_pd(em, gam);
+  const __m256d dde = _mm256_mul_pd(em, _mm256_fmsub_pd(gam, gam, _mm256_mul_pd(w0, w0)));
+  const __m256d sv = _mm256_loadu_pd(p[1]), s1 = _mm256_loadu_pd(p[2]);
+  const __m256d s2 = _mm256_loadu_pd(p[3]);
+  _mm256_storeu_pd(q[0], _mm256_mul_pd(sv, em));
+  _mm256_storeu_pd(q[1], _mm256_fmadd_pd(s1, em, _mm256_mul_pd(sv, de)));
+  const __m256d two_s1 = _mm256_add_pd(s1, s1);
+  _mm256_storeu_pd(q[2],
+                   _mm256_fmadd_pd(s2, em, _mm256_fmadd_pd(two_s1, de, _mm256_mul_pd(sv, dde))));
+}
+
+// RowsBody in AVX2 lanes: the exponent, exp (avx2_math.h, the Exp kernel's) and the
+// derivatives of four nodes at a time; a short last group padded (every node takes the same path).
+__attribute__((target("avx2,fma"))) void RowsAvx2(const RowsArgs& r) {
+  for (int m = 0; m < r.inducing; ++m) {
+    const long col = static_cast<long>(m) * r.ld;
+    int g = 0;
+    for (; g + 4 <= r.count; g += 4) {
+      const double* p[4] = {r.xi + g, r.sv + g, r.sd1 + g, r.sd2 + g};
+      double* q[3] = {r.k + col + g, r.dk + col + g, r.ddk + col + g};
+      RowsGroup(r.w0, r.u0[m], r.dist[m], r.cz[m], p, q);
+    }
+    if (g < r.count) {  // the last nodes padded with the last one
+      const int lanes = r.count - g;
+      double in[4][4], out[3][4];
+      for (int l = 0; l < 4; ++l) {
+        const int at = g + std::min(l, lanes - 1);
+        in[0][l] = r.xi[at];
+        in[1][l] = r.sv[at];
+        in[2][l] = r.sd1[at];
+        in[3][l] = r.sd2[at];
+      }
+      const double* p[4] = {in[0], in[1], in[2], in[3]};
+      double* q[3] = {out[0], out[1], out[2]};
+      RowsGroup(r.w0, r.u0[m], r.dist[m], r.cz[m], p, q);
+      for (int l = 0; l < lanes; ++l) {
+        r.k[col + g + l] = out[0][l];
+        r.dk[col + g + l] = out[1][l];
+        r.ddk[col + g + l] = out[2][l];
+      }
+    }
+  }
+}
+__attribute__((target("avx2,fma"))) void FeaturesAvx2(const FeaturesArgs& r) { FeaturesBody(r); }
+#define ECOTRAJ_GP_AVX2 1
+#endif
+
+void Rows(const RowsArgs& r) {
+#ifdef ECOTRAJ_GP_AVX2
+  if (MatMulUsesAvx2()) return RowsAvx2(r);
+#endif
+  RowsBody(r);
+}
+
+void Features(const FeaturesArgs& r) {
+#ifdef ECOTRAJ_GP_AVX2
+  if (MatMulUsesAvx2()) return FeaturesAvx2(r);
+#endif
+  FeaturesBody(r);
 }
 
 }  // namespace
@@ -167,27 +331,22 @@ void GpSamplePaths::Evaluate(int only, const double* xi, int count, PredictorWor
       sd1[g] = s.d1;
       sd2[g] = s.d2;
     }
-    // Kernel rows, an inducing point (column) at a time: the exponents, exp in one pass, then
-    // the values and their xi-derivatives.
-    for (int m = 0; m < mm; ++m) {
-      double* e = w.k.col(m).data();
-      for (int g = 0; g < count; ++g) {
-        const double diff = xi[g] * w0 - j.u(m, 0);
-        e[g] = -0.5 * (diff * diff + w.dist(m));
-      }
-      Exp(e, count);
-      double* dk = w.dk.col(m).data();
-      double* ddk = w.ddk.col(m).data();
-      const double cz = j.cz(m), um = j.u(m, 0);
-      for (int g = 0; g < count; ++g) {
-        const double em = cz * e[g];
-        const double gam = -(xi[g] * w0 - um) * w0;  // d exponent / d xi
-        const double de = em * gam, dde = em * (gam * gam - w0 * w0);
-        e[g] = sv[g] * em;
-        dk[g] = sd1[g] * em + sv[g] * de;
-        ddk[g] = sd2[g] * em + 2.0 * sd1[g] * de + sv[g] * dde;
-      }
-    }
+    RowsArgs rows;
+    rows.inducing = mm;
+    rows.count = count;
+    rows.ld = cap;
+    rows.w0 = w0;
+    rows.xi = xi;
+    rows.u0 = j.u.col(0).data();
+    rows.dist = w.dist.data();
+    rows.cz = j.cz.data();
+    rows.sv = sv;
+    rows.sd1 = sd1;
+    rows.sd2 = sd2;
+    rows.k = w.k.data();
+    rows.dk = w.dk.data();
+    rows.ddk = w.ddk.data();
+    Rows(rows);
     const int first = only < 0 ? 0 : only;
     const int cols = only < 0 ? samples_ + 1 : 1;
     const double* aug = j.aug.col(first).data();
@@ -199,27 +358,31 @@ void GpSamplePaths::Evaluate(int only, const double* xi, int count, PredictorWor
     // for at one point in one SinCos pass.
     const int s0 = std::max(first, 1), s1 = first + cols;  // samples s0 .. s1 - 1
     if (features_ > 0 && s0 < s1) {
-      const int q0 = (s0 - 1) * features_, nq = (s1 - s0) * features_;
-      const double* om0 = j.omega.col(0).data();
-      const double* phase = w.task_phase.data();
-      double* theta = gw.theta.data();
-      for (int g = 0; g < count; ++g) {
-        const double a = xi[g] * w0;
-        for (int q = 0; q < nq; ++q) theta[q] = om0[q0 + q] * a + phase[q0 + q];
-        SinCos(theta, gw.sn.data(), gw.cs.data(), nq);
-        for (int sample = s0; sample < s1; ++sample) {
-          const int qs = (sample - s0) * features_, qg = q0 + qs;
-          const auto cs = gw.cs.segment(qs, features_);
-          const double h = j.amplitude * cs.sum();
-          const double dh =
-              -j.amplitude * j.om_xi.segment(qg, features_).dot(gw.sn.segment(qs, features_));
-          const double ddh = -j.amplitude * j.om_xi2.segment(qg, features_).dot(cs);
-          const int c = sample - first;
-          gw.out(g, c) += sv[g] * h;
-          gw.dout(g, c) += sd1[g] * h + sv[g] * dh;
-          gw.ddout(g, c) += sd2[g] * h + 2.0 * sd1[g] * dh + sv[g] * ddh;
-        }
-      }
+      FeaturesArgs fa;
+      fa.count = count;
+      fa.features = features_;
+      fa.s0 = s0;
+      fa.s1 = s1;
+      fa.first = first;
+      fa.q0 = (s0 - 1) * features_;
+      fa.ldo = ldo;
+      fa.w0 = w0;
+      fa.amplitude = j.amplitude;
+      fa.xi = xi;
+      fa.om0 = j.omega.col(0).data();
+      fa.phase = w.task_phase.data();
+      fa.om_xi = j.om_xi.data();
+      fa.om_xi2 = j.om_xi2.data();
+      fa.sv = sv;
+      fa.sd1 = sd1;
+      fa.sd2 = sd2;
+      fa.theta = gw.theta.data();
+      fa.sn = gw.sn.data();
+      fa.cs = gw.cs.data();
+      fa.out = gw.out.data();
+      fa.dout = gw.dout.data();
+      fa.ddout = gw.ddout.data();
+      Features(fa);
     }
     const double sh = output_.shift(i), sc = output_.scale(i);
     for (int c = 0; c < cols; ++c) {
