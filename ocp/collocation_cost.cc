@@ -153,6 +153,18 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
     }
     return true;
   }
+  FillState(parameters);
+  if (needs_torque_) {
+    if (jacobians) {
+      dynamics::ComputeRneaDerivatives(model_, data_, q_, v_, a_);
+    } else {
+      dynamics::Rnea(model_, data_, q_, v_, a_);
+    }
+  }
+  return EvaluateFromTorque(residuals, jacobians);
+}
+
+void CollocationCost::FillState(double const* const* parameters) const {
   const int n = model_.nv();
   const double inv_tf = 1.0 / tf_;
   const double inv_tf2 = inv_tf * inv_tf;
@@ -174,15 +186,11 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
       a[i] += w2 * c[i];
     }
   }
-  if (needs_torque_) {
-    if (jacobians) {
-      dynamics::ComputeRneaDerivatives(model_, data_, q_, v_, a_);
-    } else {
-      dynamics::Rnea(model_, data_, q_, v_, a_);
-    }
-    if (!data_.tau.allFinite()) return false;
-  }
+}
 
+bool CollocationCost::EvaluateFromTorque(double* residuals, double** jacobians) const {
+  const int n = model_.nv();
+  if (needs_torque_ && !data_.tau.allFinite()) return false;
   const int nv_rows = static_cast<int>(viscous_joints_.size());
   const int nc_rows = static_cast<int>(coulomb_joints_.size());
   // Hinge rows: residual sqrt(mu) max(0, g + lambda / mu); `hinge_on` marks the active ones.
@@ -279,6 +287,8 @@ bool CollocationCost::Evaluate(double const* const* parameters, double* residual
   const double* gq = gq_.data();
   const double* gv = gv_.data();
   const double* ga = ga_.data();
+  const double inv_tf = 1.0 / tf_;
+  const double inv_tf2 = inv_tf * inv_tf;
   for (size_t b = 0; b < slots_.size(); ++b) {
     double* jac = jacobians[b];
     if (!jac) continue;
@@ -370,6 +380,17 @@ StackedCost::StackedCost(std::vector<std::unique_ptr<CollocationCost>> parts)
     rows += part->num_residuals();
   }
   set_num_residuals(rows + (remainder_ ? 1 : 0));
+  batched_ = parts_.size() > 1;
+  for (const auto& part : parts_) batched_ &= part->needs_torque_;
+  if (batched_) {
+    const dynamics::Model& model = parts_.front()->model_;
+    rnea_ = std::make_unique<dynamics::RneaBatch>(model);
+    const int n = model.nv(), m = static_cast<int>(parts_.size());
+    q_.resize(n, m);
+    v_.resize(n, m);
+    a_.resize(n, m);
+    tau_.resize(n, m);
+  }
 }
 
 bool StackedCost::Evaluate(double const* const* parameters, double* residuals,
@@ -381,6 +402,28 @@ bool StackedCost::Evaluate(double const* const* parameters, double* residuals,
   double** part_jacobians = jacobians ? slice : nullptr;
   int row = 0;
   double remainder2 = 0.0;
+  if (!jacobians && batched_) {
+    // Residuals alone: every part's state, their torques in one batch, then each part's rows.
+    const int n = static_cast<int>(q_.rows()), m = static_cast<int>(parts_.size());
+    for (int k = 0; k < m; ++k) {
+      const CollocationCost& part = *parts_[k];
+      part.FillState(parameters);
+      q_.col(k) = part.q_;
+      v_.col(k) = part.v_;
+      a_.col(k) = part.a_;
+    }
+    CollocationCost& first = *parts_.front();
+    rnea_->Compute(m, q_.data(), v_.data(), a_.data(), n, tau_.data(), nullptr, n, &first.data_);
+    for (int k = 0; k < m; ++k) {
+      const CollocationCost& part = *parts_[k];
+      part.data_.tau = tau_.col(k);
+      if (!part.EvaluateFromTorque(residuals + row, nullptr)) return false;
+      row += part.num_residuals();
+      remainder2 += part.remainder2();
+    }
+    if (remainder_) residuals[row] = std::sqrt(remainder2);
+    return true;
+  }
   for (const auto& part : parts_) {
     if (jacobians) {
       for (int b = 0; b < blocks; ++b) {

@@ -11,6 +11,7 @@
 
 #include "ecotraj/dynamics/data.h"
 #include "ecotraj/dynamics/model.h"
+#include "ecotraj/dynamics/rnea_batch.h"
 #include "ecotraj/ocp/bspline.h"
 #include "ecotraj/ocp/limits.h"
 #include "ecotraj/ocp/task.h"
@@ -210,6 +211,12 @@ class CollocationCost : public ceres::CostFunction {
   const FinalJacobianSkip* skip_ = nullptr;
 
   void EvaluateCompressedFriction(double* rows) const;  // from v_: rho rows and the remainder
+
+  // Evaluate's halves, for StackedCost's batched torques: the node's q, v, a into q_, v_, a_;
+  // then everything after the torque (data_.tau, and data_'s derivatives with jacobians, set).
+  friend class StackedCost;
+  void FillState(double const* const* parameters) const;
+  bool EvaluateFromTorque(double* residuals, double** jacobians) const;
 };
 
 /// Several CollocationCosts over the same parameter blocks (the Gauss nodes of one B-spline
@@ -218,7 +225,8 @@ class CollocationCost : public ceres::CostFunction {
 /// sqrt(sum of their squares). The same cost, gradient and Gauss-Newton matrix as the parts;
 /// Ceres' per-block work (evaluation bookkeeping, Jacobian writes, the normal matrix's block
 /// products) is done once per interval instead of once per node, over fewer rows. The parts
-/// stay reachable (parts()) to be re-targeted.
+/// stay reachable (parts()) to be re-targeted. Without Jacobians the parts' torques are computed
+/// together (dynamics::RneaBatch).
 class StackedCost : public ceres::CostFunction {
  public:
   /// Every part has the same parameter blocks (at most BSplineBasis::kMaxDegree + 1, as every
@@ -231,6 +239,9 @@ class StackedCost : public ceres::CostFunction {
  private:
   std::vector<std::unique_ptr<CollocationCost>> parts_;
   bool remainder_ = false;  // the last row holds the parts' folded remainders
+  bool batched_ = false;    // every part needs the torque: residuals through rnea_
+  std::unique_ptr<dynamics::RneaBatch> rnea_;
+  mutable Eigen::MatrixXd q_, v_, a_, tau_;  // n x parts: the parts' states and torques
 };
 
 }  // namespace ecotraj::ocp
