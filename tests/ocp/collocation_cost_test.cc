@@ -329,6 +329,12 @@ TEST(StackedCost, StacksItsPartsRowsAndMatchesFiniteDifferences) {
         std::vector<double> r(rows);
         ASSERT_TRUE(stacked.Evaluate(blocks.data(), r.data(), jac_ptrs.data()));
         EXPECT_TRUE((jac[1].array() == 7.0).all());
+        // Without Jacobians (the nodes' torques in one batch): the same rows to rounding.
+        std::vector<double> r_alone(rows, 7.0);
+        ASSERT_TRUE(stacked.Evaluate(blocks.data(), r_alone.data(), nullptr));
+        for (int k = 0; k < rows; ++k) {
+          EXPECT_NEAR(r_alone[k], r[k], 1e-12 * std::max(1.0, std::abs(r[k]))) << "row " << k;
+        }
         // The compressed layout's remainder rows (the last row of each part, zero Jacobian)
         // are folded into the stacked cost's last row.
         const bool folded =
