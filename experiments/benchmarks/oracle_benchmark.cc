@@ -5,9 +5,10 @@
 // (problem set-up, Ceres, the limits check and the adaptive energy quadratures of the prior and
 // the optimum), and in the `_core` cases the solve alone (see BM_OracleSolve); counters: mean LM
 // iterations, `ceres_ms` (OracleSolution::solve_time_s), `energy_ms`, `per_it_us` and the share of
-// converged solves. The `_kept` cases are the `_core` ones with one ocp::OracleWorkspace kept
-// across the solves (the problem built once and re-targeted to each task); the others build it
-// in every call.
+// converged solves, and over the 16 tasks `task_p50_ms` and `task_p95_ms` (each task's median
+// CPU time over its solves, then their median and nearest-rank p95). The `_kept` cases are the
+// `_core` ones with one ocp::OracleWorkspace kept across the solves (the problem built once and
+// re-targeted to each task); the others build it in every call.
 //
 // Joint limits (BM_OracleLimits): the same 16 UR5e tasks where the limits are active (seeded,
 // each joint within +-0.6 rad of the training home, tf in [0.5, 0.9] s, kept when the
@@ -20,6 +21,8 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cmath>
+#include <ctime>
 #include <random>
 #include <string>
 #include <vector>
@@ -40,6 +43,14 @@ std::vector<ocp::Task> BenchmarkTasks(const dynamics::Robot& robot) {
   return tasks;
 }
 
+// This thread's CPU time, ms (a solve's time on a shared machine, as Google Benchmark's CPU
+// column).
+double ThreadCpuMs() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
+
 // `core`: the solve alone (OracleOptions::limits, solution_energy and prior_energy off: Ceres
 // and the problem set-up); otherwise the whole default Solve call, with `energy_ms` (the two
 // energy quadratures, OracleSolution::energy_time_s) and `ceres_ms` (the solve and the limits
@@ -55,9 +66,13 @@ void BM_OracleSolve(benchmark::State& state, const char* name, bool core, bool k
   ocp::OracleWorkspace workspace;
   size_t k = 0;
   double iterations = 0, converged = 0, solves = 0, ceres_s = 0, energy_s = 0;
+  std::vector<std::vector<double>> task_ms(tasks.size());  // every solve's CPU time, per task
+  for (auto& t : task_ms) t.reserve(1 << 14);
   for (auto _ : state) {
-    const ocp::OracleSolution s =
-        oracle.Solve(tasks[k++ % tasks.size()], kept ? &workspace : nullptr);
+    const size_t task = k++ % tasks.size();
+    const double start = ThreadCpuMs();
+    const ocp::OracleSolution s = oracle.Solve(tasks[task], kept ? &workspace : nullptr);
+    task_ms[task].push_back(ThreadCpuMs() - start);
     iterations += s.iterations;
     ceres_s += s.solve_time_s;
     energy_s += s.energy_time_s;
@@ -70,6 +85,19 @@ void BM_OracleSolve(benchmark::State& state, const char* name, bool core, bool k
   state.counters["energy_ms"] = 1e3 * energy_s / solves;
   state.counters["per_it_us"] = 1e6 * ceres_s / std::max(1.0, iterations);
   state.counters["converged"] = converged / solves;
+  // Over the tasks: each task's median CPU time, then their median and p95 (nearest rank).
+  std::vector<double> medians;
+  for (std::vector<double>& t : task_ms) {
+    if (t.empty()) continue;
+    std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
+    medians.push_back(t[t.size() / 2]);
+  }
+  if (!medians.empty()) {
+    std::sort(medians.begin(), medians.end());
+    const size_t rank95 = static_cast<size_t>(std::ceil(0.95 * medians.size())) - 1;
+    state.counters["task_p50_ms"] = medians[medians.size() / 2];
+    state.counters["task_p95_ms"] = medians[rank95];
+  }
   state.SetLabel(std::string(name) + (kept   ? ", solve only, kept workspace"
                                       : core ? ", solve only"
                                              : ", whole call"));
