@@ -43,43 +43,57 @@ double EnergyScore::Score(const ocp::Task& task, double task_potential,
   const int n = model.nv();
   const int nodes = num_nodes();
   const bool with_prior = prediction == nullptr || residual;
-  s.q = task.qf - task.q0;  // the boundary difference (no allocation)
-  const Eigen::VectorXd& dq = s.q;
+  // Plain loops over the joints (n is small: Eigen's dynamic-size expressions cost more in
+  // set-up than in arithmetic here).
+  const double* q0 = task.q0.data();
+  const double* qf = task.qf.data();
+  const long ld = s.qs.rows();
   double energy = 0.0;
   for (int g0 = 0; g0 < nodes; g0 += EnergyScoreWorkspace::kChunk) {
     const int chunk = std::min(EnergyScoreWorkspace::kChunk, nodes - g0);
     for (int j = 0; j < chunk; ++j) {
       const int g = g0 + j;
-      const ocp::Derivatives2 h = ocp::CubicBlend(nodes_(g));
-      auto q = s.qs.col(j);
-      auto v = s.vs.col(j);
-      auto a = s.as.col(j);
+      double* q = s.qs.data() + j * ld;
+      double* v = s.vs.data() + j * ld;
+      double* a = s.as.data() + j * ld;
       if (with_prior) {
-        q = task.q0 + h.value * dq;
-        v = (h.d1 / tf) * dq;
-        a = (h.d2 / (tf * tf)) * dq;
+        const ocp::Derivatives2 h = ocp::CubicBlend(nodes_(g));
+        const double hv = h.d1 / tf, ha = h.d2 / (tf * tf);
+        for (int i = 0; i < n; ++i) {
+          const double d = qf[i] - q0[i];
+          q[i] = q0[i] + h.value * d;
+          v[i] = hv * d;
+          a[i] = ha * d;
+        }
       } else {
-        q.setZero();
-        v.setZero();
-        a.setZero();
+        std::fill_n(q, n, 0.0);
+        std::fill_n(v, n, 0.0);
+        std::fill_n(a, n, 0.0);
       }
       if (prediction != nullptr) {
-        q += prediction->y.col(first + g);
-        v += prediction->dy.col(first + g) / tf;
-        a += prediction->ddy.col(first + g) / (tf * tf);
+        const double* y = prediction->y.col(first + g).data();
+        const double* dy = prediction->dy.col(first + g).data();
+        const double* ddy = prediction->ddy.col(first + g).data();
+        for (int i = 0; i < n; ++i) {
+          q[i] += y[i];
+          v[i] += dy[i] / tf;
+          a[i] += ddy[i] / (tf * tf);
+        }
       }
     }
     rnea_.Compute(chunk, s.qs.data(), s.vs.data(), s.as.data(), n, s.taus.data(),
                   s.frictions.data(), n, &s.data);
     for (int j = 0; j < chunk; ++j) {
       const int g = g0 + j;
-      const auto u = s.taus.col(j);
+      const double* u = s.taus.data() + j * ld;
+      const double* v = s.vs.data() + j * ld;
+      const double* friction = s.frictions.data() + j * ld;
       if (torques != nullptr) {
-        torques->col(g) = u;
-        velocities->col(g) = s.vs.col(j);
+        std::copy_n(u, n, torques->col(g).data());
+        std::copy_n(v, n, velocities->col(g).data());
       }
-      double power = s.vs.col(j).dot(s.frictions.col(j));
-      for (int i = 0; i < n; ++i) power += model.actuators[i].r * u(i) * u(i);
+      double power = 0.0;
+      for (int i = 0; i < n; ++i) power += v[i] * friction[i] + model.actuators[i].r * u[i] * u[i];
       energy += weights_(g) * tf * power;
     }
   }
