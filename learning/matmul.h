@@ -8,7 +8,9 @@
 // the environment variable ECOTRAJ_NO_AVX2 is set); otherwise Eigen and the C library. Both paths
 // agree up to the order of summation (MatMul) and a few units in the last place (TanhLayer: the
 // vector tanh is (1 - e) / (1 + e), e = exp(-2|z|), by a degree-13 polynomial after range
-// reduction; absolute error below 5e-16 on both paths). Allocates nothing.
+// reduction; absolute error below 5e-16 on both paths). The four-lane tanh, exp and sin/cos
+// themselves are in dynamics/base/avx2_math.h, shared with dynamics::RneaBatch. Allocates
+// nothing.
 #pragma once
 
 namespace ecotraj::learning {
